@@ -8,5 +8,5 @@ scripts/build.sh
 if [ -x build/release/server/bc-server ]; then
   exec build/release/server/bc-server --config config --db "${BC_DB:-var/commissioning.db}" "$@"
 else
-  exec build/release/rt/commission --config config --step model "$@"
+  exec build/release/tools/commission/commission --config config --step model "$@"
 fi

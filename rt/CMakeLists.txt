@@ -1,6 +1,6 @@
 # The realtime side: depends on Eigen (and the OS for bus and clocks) only; knows nothing of the server.
 bc_add_library(rt_bus SOURCES bus/process_image.cpp DEPS Eigen3::Eigen)
-foreach(sub model design control twin bus/ethercat excite loop telemetry)
+foreach(sub telemetry model design control twin bus/sim bus/design_model bus/ethercat excite loop)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()

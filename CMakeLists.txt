@@ -20,6 +20,7 @@ find_package(SQLite3 REQUIRED)
 find_package(Boost 1.81 EXACT REQUIRED)
 find_package(GTest REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED)
 find_package(LAPACK REQUIRED)
 find_library(SLICOT_LIBRARY NAMES slicot REQUIRED)
 

@@ -8,7 +8,7 @@ packages=(
   build-essential cmake pkg-config gfortran
   libeigen3-dev nlohmann-json3-dev libsqlite3-dev sqlite3
   libboost1.81-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libslicot-dev liblapack-dev libblas-dev libmatio-dev
+  libslicot-dev liblapack-dev libblas-dev libmatio-dev libssl-dev
   rt-tests wrk iproute2 curl python3 nodejs npm chromium
 )
 

@@ -1,0 +1,83 @@
+// The live view shared by the dashboard and step V: one stream subscription feeding a rolling buffer,
+// orbit plots per end (last 0.1 s) and rolling traces of positions and dq currents.
+import { el } from './ui.js';
+import { stream } from './stream.js';
+import { RollingBuffer, rollingPlot, orbitPlot } from './plots.js';
+
+export const POSITION_CHANNELS = ['x_d_m', 'y_d_m', 'x_nd_m', 'y_nd_m'];
+export const CURRENT_CHANNELS = ['i_meas_d_d_a', 'i_meas_q_d_a', 'i_meas_d_nd_a', 'i_meas_q_nd_a'];
+const LIVE_RATE_HZ = 2000;       // dashboard rate: 20 kHz / 10
+const BUFFER_S = 10;             // longest window on screen
+const ORBIT_S = 0.1;             // orbit trail length
+
+/** Radii (µm) of the backup-clearance circle and the ISO 14839-2 zone rings for clearance C_min. */
+export function orbitRings(cmin_m) {
+  const c = cmin_m * 1e6;
+  return [
+    { radius_um: 0.3 * c, label: 'A/B', color: '#3fb950', dash: [3, 3] },
+    { radius_um: 0.4 * c, label: 'B/C', color: '#d29922', dash: [3, 3] },
+    { radius_um: 0.5 * c, label: 'C/D', color: '#f85149', dash: [3, 3] },
+    { radius_um: c, label: `backup ${c.toFixed(0)} µm`, color: '#e6edf3', width: 1.5 },
+  ];
+}
+
+/** Finds the backup clearance in the model parameters (any key ending in clearance_m). */
+export function backupClearance(model) {
+  let found = null;
+  const walk = (o, path) => {
+    if (!o || typeof o !== 'object' || found) return;
+    for (const [k, v] of Object.entries(o)) {
+      if (typeof v === 'number' && /backup.*clearance.*_m$|^c_min_m$|clearance_m$/i.test(k)) { found = { value: v, key: path + k }; return; }
+      walk(v, `${path}${k}.`);
+    }
+  };
+  walk(model && model.parameters, '');
+  return found;
+}
+
+export function ringSourceNote(clearance) {
+  return el('p.hint', `Backup clearance C_min = ${(clearance.value * 1e6).toFixed(0)} µm (${clearance.key}). `,
+    'Zone rings A/B 0.3·C_min, B/C 0.4·C_min, C/D 0.5·C_min after ISO 14839-2:2004 as summarised in the project notes ',
+    '(notes/control-and-identification.md §3), not checked against the purchased standard.');
+}
+
+export function liveView({ clearance }) {
+  const names = [...POSITION_CHANNELS, ...CURRENT_CHANNELS];
+  const buffer = new RollingBuffer(names, LIVE_RATE_HZ * BUFFER_S);
+  const limit_um = clearance.value * 1e6 * 1.15;
+  const rings = orbitRings(clearance.value);
+  const orbitD = orbitPlot({ title: 'D-end orbit (sensor)', limit_um, rings });
+  const orbitND = orbitPlot({ title: 'ND-end orbit (sensor)', limit_um, rings });
+  orbitD.canvas.id = 'orbit-d'; orbitND.canvas.id = 'orbit-nd';
+  const posPlot = rollingPlot({ title: 'Positions at the sensors', unit: 'µm', buffer,
+    channels: POSITION_CHANNELS.map(n => ({ name: n, label: n.replace(/_m$/, '').replace('_', ' '), scale: 1e6, digits: 1 })) });
+  const curPlot = rollingPlot({ title: 'Levitation currents (dq, measured)', unit: 'A', buffer,
+    channels: CURRENT_CHANNELS.map(n => ({ name: n, label: n.replace('i_meas_', 'i ').replace(/_a$/, ''), scale: 1, digits: 3 })) });
+  const info = el('span.hint', 'waiting for telemetry…');
+  let blocks = 0;
+  const off = stream.on('telemetry', (b) => { buffer.push(b); blocks++; });
+  const offInfo = stream.on('server_info', () => stream.subscribe(names, LIVE_RATE_HZ));
+  stream.subscribe(names, LIVE_RATE_HZ);
+
+  const ix = buffer.index;
+  let raf = 0;
+  function drawOrbits() {
+    raf = requestAnimationFrame(drawOrbits);
+    if (!buffer.size) return;
+    const tEnd = buffer.latestTime();
+    const xs = [[], [], [], []];
+    buffer.forEach(tEnd - ORBIT_S, tEnd, (i) => { for (let c = 0; c < 4; c++) xs[c].push(buffer.v[ix.get(POSITION_CHANNELS[c])][i] * 1e6); });
+    orbitD.draw(xs[0], xs[1]);
+    orbitND.draw(xs[2], xs[3]);
+    info.textContent = `t = ${tEnd.toFixed(3)} s · ${blocks} blocks · ${stream.subscribed ? stream.subscribed.rate_hz + ' Hz' : ''} · frame gaps ${stream.gaps}`;
+  }
+  raf = requestAnimationFrame(drawOrbits);
+
+  const node = el('div.grid2',
+    el('div.card', el('h2', 'Orbits', info), el('div.row', orbitD.node, orbitND.node), ringSourceNote(clearance)),
+    el('div.card', el('h2', 'Time traces'), posPlot.node, curPlot.node));
+  return {
+    node,
+    destroy() { cancelAnimationFrame(raf); off(); offInfo(); stream.unsubscribe(); posPlot.destroy(); curPlot.destroy(); },
+  };
+}

@@ -1,0 +1,84 @@
+// Pieces several pages share: rig controls, the rig/loop-health card, the event log, gain-set picker.
+import { get, post, qs } from '../api.js';
+import { el, opButton, showProblem, fmt } from '../ui.js';
+import { session, refreshRig } from '../session.js';
+import { stream } from '../stream.js';
+import { backupClearance } from '../live.js';
+
+export const FALLBACK_CLEARANCE = { value: 0.3e-3, key: 'model gives no clearance; 0.3 mm from the paper (C_min)' };
+
+export async function clearanceFromModel() {
+  try { return backupClearance(await get('/api/model')) || FALLBACK_CLEARANCE; }
+  catch (e) { showProblem(e); return FALLBACK_CLEARANCE; }
+}
+
+const LIFTABLE = new Set(['landed']);
+const LANDABLE = new Set(['lifting', 'levitating', 'identifying', 'rotating']);
+
+/** Lift-up / land buttons, enabled by role, control and rig state. */
+export function rigControls({ gainsetId } = {}) {
+  const state = () => session.rig && session.rig.state;
+  const lift = opButton('Lift up', async () => {
+    const body = {};
+    const g = gainsetId ? gainsetId() : null;
+    if (g) body.gainset_id = g;
+    await post('/api/rig/liftup', body);
+    await refreshRig();
+  }, { cls: 'primary', extra: () => LIFTABLE.has(state()) ? null : `rig is ${state() || 'unknown'}, lift-up needs landed` });
+  lift.querySelector('button').id = 'btn-liftup';
+  const land = opButton('Land', async () => { await post('/api/rig/land', {}); await refreshRig(); },
+    { extra: () => LANDABLE.has(state()) ? null : `rig is ${state() || 'unknown'}, nothing to land` });
+  land.querySelector('button').id = 'btn-land';
+  return el('div.row', lift, land);
+}
+
+/** Rig state, counters (loop health) and stream health; re-rendered on every session change. */
+export function rigCard() {
+  const body = el('div');
+  const render = () => {
+    const r = session.rig || {};
+    const c = r.counters || {};
+    body.replaceChildren(el('dl.meta',
+      el('dt', 'state'), el('dd', { id: 'dash-state' }, r.state || '—'),
+      el('dt', 'rig'), el('dd', r.rig || '—'),
+      el('dt', 'active gain set'), el('dd', r.active_gainset_id != null ? el('a', { href: `#/gainsets/${r.active_gainset_id}` }, `#${r.active_gainset_id}`) : 'none'),
+      el('dt', 'speed'), el('dd', `${Number.isFinite(r.speed_rpm) ? r.speed_rpm.toFixed(0) : '—'} r/min`),
+      el('dt', 'recording'), el('dd', r.recording_run_id != null ? el('a', { href: `#/runs/${r.recording_run_id}` }, `run #${r.recording_run_id}`) : '—'),
+      el('dt', 'last trip'), el('dd', r.last_trip ? `${r.last_trip.cause} (cycle ${r.last_trip.cycle})` : '—')),
+    el('h3', 'Loop health'),
+    el('table', el('tbody',
+      [['cycles', c.cycles], ['overruns', c.overruns], ['late wake-ups', c.late_wakeups], ['dropped telemetry', c.dropped_telemetry],
+        ['trips', c.trips], ['touchdowns', c.touchdowns], ['stream frame gaps (this tab)', stream.gaps]]
+        .map(([k, v]) => el('tr', el('td', k), el('td.num', v ?? '—'))))));
+  };
+  render();
+  const off = session.onChange(render);
+  return { node: body, destroy: off };
+}
+
+/** Event log: the stored events (GET /api/events) plus live ones from the stream. */
+export function eventLog() {
+  const list = el('div.events', { id: 'event-log' });
+  const line = (e) => el('div.ev' + (e.kind === 'trip' ? '.trip' : ''),
+    el('span.t', e.time ? fmt.time(e.time) : ''), el('b', e.kind || 'event'), ' ', e.actor ? `by ${e.actor} ` : '',
+    e.details ? el('span.hint', typeof e.details === 'string' ? e.details : JSON.stringify(e.details)) : '');
+  get('/api/events' + qs({ page_size: 50 })).then((r) => {
+    const evs = Array.isArray(r) ? r : (r.events || []);
+    list.append(...evs.map(line));
+  }).catch(showProblem);
+  const off = stream.on('event', (e) => { list.prepend(line(e)); while (list.children.length > 200) list.lastChild.remove(); });
+  return { node: list, destroy: off };
+}
+
+/** A <select> of gain sets (newest first); value = id. */
+export async function gainsetPicker({ id, preferActive = true } = {}) {
+  const sel = el('select', { id });
+  const r = await get('/api/gainsets' + qs({ page_size: 100 }));
+  const list = Array.isArray(r) ? r : (r.gainsets || r.items || []);
+  const active = session.rig && session.rig.active_gainset_id;
+  for (const g of list) {
+    sel.append(el('option', { value: String(g.id) }, `#${g.id} ${g.method || ''} ${g.stable === false ? '(unstable)' : ''}${g.id === active ? ' · active' : ''}`));
+  }
+  if (preferActive && active != null && list.some(g => g.id === active)) sel.value = String(active);
+  return { sel, list };
+}

@@ -1,0 +1,248 @@
+// Plots. Time series use uPlot (columnar data, min/max-decimated to about two points per pixel so 20+
+// channels stay cheap at 60 fps). XY plots (orbits, z-plane) are drawn on a plain 2D canvas: a
+// polyline of a few thousand points is far below a millisecond there, and a square canvas keeps the
+// 1:1 aspect ratio an orbit needs.
+import uPlot from '../vendor/uPlot.esm.js';
+import { el } from './ui.js';
+
+export const COLORS = ['#4fb3ff', '#ffb14f', '#7ee787', '#f778ba', '#d2a8ff', '#56d4dd', '#ff7b72', '#e3b341'];
+
+// ---- rolling buffer ----------------------------------------------------------------------------------
+/** Fixed-capacity ring of samples (time + one value per channel). */
+export class RollingBuffer {
+  constructor(names, capacity) {
+    this.names = names;
+    this.index = new Map(names.map((n, i) => [n, i]));
+    this.cap = capacity;
+    this.t = new Float64Array(capacity);
+    this.v = names.map(() => new Float32Array(capacity));
+    this.head = 0;   // next write
+    this.size = 0;
+  }
+  clear() { this.head = 0; this.size = 0; }
+  /** Appends one telemetry block {names, t0_s, period_s, m, columns}. */
+  push(block) {
+    const map = block.names.map(n => this.index.has(n) ? this.index.get(n) : -1);
+    for (let s = 0; s < block.m; s++) {
+      const h = this.head;
+      this.t[h] = block.t0_s + s * block.period_s;
+      for (let c = 0; c < map.length; c++) if (map[c] >= 0) this.v[map[c]][h] = block.columns[c][s];
+      this.head = (h + 1) % this.cap;
+      if (this.size < this.cap) this.size++;
+    }
+  }
+  latestTime() { return this.size ? this.t[(this.head - 1 + this.cap) % this.cap] : 0; }
+  /** Index range (oldest→newest, as ring offsets) of samples with t in [from, to]. Calls fn(i). */
+  forEach(from, to, fn) {
+    const start = (this.head - this.size + this.cap) % this.cap;
+    for (let k = 0; k < this.size; k++) {
+      const i = (start + k) % this.cap;
+      const t = this.t[i];
+      if (t < from) continue;
+      if (t > to) break;
+      fn(i);
+    }
+  }
+}
+
+/**
+ * Min/max decimation of a window into `buckets` buckets: returns uPlot data [x, ...series] with two
+ * points per bucket (min then max), so peaks survive whatever the zoom.
+ */
+export function decimateWindow(buf, names, from, to, buckets, scale = 1) {
+  const idx = names.map(n => buf.index.get(n));
+  const width = (to - from) / buckets;
+  const mins = idx.map(() => new Float64Array(buckets).fill(Infinity));
+  const maxs = idx.map(() => new Float64Array(buckets).fill(-Infinity));
+  const used = new Uint8Array(buckets);
+  buf.forEach(from, to, (i) => {
+    const b = Math.min(buckets - 1, Math.floor((buf.t[i] - from) / width));
+    used[b] = 1;
+    for (let c = 0; c < idx.length; c++) {
+      const v = buf.v[idx[c]][i];
+      if (v < mins[c][b]) mins[c][b] = v;
+      if (v > maxs[c][b]) maxs[c][b] = v;
+    }
+  });
+  const x = [];
+  const ys = idx.map(() => []);
+  for (let b = 0; b < buckets; b++) {
+    if (!used[b]) continue;
+    x.push(from + b * width, from + (b + 0.5) * width);
+    for (let c = 0; c < idx.length; c++) ys[c].push(mins[c][b] * scale, maxs[c][b] * scale);
+  }
+  return [x, ...ys];
+}
+
+// ---- uPlot time plot ------------------------------------------------------------------------------------
+function chartWidth(host) { return Math.max(320, Math.floor(host.getBoundingClientRect().width || 600)); }
+
+/**
+ * A uPlot time-series chart. series: [{label, color}], unit: axis label. Zoom by dragging (x); double
+ * click resets. Returns {node, plot, setData(data), resize()}.
+ */
+export function timePlot({ title, unit, series, height = 220, xLabel = 't (s)', onZoom } = {}) {
+  const host = el('div.plot-wrap');
+  const opts = {
+    title, width: 600, height,
+    scales: { x: { time: false } },
+    cursor: { drag: { x: true, y: false, setScale: true } },
+    legend: { live: true },
+    axes: [
+      { label: xLabel, stroke: '#9aa8b5', grid: { stroke: '#263039' }, ticks: { stroke: '#33404b' } },
+      { label: unit, stroke: '#9aa8b5', grid: { stroke: '#263039' }, ticks: { stroke: '#33404b' }, size: 60 },
+    ],
+    series: [{ label: 't', value: (u, v) => v === null || v === undefined ? '—' : v.toFixed(4) },
+      ...series.map((s, i) => ({ label: s.label, stroke: s.color || COLORS[i % COLORS.length], width: 1.25,
+        value: (u, v) => v === null || v === undefined ? '—' : v.toFixed(s.digits ?? 2), points: { show: false } }))],
+    hooks: { setSelect: [u => { if (onZoom) onZoom(u); }] },
+  };
+  const empty = [[], ...series.map(() => [])];
+  const plot = new uPlot(opts, empty, host);
+  const ro = new ResizeObserver(() => { const w = chartWidth(host); if (Math.abs(w - plot.width) > 2) plot.setSize({ width: w, height }); });
+  ro.observe(host);
+  return { node: host, plot, setData: (d, reset = true) => plot.setData(d, reset), destroy: () => { ro.disconnect(); plot.destroy(); } };
+}
+
+/**
+ * Live rolling traces: window length, pause (zoom by drag only while paused, as in PlotJuggler),
+ * drawn from a RollingBuffer on requestAnimationFrame. channels: [{name, label, scale, color}].
+ */
+export function rollingPlot({ title, unit, buffer, channels, windows = [0.5, 1, 2, 5, 10], initialWindow = 2, height = 220 }) {
+  let windowS = initialWindow;
+  let paused = false;
+  const tp = timePlot({ title, unit, height, series: channels.map((c, i) => ({ label: c.label, color: c.color || COLORS[i], digits: c.digits })) });
+  const sel = el('select', { onchange: () => { windowS = Number(sel.value); } },
+    windows.map(w => el('option', { value: String(w), selected: w === initialWindow }, `${w} s`)));
+  const pauseBtn = el('button', { type: 'button', onclick: () => setPaused(!paused) }, 'Pause');
+  const hint = el('span.hint', 'live');
+  function setPaused(p) {
+    paused = p;
+    pauseBtn.textContent = p ? 'Resume' : 'Pause';
+    hint.textContent = p ? 'paused — drag to zoom, double-click to reset' : 'live';
+    tp.plot.cursor.drag.setScale = p;
+  }
+  tp.plot.cursor.drag.setScale = false;
+  const node = el('div', el('div.row', el('label', 'window ', sel), pauseBtn, hint), tp.node);
+  const names = channels.map(c => c.name);
+  const scale = channels[0]?.scale ?? 1;
+  let raf = 0;
+  function frame() {
+    raf = requestAnimationFrame(frame);
+    if (paused || !node.isConnected || !buffer.size) return;
+    const tEnd = buffer.latestTime();
+    const buckets = Math.max(100, Math.floor(tp.plot.bbox.width / (devicePixelRatio || 1)));
+    tp.setData(decimateWindow(buffer, names, tEnd - windowS, tEnd, buckets, scale), true);
+  }
+  raf = requestAnimationFrame(frame);
+  return { node, destroy() { cancelAnimationFrame(raf); tp.destroy(); }, setPaused, get paused() { return paused; } };
+}
+
+// ---- canvas XY plots --------------------------------------------------------------------------------------
+function squareCanvas(px = 360) {
+  const c = el('canvas');
+  const dpr = window.devicePixelRatio || 1;
+  c.width = px * dpr; c.height = px * dpr;
+  c.style.maxWidth = `${px}px`;
+  const ctx = c.getContext('2d');
+  ctx.scale(dpr, dpr);
+  return { c, ctx, px };
+}
+
+/**
+ * Orbit (x horizontal, y vertical, µm, 1:1) of one bearing end with the backup-clearance circle and
+ * the ISO 14839-2 zone rings. rings: [{radius_um, label, color, dash}]. draw(xs_um, ys_um).
+ */
+export function orbitPlot({ title, limit_um, rings }) {
+  const { c, ctx, px } = squareCanvas(360);
+  const readout = el('div.hint.mono', '—');
+  const node = el('div.orbit', el('h3', title), c, readout);
+  const pad = 28;
+  const s = (px - 2 * pad) / (2 * limit_um);
+  const X = (x) => px / 2 + x * s;
+  const Y = (y) => px / 2 - y * s;
+  function frame() {
+    ctx.clearRect(0, 0, px, px);
+    ctx.strokeStyle = '#263039'; ctx.lineWidth = 1;
+    const step = limit_um > 200 ? 100 : 50;
+    ctx.font = '10px monospace'; ctx.fillStyle = '#9aa8b5';
+    for (let g = -Math.floor(limit_um / step) * step; g <= limit_um; g += step) {
+      ctx.beginPath(); ctx.moveTo(X(g), Y(-limit_um)); ctx.lineTo(X(g), Y(limit_um)); ctx.stroke();
+      ctx.beginPath(); ctx.moveTo(X(-limit_um), Y(g)); ctx.lineTo(X(limit_um), Y(g)); ctx.stroke();
+      if (g !== 0) { ctx.fillText(String(g), X(g) - 10, px - 8); ctx.fillText(String(g), 2, Y(g) + 3); }
+    }
+    ctx.fillText('x (µm)', px - 44, px / 2 - 4); ctx.fillText('y (µm)', px / 2 + 4, 12);
+    for (const r of rings) {
+      ctx.strokeStyle = r.color; ctx.setLineDash(r.dash || []); ctx.lineWidth = r.width || 1;
+      ctx.beginPath(); ctx.arc(X(0), Y(0), r.radius_um * s, 0, 2 * Math.PI); ctx.stroke();
+      ctx.setLineDash([]); ctx.fillStyle = r.color;
+      ctx.fillText(r.label, X(r.radius_um * 0.7071) + 3, Y(r.radius_um * 0.7071) - 3);
+    }
+  }
+  function draw(xs, ys) {
+    frame();
+    const n = Math.min(xs.length, ys.length);
+    if (!n) { readout.textContent = 'no data'; return; }
+    ctx.strokeStyle = '#4fb3ff'; ctx.lineWidth = 1.2;
+    ctx.beginPath();
+    for (let i = 0; i < n; i++) { const x = X(xs[i]), y = Y(ys[i]); if (i) ctx.lineTo(x, y); else ctx.moveTo(x, y); }
+    ctx.stroke();
+    const lx = xs[n - 1], ly = ys[n - 1];
+    ctx.fillStyle = '#ffffff'; ctx.beginPath(); ctx.arc(X(lx), Y(ly), 3.5, 0, 2 * Math.PI); ctx.fill();
+    const r = Math.hypot(lx, ly);
+    readout.textContent = `x ${lx.toFixed(1)} µm   y ${ly.toFixed(1)} µm   |r| ${r.toFixed(1)} µm`;
+    c.dataset.points = String(n);
+    c.dataset.last = `${lx.toFixed(2)},${ly.toFixed(2)}`;
+  }
+  frame();
+  return { node, draw, canvas: c };
+}
+
+/**
+ * z-plane map: unit circle, closed-loop poles (×), observer poles (○), optional open-loop poles (+).
+ * groups: [{label, poles:[{re,im}], marker:'x'|'o'|'+', color}]. zoom: fit to the poles, else |z|≤1.1.
+ */
+export function zPlane({ title = 'z-plane' } = {}) {
+  const { c, ctx, px } = squareCanvas(380);
+  let zoom = true;
+  let groups = [];
+  const zoomBtn = el('button', { type: 'button', onclick: () => { zoom = !zoom; zoomBtn.textContent = zoom ? 'Whole unit circle' : 'Zoom to poles'; draw(groups); } }, 'Whole unit circle');
+  const legend = el('div.legend');
+  const node = el('div.zplane', el('div.row', el('h3', title), zoomBtn), c, legend);
+  function draw(gs) {
+    groups = gs;
+    const all = gs.flatMap(g => g.poles);
+    let cx = 0, cy = 0, half = 1.15;
+    if (zoom && all.length) {
+      const re = all.map(p => p.re), im = all.map(p => p.im);
+      const x0 = Math.min(...re, 1), x1 = Math.max(...re, 1), y0 = Math.min(...im), y1 = Math.max(...im);
+      cx = (x0 + x1) / 2; cy = (y0 + y1) / 2; half = Math.max(x1 - x0, y1 - y0, 1e-3) * 0.6;
+    }
+    const pad = 30, s = (px - 2 * pad) / (2 * half);
+    const X = (x) => px / 2 + (x - cx) * s, Y = (y) => px / 2 - (y - cy) * s;
+    ctx.clearRect(0, 0, px, px);
+    ctx.strokeStyle = '#33404b'; ctx.lineWidth = 1;
+    ctx.beginPath(); ctx.moveTo(0, Y(0)); ctx.lineTo(px, Y(0)); ctx.stroke();
+    ctx.beginPath(); ctx.moveTo(X(0), 0); ctx.lineTo(X(0), px); ctx.stroke();
+    ctx.strokeStyle = '#9aa8b5'; ctx.setLineDash([4, 3]);
+    ctx.beginPath(); ctx.arc(X(0), Y(0), s, 0, 2 * Math.PI); ctx.stroke(); ctx.setLineDash([]);
+    ctx.font = '10px monospace'; ctx.fillStyle = '#9aa8b5';
+    ctx.fillText(`Re ${(cx - half).toPrecision(4)} … ${(cx + half).toPrecision(4)}`, 4, px - 6);
+    ctx.fillText(`Im ±${half.toPrecision(3)}`, 4, 12);
+    for (const g of gs) {
+      ctx.strokeStyle = g.color; ctx.lineWidth = 1.5;
+      for (const p of g.poles) {
+        const x = X(p.re), y = Y(p.im), r = 4.5;
+        ctx.beginPath();
+        if (g.marker === 'o') ctx.arc(x, y, r, 0, 2 * Math.PI);
+        else if (g.marker === '+') { ctx.moveTo(x - r, y); ctx.lineTo(x + r, y); ctx.moveTo(x, y - r); ctx.lineTo(x, y + r); }
+        else { ctx.moveTo(x - r, y - r); ctx.lineTo(x + r, y + r); ctx.moveTo(x - r, y + r); ctx.lineTo(x + r, y - r); }
+        ctx.stroke();
+      }
+    }
+    legend.replaceChildren(...gs.map(g => el('span', el('i', { style: `background:${g.color}` }),
+      `${g.marker === 'o' ? '○' : g.marker === '+' ? '+' : '×'} ${g.label} (${g.poles.length}, max |z| ${g.poles.length ? Math.max(...g.poles.map(p => Math.hypot(p.re, p.im))).toFixed(5) : '—'})`)));
+  }
+  draw([]);
+  return { node, draw };
+}

@@ -1,0 +1,77 @@
+// Plots of recorded traces (simulation results and stored runs) in the layout of the paper's
+// Figs. 9–11: x and y position per end (µm), d and q levitation current per end (A), the orbit of the
+// lift-up, and the metrics with pass/fail.
+import { el, fmt } from './ui.js';
+import { timePlot, orbitPlot } from './plots.js';
+import { orbitRings } from './live.js';
+
+/** Picks the dq current channels present: measured if recorded, else the reference. */
+export function currentKeys(keys) {
+  const has = (k) => keys.includes(k);
+  const pick = (end) => ['d', 'q'].map(ax => [`i_meas_${ax}_${end}_a`, `i_ref_${ax}_${end}_a`].find(has)).filter(Boolean);
+  return { d: pick('d'), nd: pick('nd') };
+}
+
+/**
+ * traces: {t_s: [...], x_d_m: [...], ...} (columns). Returns a node with the four figure panels and
+ * the orbits; `clearance_m` sizes the orbit rings.
+ */
+export function traceFigures(traces, { clearance_m, idPrefix = 'tr' } = {}) {
+  const t = traces.t_s || traces.time_s || [];
+  const keys = Object.keys(traces);
+  const col = (k, s = 1) => (traces[k] || []).map(v => v === null ? null : v * s);
+  const cur = currentKeys(keys);
+  const posPanel = (end, label) => {
+    const p = timePlot({ title: `${label}: rotor position`, unit: 'µm', height: 200,
+      series: [{ label: `x ${label}`, color: '#4fb3ff', digits: 1 }, { label: `y ${label}`, color: '#ffb14f', digits: 1 }] });
+    p.setData([t, col(`x_${end}_m`, 1e6), col(`y_${end}_m`, 1e6)]);
+    p.node.id = `${idPrefix}-pos-${end}`;
+    return p;
+  };
+  const curPanel = (end, label, ks) => {
+    const p = timePlot({ title: `${label}: dq current (${ks.map(k => k.startsWith('i_meas') ? 'measured' : 'reference')[0] || 'none'})`, unit: 'A', height: 200,
+      series: ks.map((k, i) => ({ label: `i_${(k.match(/^i_(?:meas|ref)_([dq])_/) || [])[1] || '?'} ${label}`, color: i ? '#f778ba' : '#7ee787', digits: 3 })) });
+    p.setData([t, ...ks.map(k => col(k))]);
+    p.node.id = `${idPrefix}-cur-${end}`;
+    return p;
+  };
+  const plots = [posPanel('d', 'D-end'), posPanel('nd', 'ND-end'), curPanel('d', 'D-end', cur.d), curPanel('nd', 'ND-end', cur.nd)];
+  const node = el('div.grid2', ...plots.map(p => el('div.card', p.node)));
+  let orbits = null;
+  if (clearance_m) {
+    const lim = clearance_m * 1e6 * 1.15;
+    const oD = orbitPlot({ title: 'D-end orbit', limit_um: lim, rings: orbitRings(clearance_m) });
+    const oND = orbitPlot({ title: 'ND-end orbit', limit_um: lim, rings: orbitRings(clearance_m) });
+    oD.draw(col('x_d_m', 1e6), col('y_d_m', 1e6));
+    oND.draw(col('x_nd_m', 1e6), col('y_nd_m', 1e6));
+    orbits = el('div.card', el('h2', 'Orbits over the run'), el('div.row', oD.node, oND.node));
+  }
+  return { node: el('div', node, orbits), destroy: () => plots.forEach(p => p.destroy()) };
+}
+
+function metricValue(k, v) {
+  if (typeof v !== 'number') return String(v);
+  if (/_m$/.test(k)) return `${fmt.um(v, 2)} µm`;
+  if (/_a$/.test(k)) return `${v.toFixed(3)} A`;
+  if (/_s$/.test(k)) return `${fmt.ms(v, 2)} ms`;
+  if (/_db$/.test(k)) return `${v.toFixed(1)} dB`;
+  if (/_rpm$/.test(k)) return `${v.toFixed(0)} r/min`;
+  return fmt.g(v, 5);
+}
+
+/**
+ * Metrics table. Accepts {name: number}, {name: {value, limit, passed}} or [{name, value, limit, passed}].
+ */
+export function metricsTable(metrics, passed) {
+  const rows = Array.isArray(metrics) ? metrics.map(m => [m.name, m])
+    : Object.entries(metrics || {}).map(([k, v]) => [k, v && typeof v === 'object' ? v : { value: v }]);
+  const passCell = (p) => p === true ? el('span.pass', 'PASS') : p === false ? el('span.fail', 'FAIL') : el('span.hint', '—');
+  return el('div',
+    passed !== undefined ? el('p', 'Overall: ', el('span#metrics-overall', passCell(passed))) : null,
+    el('table#metrics', el('thead', el('tr', el('th', 'metric'), el('th.num', 'value'), el('th.num', 'limit'), el('th', 'result'))),
+      el('tbody', rows.map(([k, m]) => {
+        const p = m.passed ?? m.pass ?? m.ok;
+        const lim = m.limit ?? m.max ?? m.requirement;
+        return el('tr', el('td.mono', k), el('td.num', metricValue(k, m.value)), el('td.num', lim !== undefined ? metricValue(k, lim) : '—'), el('td', passCell(p)));
+      }))));
+}

@@ -1,0 +1,103 @@
+#include "rt/control/radial_controller.hpp"
+
+#include <cmath>
+
+#include <Eigen/LU>
+
+namespace rt::control {
+
+namespace {
+template <typename M>
+bool all_finite(const M& m) {
+  return m.allFinite();
+}
+}  // namespace
+
+GainCheck validate(const RadialGainSet& g) {
+  const int n = g.n_states;
+  if (n < 1 || n > kMaxEstimatorStates) return {false, "n_states out of range [1, 24]"};
+  if (!(g.sample_time_s > 0.0) || !std::isfinite(g.sample_time_s)) return {false, "sample_time_s must be > 0"};
+  if (!std::isfinite(g.integrator_gain_s)) return {false, "integrator_gain_s not finite"};
+  if (g.phi.rows() != n || g.phi.cols() != n) return {false, "phi must be n_states x n_states"};
+  if (g.gamma.rows() != n || g.gamma.cols() != kRadialInputs) return {false, "gamma must be n_states x 4"};
+  if (g.c.rows() != kRadialOutputs || g.c.cols() != n) return {false, "c must be 4 x n_states"};
+  if (g.k.rows() != kRadialInputs || g.k.cols() != n) return {false, "k must be 4 x n_states"};
+  if (g.l.rows() != n || g.l.cols() != kRadialOutputs) return {false, "l must be n_states x 4"};
+  if (!all_finite(g.phi)) return {false, "phi not finite"};
+  if (!all_finite(g.gamma)) return {false, "gamma not finite"};
+  if (!all_finite(g.c)) return {false, "c not finite"};
+  if (!all_finite(g.k)) return {false, "k not finite"};
+  if (!all_finite(g.k_i)) return {false, "k_i not finite"};
+  if (!all_finite(g.l)) return {false, "l not finite"};
+  return {true, nullptr};
+}
+
+GainCheck RadialController::load(const RadialGainSet& gains) {
+  const GainCheck check = validate(gains);
+  if (!check.ok) return check;
+  gains_ = gains;
+  reset();
+  return check;
+}
+
+void RadialController::reset() {
+  x_hat_.setZero(gains_.n_states);
+  scratch_.setZero(gains_.n_states);
+  x_i_.setZero();
+  u_.setZero();
+  saturated_ = false;
+}
+
+GainCheck RadialController::switch_gains(const RadialGainSet& gains) {
+  const GainCheck check = validate(gains);
+  if (!check.ok) return check;
+  if (!loaded()) return load(gains);
+  const int n_new = gains.n_states;
+  const int n_keep = std::min(n_new, gains_.n_states);
+  scratch_.setZero(n_new);
+  scratch_.head(n_keep) = x_hat_.head(n_keep);
+  // Solve K_I,new x_I = -u - K_new x̂ (bumpless); if K_I is singular keep the old integrator.
+  Eigen::FullPivLU<Eigen::Matrix<double, kRadialInputs, kRadialOutputs>> lu(gains.k_i);
+  RadialVector new_xi = x_i_;
+  if (lu.isInvertible()) {
+    const RadialVector rhs = -u_ - gains.k * scratch_;
+    new_xi = lu.solve(rhs);
+    if (!new_xi.allFinite()) new_xi = x_i_;
+  }
+  gains_ = gains;
+  x_hat_ = scratch_;
+  x_i_ = new_xi;
+  return check;
+}
+
+const RadialVector& RadialController::update(const RadialVector& y_m, const RadialVector& r_m,
+                                             const RadialVector& applied_a) {
+  if (!loaded()) {
+    u_.setZero();
+    return u_;
+  }
+  const RadialVector innovation = y_m - gains_.c * x_hat_;
+  if (!saturated_) x_i_ += gains_.integrator_gain_s * (y_m - r_m);
+  scratch_.noalias() = gains_.phi * x_hat_;
+  scratch_.noalias() += gains_.gamma * applied_a;
+  scratch_.noalias() += gains_.l * innovation;
+  x_hat_ = scratch_;
+  RadialVector u = -(gains_.k * x_hat_) - gains_.k_i * x_i_;
+  saturated_ = false;
+  for (int end = 0; end < 2; ++end) {
+    const double ix = u(2 * end), iy = u(2 * end + 1);
+    const double mag = std::hypot(ix, iy);
+    if (mag > current_limit_a_ && mag > 0.0) {
+      const double scale = current_limit_a_ / mag;
+      u(2 * end) = ix * scale;
+      u(2 * end + 1) = iy * scale;
+      saturated_ = true;
+    }
+  }
+  u_ = u;
+  return u_;
+}
+
+bool RadialController::finite() const { return x_hat_.allFinite() && x_i_.allFinite() && u_.allFinite(); }
+
+}  // namespace rt::control

@@ -1,0 +1,66 @@
+#pragma once
+/// @file
+/// The supervisor: per-cycle safety checks that trip the rig (currents off, rotor onto the backup
+/// bearings). Checked in this order, the first failing check is the recorded cause:
+///   1. non-finite measurement / estimate / output          → non_finite
+///   2. `bus_errors_to_trip` consecutive bus errors           → bus_fault
+///   3. an enabled drive in fault (statusword or error code)  → drive_fault
+///   4. sensor terminal status ≠ 0                            → sensor_fault
+///   5. |i| of any drive (dq magnitude) > overcurrent_a       → overcurrent
+///   6. overrun budget exceeded (leaky bucket: more than `max_overruns` within about
+///      `overrun_window_cycles` cycles)                       → overruns
+///   7. while levitated: max |sensor position| > position_trip_fraction · clearance_m,
+///      or |z| > position_trip_fraction · axial_clearance_m  → position_limit
+///   8. |speed| > max_speed_rad_s                             → speed_limit
+
+#include <array>
+#include <cstdint>
+
+#include "rt/bus/bus.hpp"
+#include "rt/control/rig_state.hpp"
+
+namespace rt::control {
+
+struct SupervisorConfig {
+  double clearance_m = 250e-6;            ///< radial backup-bearing clearance seen at the sensors, m
+  double axial_clearance_m = 250e-6;      ///< axial backup clearance, m
+  double position_trip_fraction = 0.8;    ///< trip beyond this fraction of clearance while levitated
+  double overcurrent_a = 12.0;            ///< measured-current trip threshold (per drive, dq magnitude), A
+  int bus_errors_to_trip = 3;             ///< consecutive bad exchanges before a bus_fault trip
+  int max_overruns = 10;                  ///< overruns tolerated within the window
+  int overrun_window_cycles = 20000;      ///< window of the overrun budget (1 s at 20 kHz)
+  double max_speed_rad_s = 3300.0;        ///< overspeed trip, rad/s
+};
+
+/// Everything the supervisor looks at in one cycle (filled by the loop, SI units).
+struct SupervisorInputs {
+  RigState state = RigState::landed;
+  bus::BusStatus bus_status = bus::BusStatus::ok;
+  std::array<double, 4> position_m{};
+  double axial_position_m = 0.0;
+  std::array<double, bus::kDriveCount> current_magnitude_a{};
+  std::array<bool, bus::kDriveCount> drive_enabled{};
+  std::array<std::uint16_t, bus::kDriveCount> statusword{};
+  std::array<std::uint16_t, bus::kDriveCount> error_code{};
+  std::uint16_t sensor_status = 0;
+  bool overrun = false;
+  bool all_finite = true;
+  double speed_rad_s = 0.0;
+};
+
+class Supervisor {
+ public:
+  explicit Supervisor(const SupervisorConfig& config = {}) : config_(config) {}
+  /// Returns the trip cause (none if all checks pass). Updates the bus-error and overrun counters.
+  TripCause check(const SupervisorInputs& in);
+  void reset_counters();
+  const SupervisorConfig& config() const { return config_; }
+  void set_config(const SupervisorConfig& config) { config_ = config; }
+
+ private:
+  SupervisorConfig config_;
+  int consecutive_bus_errors_ = 0;
+  std::int64_t overrun_bucket_ = 0;
+};
+
+}  // namespace rt::control

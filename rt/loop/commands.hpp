@@ -1,0 +1,65 @@
+#pragma once
+/// @file
+/// Messages between the rest of the program and the loop thread. All travel through bounded
+/// lock-free SPSC rings (rt/telemetry/spsc_ring.hpp) and are applied at a cycle boundary.
+
+#include <cstdint>
+
+#include "rt/control/gain_set.hpp"
+#include "rt/control/rig_state.hpp"
+#include "rt/control/sequencer.hpp"
+
+namespace rt::loop {
+
+enum class CommandType : std::uint8_t {
+  lift = 0,            ///< landed → lifting (profile, ramp_time_s)
+  land = 1,            ///< lifting | levitating → landing
+  trip = 2,            ///< anything → tripped (commanded)
+  rotate = 3,          ///< levitating | rotating → rotating at speed_rad_s
+  stop_rotation = 4,   ///< rotating: speed to 0, then levitating
+  identify_begin = 5,  ///< levitating → identifying (the excitation hook runs)
+  identify_end = 6,    ///< identifying → levitating
+  reset = 7,           ///< tripped → landed (also resets faulted drives)
+  load_gains = 8,      ///< new radial (+ axial) gain set; bumpless when levitated, else loaded fresh
+};
+const char* to_string(CommandType type);
+
+struct Command {
+  CommandType type = CommandType::trip;
+  std::uint64_t sequence = 0;                 ///< filled by the sender; echoed in the result
+  control::LiftProfile profile = control::LiftProfile::step;
+  double ramp_time_s = 0.0;
+  double speed_rad_s = 0.0;
+  std::uint32_t gain_set_id = 0;              ///< id of the gain set (db), reported in the snapshot
+  bool has_axial = false;                     ///< load_gains: also replace the axial PID gains
+  control::RadialGainSet radial{};
+  control::AxialPidGains axial{};
+};
+
+struct CommandResult {
+  std::uint64_t sequence = 0;
+  bool accepted = false;
+  const char* reason = nullptr;  ///< static string when refused
+  std::uint64_t cycle = 0;       ///< cycle at which it was applied or refused
+};
+
+enum class EventKind : std::uint8_t {
+  state_changed = 0,
+  trip = 1,
+  touchdown = 2,
+  gains_switched = 3,
+  capture_frozen = 4,
+};
+const char* to_string(EventKind kind);
+
+struct Event {
+  EventKind kind = EventKind::state_changed;
+  std::uint64_t cycle = 0;
+  double time_s = 0.0;
+  control::RigState state = control::RigState::landed;   ///< state after the event
+  control::RigState previous = control::RigState::landed;
+  control::TripCause cause = control::TripCause::none;    ///< for trip
+  std::uint32_t gain_set_id = 0;                          ///< for gains_switched
+};
+
+}  // namespace rt::loop

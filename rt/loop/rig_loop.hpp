@@ -1,0 +1,220 @@
+#pragma once
+/// @file
+/// One realtime cycle of the rig, in the order of DESIGN.md:
+///
+///   1. read     `bus.exchange(outputs staged last cycle, inputs)` (the write of cycle k−1 and the read of k)
+///   2. supervise `Supervisor::check` → trip (currents off) with cause and cycle recorded
+///   3. sequence `Sequencer::update` → reference, automatic transitions, lift timeout
+///   4. control  radial state feedback + estimator + integral (predictor form: the output is for the next
+///               exchange), axial PID, D-end torque-drive speed PI while rotating
+///   5. excite   `ExcitationHook::add` while identifying (the insertion point for the stepped sine)
+///   6. write    per-end current limit, xy → dq with the (one-cycle predicted) rotor angle, CiA 402
+///               controlwords; staged for the next exchange
+///   7. publish  telemetry sample → SPSC ring (dropped and counted when full), pre-trigger recorder,
+///               state snapshot atomics
+///   8. commands up to `commands_per_cycle` commands popped and applied at this cycle boundary
+///
+/// then `bus.advance_virtual_time(T_s)` (steps a simulated rig; no-op on hardware).
+/// The cycle allocates nothing, takes no lock, logs nothing and makes no syscall of its own.
+/// `RigLoop` is single-threaded: `cycle` runs on the loop thread; the rings and `snapshot()` are the only
+/// things other threads touch.
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+
+#include "rt/bus/bus.hpp"
+#include "rt/control/axial_pid.hpp"
+#include "rt/control/radial_controller.hpp"
+#include "rt/control/sequencer.hpp"
+#include "rt/control/supervisor.hpp"
+#include "rt/loop/commands.hpp"
+#include "rt/loop/cycle_clock.hpp"
+#include "rt/loop/frame_transform.hpp"
+#include "rt/telemetry/pretrigger_recorder.hpp"
+#include "rt/telemetry/sample.hpp"
+#include "rt/telemetry/spsc_ring.hpp"
+
+namespace rt::loop {
+
+/// Everything the loop needs besides the gain sets. Defaults follow config/machine.json and the twin.
+struct LoopConfig {
+  double sample_time_s = 50e-6;
+  control::SupervisorConfig supervisor{};
+  control::SequencerConfig sequencer{};
+  LevitationFrame frame{};                 ///< xy ↔ dq convention of the levitation drives
+  double radial_current_limit_a = 10.0;    ///< per-end |i_dq| limit of the levitation drives
+  double axial_current_limit_a = 10.0;
+  double axial_reference_m = 0.0;
+  double contact_fraction = 0.9;           ///< backup contact when |(x, y)| at a sensor ≥ fraction·clearance
+  double contact_release_fraction = 0.8;   ///< contact ends below this fraction (hysteresis)
+  // D-end torque drive speed loop: i_q = k_p·e + k_i·∫e, e = ω_ref,ramped − ω
+  double speed_kp_a_per_rad_s = 0.05;
+  double speed_ki_a_per_rad = 0.5;
+  double speed_filter_s = 0.002;           ///< first-order filter of the encoder speed
+  double speed_accel_rad_s2 = 100.0;       ///< ramp rate of the speed reference
+  double torque_current_limit_a = 10.0;
+  double sync_settle_fraction = 0.03;      ///< 1× lock-in accumulates only when |ω − ω_ref| < this·ω_ref
+  // rings
+  std::size_t telemetry_capacity = 32768;  ///< samples (1.6 s at 20 kHz)
+  std::size_t command_capacity = 16;
+  std::size_t event_capacity = 256;
+  std::size_t pretrigger_samples = 6000;   ///< 300 ms
+  std::size_t posttrigger_samples = 2000;  ///< 100 ms
+  std::size_t capture_slots = 3;
+  int commands_per_cycle = 2;
+};
+
+/// Inputs the excitation sees each identifying cycle.
+struct ExcitationContext {
+  std::uint64_t cycle = 0;
+  double time_s = 0.0;
+  control::RadialVector position_m = control::RadialVector::Zero();
+  double axial_position_m = 0.0;
+  control::RadialVector current_ref_a = control::RadialVector::Zero();  ///< controller output (xy), A
+};
+
+/// The insertion point for identification (stepped sine etc., a later issue). Called on the loop
+/// thread while identifying; must be realtime safe. Adds to the xy current demand (A) in place.
+class ExcitationHook {
+ public:
+  virtual ~ExcitationHook() = default;
+  virtual void add(const ExcitationContext& context, control::RadialVector& radial_a, double& axial_a) noexcept = 0;
+};
+
+/// Synchronous (1×) response from the lock-in on the encoder angle: X₁ = (2/N) Σ p·e^{−jθ} over whole
+/// revolutions at steady speed, per sensor channel.
+struct SyncOrbit {
+  std::array<double, 4> amplitude_m{};  ///< |X₁| of x_D, y_D, x_ND, y_ND
+  std::array<double, 2> radius_m{};     ///< per end √((|X₁|² + |Y₁|²)/2) (the radius for a circular orbit)
+  std::uint32_t revolutions = 0;        ///< revolutions averaged
+};
+
+/// What other threads can read at any time.
+struct RuntimeSnapshot {
+  control::RigState state = control::RigState::landed;
+  std::uint32_t gain_set_id = 0;
+  std::uint64_t cycles = 0;
+  double time_s = 0.0;
+  std::uint64_t overruns = 0;
+  std::uint64_t late_wakeups = 0;
+  std::int64_t max_wake_latency_ns = 0;
+  std::uint64_t dropped_telemetry = 0;
+  std::uint64_t trips = 0;
+  std::uint64_t touchdowns = 0;
+  std::uint64_t captures = 0;
+  control::TripCause last_trip_cause = control::TripCause::none;
+  std::uint64_t last_trip_cycle = 0;
+  double speed_rad_s = 0.0;
+  SyncOrbit sync{};
+};
+
+class RigLoop {
+ public:
+  RigLoop(const LoopConfig& config, bus::Bus& bus);
+  RigLoop(const RigLoop&) = delete;
+  RigLoop& operator=(const RigLoop&) = delete;
+
+  /// Off-cycle setup before the loop runs (not thread-safe once running: use a load_gains command).
+  control::GainCheck load_initial_gains(const control::RadialGainSet& radial, const control::AxialPidGains& axial,
+                                        std::uint32_t gain_set_id);
+  /// Sets the identification hook (nullptr = none). Thread-safe (atomic pointer).
+  void set_excitation(ExcitationHook* hook) { excitation_.store(hook, std::memory_order_release); }
+
+  /// One cycle (see file comment).
+  void cycle(const CycleTiming& timing);
+
+  // Rings: commands in (producer = caller side), results/events/telemetry out (consumer = caller side).
+  telemetry::SpscRing<Command>& commands() { return commands_; }
+  telemetry::SpscRing<CommandResult>& results() { return results_; }
+  telemetry::SpscRing<Event>& events() { return events_; }
+  telemetry::SpscRing<telemetry::Sample>& telemetry() { return telemetry_; }
+  telemetry::PretriggerRecorder& recorder() { return recorder_; }
+
+  RuntimeSnapshot snapshot() const;
+
+  // Loop-thread views (tests, step IV runner).
+  control::RigState state() const { return sequencer_.state(); }
+  const telemetry::Sample& last_sample() const { return sample_; }
+  const control::RadialController& radial_controller() const { return radial_; }
+  const LoopConfig& config() const { return config_; }
+
+ private:
+  void decode_inputs();
+  void trip(control::TripCause cause, std::uint64_t cycle);
+  void apply_command(const Command& c, std::uint64_t cycle);
+  void push_event(EventKind kind, control::RigState previous, control::TripCause cause);
+  void update_sync(double angle_rad);
+  std::uint16_t controlword_for(std::size_t drive, bool want_enabled) const;
+  bool drive_enabled(std::size_t drive) const;
+
+  LoopConfig config_;
+  bus::Bus& bus_;
+  control::RadialController radial_;
+  control::AxialPid axial_;
+  bool axial_loaded_ = false;
+  control::Sequencer sequencer_;
+  control::Supervisor supervisor_;
+
+  bus::ProcessOutputs outputs_{};
+  bus::ProcessInputs inputs_{};
+  bus::BusStatus bus_status_ = bus::BusStatus::ok;
+
+  // decoded inputs
+  control::RadialVector y_m_ = control::RadialVector::Zero();
+  double z_m_ = 0.0;
+  double angle_rad_ = 0.0;
+  double prev_angle_rad_ = 0.0;
+  bool have_angle_ = false;
+  double speed_rad_s_ = 0.0;
+  std::array<DqPair, 2> meas_dq_{};
+  double axial_meas_a_ = 0.0;
+  std::array<double, bus::kDriveCount> current_mag_a_{};
+
+  // control state
+  control::RadialVector sent_u_ = control::RadialVector::Zero();  // xy current in effect this cycle
+  double sent_axial_a_ = 0.0;
+  bool controllers_running_ = false;
+  double speed_ref_ramped_rad_s_ = 0.0;
+  double speed_integral_a_ = 0.0;
+  double torque_q_a_ = 0.0;
+  bool in_contact_ = false;
+  int fault_reset_cycles_ = 0;
+  bool gain_switch_flag_ = false;
+
+  // 1× lock-in
+  std::array<double, 4> sync_re_rev_{}, sync_im_rev_{};
+  std::array<double, 4> sync_re_total_{}, sync_im_total_{};
+  std::uint64_t sync_samples_rev_ = 0, sync_samples_total_ = 0;
+  std::uint32_t sync_revs_ = 0;
+  bool sync_rev_valid_ = false;
+  SyncOrbit sync_{};
+
+  telemetry::Sample sample_{};
+  telemetry::SpscRing<Command> commands_;
+  telemetry::SpscRing<CommandResult> results_;
+  telemetry::SpscRing<Event> events_;
+  telemetry::SpscRing<telemetry::Sample> telemetry_;
+  telemetry::PretriggerRecorder recorder_;
+  std::atomic<ExcitationHook*> excitation_{nullptr};
+
+  // snapshot (written by the loop thread, read anywhere)
+  std::atomic<std::uint8_t> a_state_{0};
+  std::atomic<std::uint32_t> a_gain_set_id_{0};
+  std::atomic<std::uint64_t> a_cycles_{0};
+  std::atomic<double> a_time_s_{0.0};
+  std::atomic<std::uint64_t> a_overruns_{0};
+  std::atomic<std::uint64_t> a_late_{0};
+  std::atomic<std::int64_t> a_max_latency_ns_{0};
+  std::atomic<std::uint64_t> a_trips_{0};
+  std::atomic<std::uint64_t> a_touchdowns_{0};
+  std::atomic<std::uint8_t> a_last_cause_{0};
+  std::atomic<std::uint64_t> a_last_trip_cycle_{0};
+  std::atomic<double> a_speed_{0.0};
+  std::array<std::atomic<double>, 4> a_sync_amp_{};
+  std::array<std::atomic<double>, 2> a_sync_radius_{};
+  std::atomic<std::uint32_t> a_sync_revs_{0};
+};
+
+}  // namespace rt::loop

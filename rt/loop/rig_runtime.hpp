@@ -1,0 +1,102 @@
+#pragma once
+/// @file
+/// The thread-owning facade the server uses: one realtime thread runs `RigLoop::cycle` on a chosen
+/// clock; everything else talks to it through bounded lock-free rings and atomics.
+///
+/// Usage (server side):
+///   RigRuntime rt(loop_config, bus);                 // bus: SimBus (twin), DesignModelBus, EthercatBus
+///   rt.load_initial_gains(radial, axial, id);         // before start, or later via load_gains
+///   auto started = rt.start({ClockKind::wall, realtime_options});   // warnings in started.warnings
+///   auto r = rt.send(Command{.type = CommandType::lift});           // accepted / refused with reason
+///   rt.telemetry().try_pop(sample) ...                // ONE consumer thread drains and fans out
+///   rt.snapshot()                                     // any thread, any time
+///   rt.collect_capture(samples, info)                 // frozen pre-trigger captures (touchdowns, trips)
+///   rt.poll_event(event)                              // state changes, trips, touchdowns, gain switches
+///   rt.stop();
+///
+/// `send` may be called from several threads (it serialises senders with a mutex, off the loop thread),
+/// pushes the command into the SPSC command ring and waits (bounded) for the loop's verdict, which is
+/// applied at the next cycle boundary.
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "rt/loop/rig_loop.hpp"
+
+namespace rt::loop {
+
+enum class ClockKind : std::uint8_t {
+  wall = 0,          ///< 50 µs absolute deadlines, realtime settings applied
+  virtual_fast = 1,  ///< virtual time, as fast as the CPU allows
+};
+
+struct StartOptions {
+  ClockKind clock = ClockKind::wall;
+  RealtimeOptions realtime{};
+  std::int64_t spin_ns = 5'000;    ///< wall clock: spin before each deadline
+  std::int64_t late_ns = 20'000;   ///< wall clock: late wake-up threshold
+  std::uint64_t max_cycles = 0;    ///< stop after this many cycles (0 = until stop())
+};
+
+struct StartResult {
+  bool ok = false;
+  std::string error;               ///< why it did not start
+  std::string warnings;            ///< realtime settings that were refused
+  RealtimeReport realtime{};
+};
+
+struct SendResult {
+  bool accepted = false;
+  std::string reason;              ///< why refused ("loop not running", "command queue full", the loop's reason)
+  std::uint64_t cycle = 0;         ///< cycle at which the loop applied it
+};
+
+class RigRuntime {
+ public:
+  RigRuntime(const LoopConfig& config, bus::Bus& bus);
+  ~RigRuntime();
+  RigRuntime(const RigRuntime&) = delete;
+  RigRuntime& operator=(const RigRuntime&) = delete;
+
+  /// Before start only (refused while running).
+  control::GainCheck load_initial_gains(const control::RadialGainSet& radial, const control::AxialPidGains& axial,
+                                        std::uint32_t gain_set_id);
+  void set_excitation(ExcitationHook* hook) { loop_.set_excitation(hook); }
+
+  StartResult start(const StartOptions& options);
+  /// Stops the loop thread (the rig keeps its last outputs; trip first to land it safely).
+  void stop();
+  bool running() const { return running_.load(std::memory_order_acquire); }
+
+  /// Sends one command and waits up to `timeout` for the loop's verdict.
+  SendResult send(Command command, std::chrono::milliseconds timeout = std::chrono::milliseconds(200));
+
+  /// Telemetry consumer end (exactly one consumer thread).
+  telemetry::SpscRing<telemetry::Sample>& telemetry() { return loop_.telemetry(); }
+  /// Events (one consumer thread). Returns false when none.
+  bool poll_event(Event& event) { return loop_.events().try_pop(event); }
+  /// Oldest frozen pre-trigger capture, if any.
+  bool collect_capture(std::vector<telemetry::Sample>& samples, telemetry::CaptureInfo& info) {
+    return loop_.recorder().collect(samples, info);
+  }
+  RuntimeSnapshot snapshot() const { return loop_.snapshot(); }
+  const StartResult& last_start() const { return last_start_; }
+
+ private:
+  void run(StartOptions options, std::atomic<int>* ready);
+
+  RigLoop loop_;
+  std::thread thread_;
+  std::atomic<bool> running_{false};
+  std::atomic<bool> stop_requested_{false};
+  std::mutex send_mutex_;
+  std::uint64_t next_sequence_ = 1;
+  StartResult last_start_{};
+};
+
+}  // namespace rt::loop

@@ -1,0 +1,1 @@
+bc_add_library(rt_telemetry SOURCES sample.cpp pretrigger_recorder.cpp)

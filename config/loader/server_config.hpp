@@ -1,0 +1,55 @@
+#pragma once
+/// @file
+/// config/server.json → ServerConfig (bc-server's settings). Every error names the key and value.
+/// Relative paths are taken relative to the process's working directory (the repository root when
+/// started as documented in docs/server.md).
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+namespace cfg {
+
+struct ServerTokenConfig {
+  std::string name;
+  std::string role;   ///< "viewer" | "operator"
+  std::string token;  ///< plaintext in the config file; only its SHA-256 is stored in the db
+};
+
+struct ServerConfig {
+  std::string bind_address = "127.0.0.1";
+  unsigned short port = 8080;
+  std::string db_path = "var/bc.sqlite";
+  std::string config_dir = "config";
+  std::string web_dir = "web";
+  std::string rig = "sim";            ///< "sim" or "ethercat:<ifname>"
+  int io_threads = 2;
+  double control_lease_s = 60.0;
+  std::size_t body_limit_bytes = 1 << 20;
+  std::size_t ws_send_queue_bytes = 4 << 20;
+  std::vector<std::string> allowed_origins;
+  std::vector<ServerTokenConfig> tokens;
+};
+
+/// Thrown for a bad server config; `key()` names the offending key.
+class ServerConfigError : public std::runtime_error {
+ public:
+  ServerConfigError(std::string key, const std::string& message)
+      : std::runtime_error(message), key_(std::move(key)) {}
+  const std::string& key() const noexcept { return key_; }
+
+ private:
+  std::string key_;
+};
+
+/// Parses and validates (unknown keys are errors, so typos do not pass silently).
+ServerConfig parse_server_config(const nlohmann::json& document);
+ServerConfig load_server_config(const std::filesystem::path& file);
+
+/// Validates a rig selector: "sim" or "ethercat:<ifname>". Throws ServerConfigError("rig", ...).
+void validate_rig_selector(const std::string& rig);
+
+}  // namespace cfg

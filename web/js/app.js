@@ -66,10 +66,13 @@ function renderTop() {
 function renderControl() {
   const box = $('control-box');
   const w = session.who, c = session.control;
-  if (!w || w.role !== 'operator') { box.replaceChildren(); return; }
+  if (!w || w.role !== 'operator') { box.replaceChildren(); box.dataset.key = ''; return; }
   const holder = c && c.holder;
-  const text = w.holds_control ? `control: you (${Math.round(c?.lease_expires_in_s ?? 0)} s)` : holder ? `control: ${holder}` : 'control: free';
+  const text = w.holds_control ? `control: you (lease ${Math.round(c?.lease_expires_in_s ?? 0)} s)` : holder ? `control: ${holder}` : 'control: free';
   const label = w.holds_control ? 'Renew' : 'Take control';
+  const key = `${text}|${label}`;
+  if (box.dataset.key === key) return;   // unchanged: keep the buttons (no flicker, clicks land)
+  box.dataset.key = key;
   const take = el('button', { type: 'button', id: 'take-control', onclick: () => takeControl().catch(showProblem) }, label);
   const rel = w.holds_control ? el('button.quiet', { type: 'button', id: 'release-control', onclick: () => releaseControl().catch(showProblem) }, 'Release') : null;
   box.replaceChildren(el('span.hint', text), ' ', take, ' ', rel || '');

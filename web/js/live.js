@@ -17,7 +17,7 @@ export function orbitRings(cmin_m) {
     { radius_um: 0.3 * c, label: 'A/B', color: '#3fb950', dash: [3, 3] },
     { radius_um: 0.4 * c, label: 'B/C', color: '#d29922', dash: [3, 3] },
     { radius_um: 0.5 * c, label: 'C/D', color: '#f85149', dash: [3, 3] },
-    { radius_um: c, label: `backup ${c.toFixed(0)} µm`, color: '#e6edf3', width: 1.5 },
+    { radius_um: c, label: 'backup clearance', color: '#e6edf3', width: 1.5 },
   ];
 }
 
@@ -73,8 +73,8 @@ export function liveView({ clearance }) {
   }
   raf = requestAnimationFrame(drawOrbits);
 
-  const node = el('div.grid2',
-    el('div.card', el('h2', 'Orbits', info), el('div.row', orbitD.node, orbitND.node), ringSourceNote(clearance)),
+  const node = el('div.live',
+    el('div.card', el('h2', 'Orbits', info), el('div.orbits', orbitD.node, orbitND.node), ringSourceNote(clearance)),
     el('div.card', el('h2', 'Time traces'), posPlot.node, curPlot.node));
   return {
     node,

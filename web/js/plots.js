@@ -156,7 +156,8 @@ function squareCanvas(px = 360) {
 export function orbitPlot({ title, limit_um, rings }) {
   const { c, ctx, px } = squareCanvas(360);
   const readout = el('div.hint.mono', '—');
-  const node = el('div.orbit', el('h3', title), c, readout);
+  const legend = el('div.legend', rings.map(r => el('span', el('i', { style: `background:${r.color}` }), `${r.label} ${r.radius_um.toFixed(0)} µm`)));
+  const node = el('div.orbit', el('h3', title), c, legend, readout);
   const pad = 28;
   const s = (px - 2 * pad) / (2 * limit_um);
   const X = (x) => px / 2 + x * s;
@@ -175,8 +176,7 @@ export function orbitPlot({ title, limit_um, rings }) {
     for (const r of rings) {
       ctx.strokeStyle = r.color; ctx.setLineDash(r.dash || []); ctx.lineWidth = r.width || 1;
       ctx.beginPath(); ctx.arc(X(0), Y(0), r.radius_um * s, 0, 2 * Math.PI); ctx.stroke();
-      ctx.setLineDash([]); ctx.fillStyle = r.color;
-      ctx.fillText(r.label, X(r.radius_um * 0.7071) + 3, Y(r.radius_um * 0.7071) - 3);
+      ctx.setLineDash([]);
     }
   }
   function draw(xs, ys) {

@@ -36,7 +36,7 @@ export function traceFigures(traces, { clearance_m, idPrefix = 'tr' } = {}) {
     return p;
   };
   const plots = [posPanel('d', 'D-end'), posPanel('nd', 'ND-end'), curPanel('d', 'D-end', cur.d), curPanel('nd', 'ND-end', cur.nd)];
-  const node = el('div.grid2', ...plots.map(p => el('div.card', p.node)));
+  const node = el('div.figs', ...plots.map(p => el('div.card', p.node)));
   let orbits = null;
   if (clearance_m) {
     const lim = clearance_m * 1e6 * 1.15;

@@ -3,7 +3,10 @@
 
 /** el('div.card#id', {attrs}, ...children) */
 export function el(spec, attrs, ...children) {
-  if (attrs instanceof Node || typeof attrs === 'string' || Array.isArray(attrs)) { children.unshift(attrs); attrs = {}; }
+  // Anything but a plain object in the attrs position is a child (text, number, node, array, null).
+  if (attrs === null || attrs === undefined || typeof attrs !== 'object' || attrs instanceof Node || Array.isArray(attrs)) {
+    children.unshift(attrs); attrs = {};
+  }
   const m = spec.match(/^([a-z0-9]+)?((?:[.#][\w-]+)*)$/i);
   const node = document.createElement(m[1] || 'div');
   for (const part of (m[2] || '').match(/[.#][\w-]+/g) || []) {

@@ -61,7 +61,8 @@ export function eventLog() {
   const list = el('div.events', { id: 'event-log' });
   const line = (e) => el('div.ev' + (e.kind === 'trip' ? '.trip' : ''),
     el('span.t', e.time ? fmt.time(e.time) : ''), el('b', e.kind || 'event'), ' ', e.actor ? `by ${e.actor} ` : '',
-    e.details ? el('span.hint', typeof e.details === 'string' ? e.details : JSON.stringify(e.details)) : '');
+    e.details && (typeof e.details === 'string' || Object.keys(e.details).length)
+      ? el('span.hint', typeof e.details === 'string' ? e.details : JSON.stringify(e.details)) : '');
   get('/api/events' + qs({ page_size: 50 })).then((r) => {
     const evs = Array.isArray(r) ? r : (r.events || []);
     list.append(...evs.map(line));

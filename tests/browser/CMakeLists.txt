@@ -1,0 +1,23 @@
+# End-to-end browser test (label "browser"): node drives headless Debian Chromium through
+# playwright-core (installed by `npm ci` in web/) against a real bc-server process on the twin.
+find_program(NODE_EXECUTABLE node)
+if(NOT NODE_EXECUTABLE)
+  message(WARNING "node not found: browser test not registered")
+  return()
+endif()
+if(DEFINED ENV{BC_SERVER_BIN})
+  set(bc_server_bin "$ENV{BC_SERVER_BIN}")
+elseif(TARGET bc-server)
+  set(bc_server_bin "$<TARGET_FILE:bc-server>")
+else()
+  set(bc_server_bin "${CMAKE_SOURCE_DIR}/build/release/server/bc-server")
+endif()
+add_test(NAME browser_e2e
+  COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e.mjs
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(browser_e2e PROPERTIES
+  LABELS browser
+  TIMEOUT 300
+  SKIP_RETURN_CODE 77
+  ENVIRONMENT "BC_SERVER_BIN=${bc_server_bin};PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1"
+  RUN_SERIAL TRUE)

@@ -1,0 +1,207 @@
+// End-to-end test of the browser UI in headless Debian Chromium (playwright-core, no downloaded
+// browser) against a real bc-server process on the digital twin:
+//   operator: sign in → take control → step I → design LQR → simulated lift-up → activate →
+//             lift up the twin and see the orbit update with live data → TRIP → open the stored run
+//   viewer:   sign in → every control disabled, with the reason shown.
+// Fails on any browser console error or page error. Screenshots go to tests/browser/artifacts/.
+// Exit 77 (CTest SKIP) when the server binary does not exist yet.
+import { createRequire } from 'node:module';
+import { mkdirSync, mkdtempSync, rmSync, readFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { startServer, api } from './server_harness.mjs';
+
+const here = dirname(fileURLToPath(import.meta.url));
+const repo = resolve(here, '..', '..');
+const require = createRequire(join(repo, 'web', 'package.json'));
+const { chromium } = require('playwright-core');
+const artifacts = join(here, 'artifacts');
+mkdirSync(artifacts, { recursive: true });
+const bin = process.env.BC_SERVER_BIN || join(repo, 'build', 'release', 'server', 'bc-server');
+
+const consoleErrors = [];
+let step = 'start';
+const t0 = Date.now();
+function log(msg) { console.log(`[${((Date.now() - t0) / 1000).toFixed(1)} s] ${msg}`); }
+function check(cond, what) { if (!cond) throw new Error(`${step}: ${what}`); }
+
+async function newPage(context, label) {
+  const page = await context.newPage();
+  page.setDefaultTimeout(15000);
+  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(`${label} console error at ${step}: ${m.text()} (${m.location().url || ''})`); });
+  page.on('pageerror', (e) => consoleErrors.push(`${label} page error at ${step}: ${e.message}`));
+  return page;
+}
+async function shot(page, name) { await page.screenshot({ path: join(artifacts, `${name}.png`), fullPage: true }); log(`screenshot ${name}.png`); }
+async function signIn(page, url, tok) {
+  await page.goto(url + '/');
+  await page.waitForSelector('#login:not([hidden])');
+  await page.fill('#login-token', tok);
+  await page.click('#login-submit');
+  await page.waitForSelector('#login[hidden]', { state: 'attached' });
+  await page.waitForFunction(() => document.querySelector('#rig-state').textContent !== '—');
+}
+async function go(page, hash, readySelector) {
+  await page.evaluate((h) => { location.hash = h; }, hash);
+  if (readySelector) await page.waitForSelector(readySelector);
+}
+/** The orbit canvas's last drawn point "x,y" (µm) and point count, set by the UI on every draw. */
+async function orbitState(page, id) {
+  return page.$eval(id, (c) => ({ points: Number(c.dataset.points || 0), last: c.dataset.last || '' }));
+}
+async function rigStateVia(server) { return (await api(server, 'viewer', 'GET', '/api/rig/state')).json; }
+async function waitRig(server, states, ms = 20000) {
+  const end = Date.now() + ms;
+  for (;;) {
+    const s = await rigStateVia(server);
+    if (states.includes(s.state)) return s;
+    if (Date.now() > end) throw new Error(`${step}: rig state ${s.state}, expected ${states.join('|')} within ${ms} ms`);
+    await new Promise(r => setTimeout(r, 100));
+  }
+}
+
+let server = null;
+let browser = null;
+const userData = mkdtempSync(join(tmpdir(), 'bc-chromium-'));
+try {
+  try { server = await startServer({ repo, bin, log: !!process.env.BC_E2E_SERVER_LOG }); }
+  catch (e) { if (e.code === 'NO_SERVER') { console.log(`SKIP: ${e.message}`); process.exit(77); } throw e; }
+  log(`bc-server at ${server.url}`);
+  browser = await chromium.launchPersistentContext(userData, {
+    executablePath: '/usr/bin/chromium', headless: true, acceptDownloads: true,
+    viewport: { width: 1400, height: 1000 },
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
+      '--disable-component-update', '--disable-sync', '--no-first-run'],
+  });
+
+  // ---------------- operator ----------------
+  step = 'operator sign-in';
+  const op = await newPage(browser, 'operator');
+  await op.goto(server.url + '/');
+  await op.waitForSelector('#login:not([hidden])');
+  await shot(op, '00-login');
+  await signIn(op, server.url, server.tokens.operator);
+  check((await op.textContent('#session-role')).includes('operator'), 'role shown as operator');
+  step = 'take control';
+  await op.click('#take-control');
+  await op.waitForSelector('#release-control');
+  await shot(op, '01-dashboard-landed');
+
+  step = 'step I model';
+  await go(op, '#/step/1', '#open-loop-poles tbody tr');
+  const poles = await op.$$eval('#open-loop-poles tbody tr', (rows) => rows.map(r => Number(r.children[0].textContent)));
+  check(poles.some(p => p > 100), `an unstable open-loop pole is listed (got ${poles.join(', ')})`);
+  await shot(op, '02-step1-model');
+
+  step = 'step II design LQR';
+  await go(op, '#/step/2', '#btn-design-lqr');
+  await op.fill('#lqr-mn', '25');
+  await op.fill('#lqr-umax', '2');
+  await op.click('#btn-design-lqr');
+  await op.waitForSelector('#design-result #gainset-stable', { timeout: 60000 });
+  check((await op.textContent('#gainset-stable')).trim() === 'yes', 'LQR design is stable');
+  const gainsetId = Number((await op.textContent('#design-result h2')).match(/#(\d+)/)[1]);
+  log(`designed gain set #${gainsetId}`);
+  await shot(op, '03-step2-lqr');
+
+  step = 'step IV simulated lift-up';
+  await go(op, `#/step/4?gainset=${gainsetId}`, '#btn-simulate');
+  await op.click('#btn-simulate');
+  await op.waitForSelector('#metrics-overall', { timeout: 120000 });
+  const simPass = (await op.textContent('#metrics-overall')).trim();
+  log(`simulation overall: ${simPass}`);
+  check(simPass === 'PASS', `simulated lift-up passes (got ${simPass})`);
+  await op.waitForSelector('#sim-pos-d .uplot');
+  await shot(op, '04-step4-simulation');
+
+  step = 'activate gain set';
+  await go(op, `#/gainsets/${gainsetId}`, '#btn-activate');
+  if (!(await op.isDisabled('#btn-activate'))) {
+    await op.click('#btn-activate');
+    await op.waitForFunction((id) => document.querySelector('#rig-gainset').textContent === `#${id}`, gainsetId);
+  }
+  await shot(op, '05-gainsets');
+
+  step = 'step V lift-up';
+  await go(op, '#/step/5', '#btn-liftup');
+  await op.waitForFunction(() => !document.querySelector('#btn-liftup').disabled);
+  await op.click('#btn-liftup');
+  await waitRig(server, ['levitating'], 20000);
+  await op.waitForFunction(() => document.querySelector('#rig-state').textContent === 'levitating');
+  // Live data: the orbit must be redrawn from the stream with changing samples near the centre.
+  await op.waitForFunction(() => Number(document.querySelector('#orbit-d').dataset.points || 0) > 10);
+  const a = await orbitState(op, '#orbit-d');
+  await op.waitForTimeout(500);
+  const b = await orbitState(op, '#orbit-d');
+  log(`orbit D: ${a.points} pts last ${a.last} → ${b.points} pts last ${b.last}`);
+  check(a.last !== b.last, 'orbit plot updates with live data');
+  const [bx, by] = b.last.split(',').map(Number);
+  check(Math.hypot(bx, by) < 90, `levitated rotor inside zone A (|r| = ${Math.hypot(bx, by).toFixed(1)} µm)`);
+  await shot(op, '06-step5-levitating');
+  await go(op, '#/dashboard', '#orbit-nd');
+  await op.waitForFunction(() => Number(document.querySelector('#orbit-nd').dataset.points || 0) > 10);
+  await op.waitForTimeout(300);
+  await shot(op, '07-dashboard-levitating');
+
+  step = 'trip';
+  await op.click('#trip');
+  await waitRig(server, ['tripped'], 5000);
+  await op.waitForFunction(() => document.querySelector('#rig-state').textContent === 'tripped');
+  await op.waitForTimeout(400);
+  await shot(op, '08-tripped');
+
+  step = 'runs';
+  await go(op, '#/runs', '#runs-table tbody tr');
+  await shot(op, '09-runs');
+  const runs = (await api(server, 'viewer', 'GET', '/api/runs?page_size=50')).json.runs;
+  const stored = runs.find(r => r.kind === 'liftup') || runs.find(r => r.kind === 'trip') || runs[0];
+  check(stored, 'a stored run exists');
+  await op.click(`#runs-table tbody tr[data-id="${stored.id}"]`);
+  await op.waitForSelector('#run-figures .uplot', { timeout: 20000 });
+  await shot(op, '10-run');
+  step = 'export CSV';
+  const [download] = await Promise.all([op.waitForEvent('download'), op.click('#btn-export')]);
+  const csv = readFileSync(await download.path(), 'utf8');
+  check(csv.split('\n').length > 10 && /x_d_m/.test(csv.split('\n')[0]), 'CSV export has a header with x_d_m and rows');
+  await op.close();
+
+  // ---------------- viewer ----------------
+  step = 'viewer';
+  const vw = await newPage(browser, 'viewer');
+  await vw.evaluate(() => sessionStorage.clear()).catch(() => {});
+  await signIn(vw, server.url, server.tokens.viewer);
+  check((await vw.textContent('#session-role')).includes('viewer'), 'role shown as viewer');
+  check(await vw.isDisabled('#trip'), 'TRIP disabled for a viewer');
+  check((await vw.textContent('#trip-why')).includes('viewer'), 'TRIP shows the reason');
+  await vw.waitForSelector('#btn-liftup');
+  check(await vw.isDisabled('#btn-liftup') && await vw.isDisabled('#btn-land'), 'lift-up and land disabled');
+  await shot(vw, '11-viewer-dashboard');
+  for (const [hash, sel] of [['#/step/1', '#btn-store-model'], ['#/step/2', '#btn-design-lqr'], ['#/step/4', '#btn-simulate'], [`#/gainsets/${gainsetId}`, '#btn-activate']]) {
+    step = `viewer ${hash}`;
+    await go(vw, hash, sel);
+    check(await vw.isDisabled(sel), `${sel} disabled`);
+    const why = await vw.$eval(sel, (b) => b.parentElement.querySelector('.why').textContent);
+    check(why.includes('viewer'), `${sel} shows the reason (got "${why}")`);
+    const inputs = await vw.$$eval('main input:not([type=checkbox]), main textarea', (xs) => xs.filter(x => !x.disabled).length);
+    check(inputs === 0, `${hash}: ${inputs} editable inputs for a viewer`);
+  }
+  await shot(vw, '12-viewer-step2');
+  await vw.close();
+
+  step = 'console';
+  check(consoleErrors.length === 0, `browser console errors:\n${consoleErrors.join('\n')}`);
+  log('PASS');
+} catch (e) {
+  console.error(`FAIL: ${e.stack || e.message}`);
+  if (consoleErrors.length) console.error(consoleErrors.join('\n'));
+  if (server) console.error(`--- server output (tail) ---\n${server.output().slice(-4000)}`);
+  process.exitCode = 1;
+} finally {
+  if (browser) await browser.close().catch(() => {});
+  rmSync(userData, { recursive: true, force: true });
+  if (server) {
+    const r = await server.stop().catch((e) => { console.error(e.message); process.exitCode = 1; return null; });
+    if (r && r.code !== 0 && r.signal === null) { console.error(`bc-server exit code ${r.code} after SIGTERM`); process.exitCode = 1; }
+  }
+}

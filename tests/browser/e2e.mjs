@@ -104,6 +104,14 @@ try {
   const gainsetId = Number((await op.textContent('#design-result h2')).match(/#(\d+)/)[1]);
   log(`designed gain set #${gainsetId}`);
   await shot(op, '03-step2-lqr');
+  step = "step II paper's initial pole choice";
+  await op.click('#btn-paper-poles');
+  await op.waitForFunction(() => document.querySelector('#pp-poles').value.trim() !== '', null, { timeout: 60000 });
+  const paperPoles = (await op.inputValue('#pp-poles')).trim().split('\n').map(Number);
+  // DESIGN.md / paper section 6: every pole at z = exp(−√(K_x/m)·T_s) = 0.98806 (16-fold).
+  check(paperPoles.length === 16 && paperPoles.every(z => Math.abs(z - 0.98806) < 5e-5), `16 poles at 0.98806 (got ${paperPoles.join(', ')})`);
+  await op.waitForFunction(() => document.querySelector('#design-result h2').textContent.includes("paper's initial choice"));
+  await shot(op, '03b-step2-pole-placement');
 
   step = 'step IV simulated lift-up';
   await go(op, `#/step/4?gainset=${gainsetId}`, '#btn-simulate');

@@ -23,16 +23,9 @@ export function orbitRings(cmin_m) {
 
 /** Finds the backup clearance in the model parameters (any key ending in clearance_m). */
 export function backupClearance(model) {
-  let found = null;
-  const walk = (o, path) => {
-    if (!o || typeof o !== 'object' || found) return;
-    for (const [k, v] of Object.entries(o)) {
-      if (typeof v === 'number' && /backup.*clearance.*_m$|^c_min_m$|clearance_m$/i.test(k)) { found = { value: v, key: path + k }; return; }
-      walk(v, `${path}${k}.`);
-    }
-  };
-  walk(model && model.parameters, '');
-  return found;
+  const v = model && model.parameters && model.parameters.backup_clearance_m;
+  const value = v && typeof v === 'object' ? v.value : v;
+  return Number.isFinite(value) && value > 0 ? { value, key: `model #${model.id} backup_clearance_m` } : null;
 }
 
 export function ringSourceNote(clearance) {
@@ -73,8 +66,13 @@ export function liveView({ clearance }) {
   }
   raf = requestAnimationFrame(drawOrbits);
 
+  const c_um = clearance.value * 1e6;
+  const scaleSel = el('select#orbit-scale', { onchange: () => { const l = Number(scaleSel.value); orbitD.setLimit(l); orbitND.setLimit(l); } },
+    [[limit_um, `±${limit_um.toFixed(0)} µm (backup clearance)`], [0.55 * c_um, `±${(0.55 * c_um).toFixed(0)} µm (zones)`],
+      [c_um / 6, `±${(c_um / 6).toFixed(0)} µm`], [c_um / 30, `±${(c_um / 30).toFixed(0)} µm`]]
+      .map(([v, label]) => el('option', { value: String(v) }, label)));
   const node = el('div.live',
-    el('div.card', el('h2', 'Orbits', info), el('div.orbits', orbitD.node, orbitND.node), ringSourceNote(clearance)),
+    el('div.card', el('h2', 'Orbits', info), el('div.row', el('label', 'scale ', scaleSel)), el('div.orbits', orbitD.node, orbitND.node), ringSourceNote(clearance)),
     el('div.card', el('h2', 'Time traces'), posPlot.node, curPlot.node));
   return {
     node,

@@ -159,13 +159,13 @@ export function orbitPlot({ title, limit_um, rings }) {
   const legend = el('div.legend', rings.map(r => el('span', el('i', { style: `background:${r.color}` }), `${r.label} ${r.radius_um.toFixed(0)} µm`)));
   const node = el('div.orbit', el('h3', title), c, legend, readout);
   const pad = 28;
-  const s = (px - 2 * pad) / (2 * limit_um);
+  let s = (px - 2 * pad) / (2 * limit_um);
   const X = (x) => px / 2 + x * s;
   const Y = (y) => px / 2 - y * s;
   function frame() {
     ctx.clearRect(0, 0, px, px);
     ctx.strokeStyle = '#263039'; ctx.lineWidth = 1;
-    const step = limit_um > 200 ? 100 : 50;
+    const step = [1, 2, 5, 10, 20, 50, 100].find(st => limit_um / st <= 4) || 100;
     ctx.font = '10px monospace'; ctx.fillStyle = '#9aa8b5';
     for (let g = -Math.floor(limit_um / step) * step; g <= limit_um; g += step) {
       ctx.beginPath(); ctx.moveTo(X(g), Y(-limit_um)); ctx.lineTo(X(g), Y(limit_um)); ctx.stroke();
@@ -195,7 +195,9 @@ export function orbitPlot({ title, limit_um, rings }) {
     c.dataset.last = `${lx.toFixed(2)},${ly.toFixed(2)}`;
   }
   frame();
-  return { node, draw, canvas: c };
+  /** Changes the half-width of the view (µm); the next draw uses it. */
+  function setLimit(l) { limit_um = l; s = (px - 2 * pad) / (2 * limit_um); frame(); }
+  return { node, draw, canvas: c, setLimit };
 }
 
 /**

@@ -7,20 +7,23 @@ import { stream } from '../stream.js';
 import { zPlane } from '../plots.js';
 
 /** Gain-set view shared with the gain-set pages. */
-export function gainsetView(g, { title } = {}) {
-  const zp = zPlane({ title: 'z-plane: closed-loop × and observer ○ poles' });
+export function gainsetView(g, { title, openLoop } = {}) {
+  const zp = zPlane({ title: 'z-plane: closed-loop ×, observer ○' + (openLoop ? ', open-loop +' : '') });
   const groups = [
     { label: 'closed loop', poles: (g.closed_loop_poles || []).map(cplx), marker: 'x', color: '#4fb3ff' },
     { label: 'observer', poles: (g.observer_poles || []).map(cplx), marker: 'o', color: '#ffb14f' },
   ];
   queueMicrotask(() => zp.draw(groups));
   const inputs = g.inputs || {};
+  if (openLoop && openLoop.length) groups.push({ label: 'open loop (design model)', poles: openLoop.map(cplx), marker: '+', color: '#f85149' });
   return el('div.grid2',
     el('div.card',
       el('h2', title || `Gain set #${g.id}`, el('span.hint', `${g.method} · model #${g.model_id} · ${fmt.time(g.created)}`)),
       el('dl.meta',
         el('dt', 'stable'), el('dd', { id: 'gainset-stable' }, g.stable ? el('span.pass', 'yes') : el('span.fail', 'NO')),
-        el('dt', 'spectral radius'), el('dd', fmt.g(g.spectral_radius, 7)),
+        el('dt', 'name'), el('dd', g.name ? `${g.name}${g.version != null ? ' v' + g.version : ''}` : '—'),
+        el('dt', 'active'), el('dd', g.active ? 'yes (on the rig)' : 'no'),
+        ...Object.entries(g.verdict || {}).flatMap(([k, v]) => [el('dt', k), el('dd', typeof v === 'number' ? fmt.g(v, 6) : String(v))]),
         ...Object.entries(inputs).flatMap(([k, v]) => [el('dt', k), el('dd', k === 'm_n' && typeof v === 'number' ? `${fmt.um(v)} µm` :
           k === 'poles' && Array.isArray(v) ? `${v.length} poles, first ${fmtCplx(v[0])}` : typeof v === 'object' ? JSON.stringify(v) : String(v))])),
       zp.node),
@@ -69,11 +72,7 @@ export async function runJob(bar, kind, fn) {
   finally { off(); }
 }
 
-/** The paper's initial pole choice z = exp(−√(K_x/m)·T_s) for every pole, if the server's model gives it. */
-function paperInitialPoles(model) {
-  if (model && Array.isArray(model.paper_initial_poles)) return { poles: model.paper_initial_poles.map(cplx), source: 'server' };
-  return null;
-}
+function poleText(p) { return Math.abs(p.im) < 1e-12 ? p.re.toPrecision(8) : `${p.re.toPrecision(8)}${p.im < 0 ? '-' : '+'}${Math.abs(p.im).toPrecision(6)}j`; }
 
 export async function mount(main) {
   const model = await get('/api/model');
@@ -92,7 +91,7 @@ export async function mount(main) {
     if (wi.input.value !== '') body.integral_weight = Number(wi.input.value);
     if (of1.input.value !== '') body.observer_factor = Number(of1.input.value);
     const g = await runJob(bar, 'design', () => post('/api/designs', body));
-    clear(result, gainsetView(g, { title: `Stored gain set #${g.id} (LQR)` }), nextStep(g));
+    clear(result, gainsetView(g, { title: `Stored gain set #${g.id} (LQR)`, openLoop: model.open_loop_poles_discrete }), nextStep(g));
   }, { cls: 'primary' });
   lqrBtn.querySelector('button').id = 'btn-design-lqr';
   const lqrFields = el('div.row', mn.node, umax.node, wi.node, of1.node);
@@ -101,20 +100,25 @@ export async function mount(main) {
   // Pole placement
   const poles = el('textarea', { id: 'pp-poles', rows: 6, cols: 34, placeholder: 'one pole per line: 0.98806 or 0.97+0.01j' });
   const of2 = numberField('observer ×', 'pp-of', { placeholder: '10', value: '10' });
-  const initial = paperInitialPoles(model);
-  const initBtn = el('button', { type: 'button', id: 'btn-paper-poles', disabled: !initial,
-    title: initial ? '' : 'the server does not provide paper_initial_poles in GET /api/model',
-    onclick: () => { poles.value = initial.poles.map(p => fmtCplx(p, 6).replace(' + ', '+').replace(' − ', '-')).join('\n'); } },
-  "Paper's initial choice");
-  const initWhy = el('span.why', initial ? '' : 'GET /api/model has no paper_initial_poles');
+  // The paper's initial choice is the server's default for pole placement (no "poles" field): all
+  // 16 augmented poles at z = exp(−√(K_x/m)·T_s). One click designs it; the poles it used fill the list.
+  const initBtn = opButton("Paper's initial choice", async () => {
+    const body = { method: 'pole_placement' };
+    if (of2.input.value !== '') body.observer_factor = Number(of2.input.value);
+    const g = await runJob(bar, 'design', () => post('/api/designs', body));
+    if (g.inputs && Array.isArray(g.inputs.poles)) poles.value = g.inputs.poles.map(p => poleText(cplx(p))).join('\n');
+    clear(result, gainsetView(g, { title: `Stored gain set #${g.id} (pole placement, paper's initial choice)`, openLoop: model.open_loop_poles_discrete }), nextStep(g));
+  }, { title: 'pole placement with the server default: the 16-fold pole z = exp(−√(K_x/m)·T_s) of the paper, section 6' });
+  initBtn.querySelector('button').id = 'btn-paper-poles';
   const ppBtn = opButton('Design by pole placement', async () => {
     const body = { method: 'pole_placement', poles: parsePoles(poles.value) };
     if (!body.poles.length) throw new Error('poles: enter at least one pole');
     if (of2.input.value !== '') body.observer_factor = Number(of2.input.value);
     const g = await runJob(bar, 'design', () => post('/api/designs', body));
-    clear(result, gainsetView(g, { title: `Stored gain set #${g.id} (pole placement)` }), nextStep(g));
+    clear(result, gainsetView(g, { title: `Stored gain set #${g.id} (pole placement)`, openLoop: model.open_loop_poles_discrete }), nextStep(g));
   }, { cls: 'primary' });
-  const ppFields = el('div.row', poles, el('div', initBtn, initWhy, el('br'), of2.node));
+  ppBtn.querySelector('button').id = 'btn-design-pp';
+  const ppFields = el('div.row', poles, el('div', of2.node));
   guardInputs(ppFields, [poles, of2.input]);
 
   main.append(
@@ -124,7 +128,7 @@ export async function mount(main) {
         lqrFields, lqrBtn),
       el('div.card', el('h2', 'Step II · Pole placement'),
         el('p.hint', 'A closed-loop pole set in the z-plane; the observer is placed the given factor faster (step III).'),
-        ppFields, ppBtn)),
+        ppFields, el('div.row', ppBtn, initBtn))),
     el('div.card', bar.node),
     result);
 }

@@ -33,7 +33,7 @@ export async function mount(main, params) {
         return el('tr.click', { dataset: { id: String(g.id) }, onclick: (ev) => { if (ev.target !== box) location.hash = `#/gainsets/${g.id}`; } },
           el('td', box), el('td.num', `#${g.id}`), el('td', g.method || '—'), el('td.num', g.model_id ?? '—'),
           el('td', g.stable === false ? el('span.fail', 'no') : g.stable ? el('span.pass', 'yes') : '—'),
-          el('td.num', fmt.g(g.spectral_radius, 6)), el('td', fmt.time(g.created)), el('td', g.id === active ? el('span.pill.measured', 'active') : ''));
+          el('td.num', fmt.g(g.spectral_radius ?? (g.verdict || {}).spectral_radius, 6)), el('td', fmt.time(g.created)), el('td', g.id === active || g.active ? el('span.pill.measured', 'active') : ''));
       })))),
       el('div.row', cmp, next ? el('button', { type: 'button', onclick: () => load(next).catch(showProblem) }, 'Load more') : null));
   }
@@ -69,7 +69,7 @@ export async function mount(main, params) {
             el('tr', el('td', 'method'), el('td', a.method), el('td', b.method)),
             el('tr', el('td', 'model'), el('td', `#${a.model_id}`), el('td', `#${b.model_id}`)),
             el('tr', el('td', 'stable'), el('td', String(a.stable)), el('td', String(b.stable))),
-            el('tr', el('td', 'spectral radius'), el('td.num', fmt.g(a.spectral_radius, 7)), el('td.num', fmt.g(b.spectral_radius, 7))),
+            el('tr', el('td', 'spectral radius'), el('td.num', fmt.g((a.verdict || {}).spectral_radius ?? a.spectral_radius, 7)), el('td.num', fmt.g((b.verdict || {}).spectral_radius ?? b.spectral_radius, 7))),
             ...['K', 'K_I', 'L'].map(m => el('tr', el('td', `max |${m}|`), el('td.num', fmt.g(maxAbs(a, m))), el('td.num', fmt.g(maxAbs(b, m))))),
             ...keys.map(k => el('tr', el('td.mono', k), el('td', show((a.inputs || {})[k])), el('td', show((b.inputs || {})[k]))))))),
       el('div.card', zp.node)),

@@ -60,6 +60,11 @@ void EmulatedEsc::set_state(AlState state, bool error, std::uint16_t code) {
 
 void EmulatedEsc::inject_error(AlState state, std::uint16_t code) { set_state(state, true, code); }
 
+void EmulatedEsc::fall_back_to_init() {
+  std::fill(memory_.begin() + reg::fmmu_base, memory_.begin() + reg::sm_base + 0x80, std::uint8_t{0});
+  set_state(AlState::init, false, 0);
+}
+
 void EmulatedEsc::advance_time(double dt_s) {
   if (state_ != AlState::op || config_.output_bytes == 0) return;
   since_output_write_s_ += dt_s;

@@ -49,6 +49,9 @@ class EmulatedEsc {
   // --- fault injection (tests, virtual rig) ---
   /// Puts the slave into `state` with the error flag and `code`, as a local application error would.
   void inject_error(AlState state, std::uint16_t code);
+  /// The slave's application restarts (e.g. a supply glitch on its logic): AL state INIT without
+  /// error, SyncManagers and FMMUs cleared; the station address survives.
+  void fall_back_to_init();
   /// A bypassed slave forwards frames without processing them (working counter comes up short).
   void set_bypassed(bool bypassed) { bypassed_ = bypassed; }
   bool bypassed() const { return bypassed_; }

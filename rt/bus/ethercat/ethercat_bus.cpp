@@ -14,7 +14,6 @@ static_assert(sizeof(ProcessInputs::drives) == kDriveCount * sizeof(DriveInputs)
 constexpr std::array<std::uint8_t, 6> kBroadcastMac = {0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
 constexpr std::size_t kLrwDatagram = 0;
 constexpr std::size_t kBrdDatagram = 1;
-constexpr ProcessOutputs kSafeOutputs{};  // controlword 0 (disable voltage), zero current
 constexpr auto relaxed = std::memory_order_relaxed;
 
 void bump(std::atomic<std::uint64_t>& c) { c.fetch_add(1, relaxed); }
@@ -195,6 +194,7 @@ bool EthercatBus::send_frame(const ProcessOutputs& outputs) {
   const SendResult sent = link_.send(builder_.finish());
   in_flight_sent_ns_ = monotonic_ns();
   in_flight_ = sent == SendResult::ok;
+  last_send_link_down_ = sent == SendResult::link_down;
   return sent != SendResult::link_down;
 }
 
@@ -217,6 +217,8 @@ BusStatus EthercatBus::exchange(const ProcessOutputs& outputs, ProcessInputs& in
         break;
     }
     in_flight_ = false;
+  } else if (last_send_link_down_) {
+    status = BusStatus::link_down;  // nothing in flight because the link was down last cycle
   }
 
   const bool tripped_before = counters_.tripped.load(relaxed);
@@ -226,7 +228,18 @@ BusStatus EthercatBus::exchange(const ProcessOutputs& outputs, ProcessInputs& in
     }
     return true;
   }();
-  if (!send_frame(tripped_before ? kSafeOutputs : outputs)) status = BusStatus::link_down;
+  if (tripped_before) {
+    // Safe state: zero current; the loop's controlword passes only when it cannot energise the
+    // drive (so a fault reset or shutdown still reaches it), otherwise "disable voltage".
+    for (std::size_t k = 0; k < kDriveCount; ++k) {
+      const std::uint16_t cw = outputs.drives[k].controlword;
+      safe_outputs_.drives[k].controlword =
+          (cw & 0x8F) == controlword::enable_operation ? controlword::disable_voltage : cw;
+      safe_outputs_.drives[k].current_ref_a_ma = 0;
+      safe_outputs_.drives[k].current_ref_b_ma = 0;
+    }
+  }
+  if (!send_frame(tripped_before ? safe_outputs_ : outputs)) status = BusStatus::link_down;
   if (status == BusStatus::link_down) bump(counters_.link_down);
 
   const bool failed = status != BusStatus::ok || drive_fault;

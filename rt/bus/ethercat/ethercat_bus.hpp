@@ -17,9 +17,10 @@
 ///
 /// Faults (each counted in `FaultCounters`, readable from any thread): lost frame, short working
 /// counter, slave out of OP, link down, drive fault statusword. After
-/// `consecutive_failures_to_trip` failed cycles in a row the bus latches `tripped`: it sends safe
-/// outputs (controlword 0 = disable voltage, zero current) regardless of what the loop writes and
-/// returns a non-ok status. The latch releases when the bus is healthy again and either the loop
+/// `consecutive_failures_to_trip` failed cycles in a row (a drive in FAULT counts as failed) the bus
+/// latches `tripped`: it sends safe outputs regardless of what the loop writes — zero current, and
+/// the loop's controlword only if it is not "enable operation" (so shutdown and fault reset still
+/// reach the drives), otherwise "disable voltage". The latch releases when the bus is healthy again and either the loop
 /// has itself commanded every drive out of "enable operation", or `clear_trip()` was called.
 ///
 /// Real-time: `exchange` performs no allocation, lock or logging (fixed buffers, relaxed atomics).
@@ -107,6 +108,7 @@ class EthercatBus final : public Bus {
   ParsedFrame reply_{};
   std::uint8_t cyclic_index_ = 0;  // 0x00..0x7F: cyclic frames; the master's acyclic ones use 0x80..
   bool in_flight_ = false;
+  bool last_send_link_down_ = false;
   std::uint8_t in_flight_index_ = 0;
   std::int64_t in_flight_sent_ns_ = 0;
   std::int64_t last_rtt_ns_ = 0;
@@ -116,6 +118,7 @@ class EthercatBus final : public Bus {
   std::size_t status_datagrams_ = 0;  // per-slave FPRDs in the frame in flight (after the writes)
   std::array<std::uint16_t, kMaxSlaves> slave_status_{};
   std::array<bool, kDriveCount> drive_fault_{};
+  ProcessOutputs safe_outputs_{};
   std::atomic<bool> clear_trip_requested_{false};
   FaultCounters counters_;
   bool started_ = false;

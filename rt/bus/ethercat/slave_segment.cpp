@@ -43,7 +43,8 @@ void SlaveSegment::run_application() {
       out = DriveOutputs{};  // safe state: disable voltage, zero current
     }
   }
-  if (backend_ != nullptr) backend_->exchange(outputs_, inputs_);
+  if (backend_ == nullptr) return;  // no application: input areas keep what tests put there
+  backend_->exchange(outputs_, inputs_);
   for (auto& slave : slaves_) {
     const SlaveRole role = slave->config().role;
     if (is_drive(role)) {

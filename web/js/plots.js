@@ -95,7 +95,7 @@ export function timePlot({ title, unit, series, height = 220, xLabel = 't (s)', 
     series: [{ label: 't', value: (u, v) => v === null || v === undefined ? '—' : v.toFixed(4) },
       ...series.map((s, i) => ({ label: s.label, stroke: s.color || COLORS[i % COLORS.length], width: 1.25,
         value: (u, v) => v === null || v === undefined ? '—' : v.toFixed(s.digits ?? 2), points: { show: false } }))],
-    hooks: { setSelect: [u => { if (onZoom) onZoom(u); }] },
+    hooks: { setScale: [(u, key) => { if (key === 'x' && onZoom) onZoom(u.scales.x.min, u.scales.x.max, u); }] },
   };
   const empty = [[], ...series.map(() => [])];
   const plot = new uPlot(opts, empty, host);

@@ -16,26 +16,42 @@ export function currentKeys(keys) {
  * traces: {t_s: [...], x_d_m: [...], ...} (columns). Returns a node with the four figure panels and
  * the orbits; `clearance_m` sizes the orbit rings.
  */
-export function traceFigures(traces, { clearance_m, idPrefix = 'tr' } = {}) {
-  const t = traces.t_s || traces.time_s || [];
+export function traceFigures(traces, { clearance_m, idPrefix = 'tr', onRange } = {}) {
+  let t = traces.t_s || traces.time_s || [];
   const keys = Object.keys(traces);
-  const col = (k, s = 1) => (traces[k] || []).map(v => v === null ? null : v * s);
+  let src = traces;
+  const col = (k, s = 1) => (src[k] || []).map(v => v === null ? null : v * s);
   const cur = currentKeys(keys);
+  // Zooming one panel zooms all four (same time axis); onRange lets the caller fetch that range again
+  // at full resolution (server-side decimation to the plot width).
+  let syncing = false;
+  let updating = true;    // no onRange while the panels are being built or refilled
+  let plots = [];
+  const onZoom = (min, max, from) => {
+    if (syncing || !Number.isFinite(min) || !Number.isFinite(max)) return;
+    syncing = true;
+    for (const p of plots) if (p.plot !== from) p.plot.setScale('x', { min, max });
+    syncing = false;
+    if (onRange && !updating) onRange(min, max);
+  };
   const posPanel = (end, label) => {
-    const p = timePlot({ title: `${label}: rotor position`, unit: 'µm', height: 200,
+    const p = timePlot({ title: `${label}: rotor position`, unit: 'µm', height: 200, onZoom,
       series: [{ label: `x ${label}`, color: '#4fb3ff', digits: 1 }, { label: `y ${label}`, color: '#ffb14f', digits: 1 }] });
-    p.setData([t, col(`x_${end}_m`, 1e6), col(`y_${end}_m`, 1e6)]);
+    p.fill = () => [t, col(`x_${end}_m`, 1e6), col(`y_${end}_m`, 1e6)];
+    p.setData(p.fill());
     p.node.id = `${idPrefix}-pos-${end}`;
     return p;
   };
   const curPanel = (end, label, ks) => {
-    const p = timePlot({ title: `${label}: dq current (${ks.map(k => k.startsWith('i_meas') ? 'measured' : 'reference')[0] || 'none'})`, unit: 'A', height: 200,
+    const p = timePlot({ title: `${label}: dq current (${ks.map(k => k.startsWith('i_meas') ? 'measured' : 'reference')[0] || 'none'})`, unit: 'A', height: 200, onZoom,
       series: ks.map((k, i) => ({ label: `i_${(k.match(/^i_(?:meas|ref)_([dq])_/) || [])[1] || '?'} ${label}`, color: i ? '#f778ba' : '#7ee787', digits: 3 })) });
-    p.setData([t, ...ks.map(k => col(k))]);
+    p.fill = () => [t, ...ks.map(k => col(k))];
+    p.setData(p.fill());
     p.node.id = `${idPrefix}-cur-${end}`;
     return p;
   };
-  const plots = [posPanel('d', 'D-end'), posPanel('nd', 'ND-end'), curPanel('d', 'D-end', cur.d), curPanel('nd', 'ND-end', cur.nd)];
+  plots = [posPanel('d', 'D-end'), posPanel('nd', 'ND-end'), curPanel('d', 'D-end', cur.d), curPanel('nd', 'ND-end', cur.nd)];
+  updating = false;
   const node = el('div.figs', ...plots.map(p => el('div.card', p.node)));
   let orbits = null;
   if (clearance_m) {
@@ -46,7 +62,14 @@ export function traceFigures(traces, { clearance_m, idPrefix = 'tr' } = {}) {
     oND.draw(col('x_nd_m', 1e6), col('y_nd_m', 1e6));
     orbits = el('div.card', el('h2', 'Orbits over the run'), el('div.row', oD.node, oND.node));
   }
-  return { node: el('div', node, orbits), destroy: () => plots.forEach(p => p.destroy()) };
+  /** Replaces the data (e.g. a zoomed range re-read at full resolution), keeping the current zoom. */
+  function update(next) {
+    src = next; t = next.t_s || next.time_s || [];
+    updating = true;
+    for (const p of plots) p.setData(p.fill(), false);
+    updating = false;
+  }
+  return { node: el('div', node, orbits), update, destroy: () => plots.forEach(p => p.destroy()) };
 }
 
 function metricValue(k, v) {

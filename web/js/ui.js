@@ -102,7 +102,7 @@ export const fmt = {
   db: (x, d = 1) => Number.isFinite(x) ? x.toFixed(d) : '—',
   rpm: (radps) => Number.isFinite(radps) ? (radps * 60 / (2 * Math.PI)).toFixed(0) : '—',
   g: (x, d = 4) => (x === null || x === undefined || !Number.isFinite(Number(x))) ? '—' : Number(x).toPrecision(d),
-  time: (t) => t ? new Date(t).toLocaleString(undefined, { hour12: false }) : '—',
+  time: (t) => { if (!t) return '—'; const d = new Date(t); return Number.isNaN(d.getTime()) ? String(t) : d.toLocaleString(undefined, { hour12: false }); },
   ms: (s, d = 1) => Number.isFinite(s) ? (s * 1e3).toFixed(d) : '—',
 };
 /** Complex number from the server's JSON: {re, im} or [re, im] or a real. */

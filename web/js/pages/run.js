@@ -5,24 +5,27 @@ import { el, clear, fmt, showProblem } from '../ui.js';
 import { traceFigures, metricsTable, currentKeys } from '../traces.js';
 import { clearanceFromModel } from './common.js';
 
-/** samples answer → columns {t_s: [], name: []}; decimated buckets become min/max pairs. */
+/**
+ * GET /api/runs/{id}/samples answer → columns {t_s: [], <name>: []}. The server sends
+ * {channels:[{name,unit}], t_s:[...], decimated, values:[ch][k]} raw, or, decimated,
+ * {t_s: bucket starts, bucket_s, min:[ch][b], max:[ch][b]}; a bucket becomes a min and a max point
+ * (at its start and middle), so a one-sample spike stays visible at any zoom.
+ */
 export function samplesToColumns(ans) {
-  const names = ans.channels || [];
-  const cols = Object.fromEntries(names.map(n => [n, []]));
-  const tName = names.find(n => n === 't_s' || n === 'time_s') || names[0];
+  const names = (ans.channels || []).map(c => (typeof c === 'string' ? c : c.name));
+  const t = ans.t_s || [];
+  const cols = { t_s: [] };
+  names.forEach(n => { cols[n] = []; });
   if (ans.decimated) {
-    const data = names.filter(n => n !== tName);
-    for (const b of ans.buckets || []) {
-      // Each bucket gives min and max per channel; plot both at the bucket time so peaks survive.
-      const t = b.t_s ?? b.t;
-      const dt = b.dt_s ?? 0;
-      cols[tName].push(t, t + (dt ? dt / 2 : 1e-9));
-      data.forEach((n, i) => { cols[n].push(b.min[i], b.max[i]); });
-    }
+    const half = (ans.bucket_s || 0) / 2;
+    t.forEach((tb, b) => {
+      cols.t_s.push(tb, tb + (half || 1e-9));
+      names.forEach((n, c) => { cols[n].push(ans.min[c][b], ans.max[c][b]); });
+    });
   } else {
-    for (const row of ans.rows || []) names.forEach((n, i) => cols[n].push(row[i]));
+    cols.t_s = t.slice();
+    names.forEach((n, c) => { cols[n] = (ans.values[c] || []).slice(); });
   }
-  cols.t_s = cols[tName];
   return cols;
 }
 
@@ -53,6 +56,9 @@ export async function mount(main, params) {
           el('dt', 'gain set'), el('dd', run.gainset_id != null ? el('a', { href: `#/gainsets/${run.gainset_id}` }, `#${run.gainset_id}`) : '—'),
           el('dt', 'model'), el('dd', run.model_id != null ? `#${run.model_id}` : '—'),
           el('dt', 'sample rate'), el('dd', run.sample_rate_hz ? `${run.sample_rate_hz} Hz` : '—'),
+          el('dt', 'samples'), el('dd', run.sample_count != null ? `${run.sample_count} in ${run.chunk_count ?? '?'} chunks` : '—'),
+          el('dt', 'status detail'), el('dd', run.status_detail || '—'),
+          el('dt', 'parent run'), el('dd', run.parent_run_id != null ? el('a', { href: `#/runs/${run.parent_run_id}` }, `#${run.parent_run_id}`) : '—'),
           el('dt', 'software'), el('dd', run.software_version || '—'),
           el('dt', 'channels'), el('dd', chNames.join(', ') || '—')),
         el('div.row', exportBtn)),
@@ -60,10 +66,30 @@ export async function mount(main, params) {
     figsHost);
   try {
     const maxPoints = Math.max(400, Math.floor(window.innerWidth / 2));
-    const ans = await get(`/api/runs/${id}/samples` + qs({ channels: wanted.join(','), max_points: maxPoints }));
+    const fetchRange = (from, to) => get(`/api/runs/${id}/samples` + qs({ channels: wanted.join(','), max_points: maxPoints, from, to }));
+    const describe = (ans, cols) => `${ans.samples_in_range ?? cols.t_s.length} samples in range; ${cols.t_s.length} points drawn${ans.decimated ? ` (server min/max decimation, ${fmt.ms(ans.bucket_s, 2)} ms buckets)` : ' (full rate)'} — drag to zoom (re-read from the server), double-click to reset`;
+    const ans = await fetchRange();
     const cols = samplesToColumns(ans);
-    figs = traceFigures(cols, { clearance_m: clearance.value, idPrefix: 'run' });
-    clear(figsHost, el('p.hint', `${cols.t_s.length} points${ans.decimated ? ' (server min/max decimation)' : ' (full rate)'}`), figs.node);
+    const note = el('p.hint#run-points', describe(ans, cols));
+    let pending = 0;
+    figs = traceFigures(cols, {
+      clearance_m: clearance.value, idPrefix: 'run',
+      onRange: (from, to) => {
+        const ticket = ++pending;
+        // A short pause lets the four synchronised panels settle before one request goes out.
+        setTimeout(async () => {
+          if (ticket !== pending) return;
+          try {
+            const a = await fetchRange(Math.max(0, from), to);
+            if (ticket !== pending) return;
+            const c = samplesToColumns(a);
+            figs.update(c);
+            note.textContent = describe(a, c);
+          } catch (e) { showProblem(e); }
+        }, 120);
+      },
+    });
+    clear(figsHost, note, figs.node);
   } catch (e) { clear(figsHost); showProblem(e); }
   return () => { if (figs) figs.destroy(); };
 }

@@ -3,3 +3,12 @@ bc_add_gtest(ethercat_unit_tests
           ethercat_bus_test.cpp allocation_test.cpp config_test.cpp test_config.cpp
   DEPS rt_bus_ethercat
   LABELS unit)
+
+# The JSON loader lives in cfg (config/loader/ethercat_config.cpp); tested on its own binary so the
+# codec/master tests above do not depend on the rest of cfg.
+get_filename_component(ECAT_REPO_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../../.. ABSOLUTE)
+bc_add_gtest(ethercat_config_tests
+  SOURCES config_loader_test.cpp test_config.cpp
+  DEPS cfg rt_bus_ethercat nlohmann_json::nlohmann_json
+  LABELS unit)
+target_compile_definitions(ethercat_config_tests PRIVATE ECAT_CONFIG_FILE="${ECAT_REPO_ROOT}/config/ethercat.json")

@@ -82,19 +82,47 @@ function metricValue(k, v) {
   return fmt.g(v, 5);
 }
 
+/** "D" / "ND" for a path segment naming a bearing end, else null. */
+function endLabel(seg) {
+  if (/^(nd|non_drive(_end)?|ND)$/i.test(seg)) return 'ND';
+  if (/^(d|drive(_end)?|D)$/i.test(seg)) return 'D';
+  return null;
+}
+
 /**
- * Metrics table. Accepts {name: number}, {name: {value, limit, passed}} or [{name, value, limit, passed}].
+ * Metrics with pass/fail as the server reports them. Accepts flat {name: number}, rows
+ * {name: {value, limit, passed}}, or nested per end ({drive_end: {overshoot_m, ...}, ...}) with
+ * optional `requirements` ({max_<name>: limit}), `pass`/`passed` and `failures` (["D overshoot_m …"]).
+ * A row fails when the server's failures name it; the UI never re-judges a value.
  */
 export function metricsTable(metrics, passed) {
-  const rows = Array.isArray(metrics) ? metrics.map(m => [m.name, m])
-    : Object.entries(metrics || {}).map(([k, v]) => [k, v && typeof v === 'object' ? v : { value: v }]);
+  const M = metrics || {};
+  const overall = passed ?? M.passed ?? M.pass;
+  const failures = Array.isArray(M.failures) ? M.failures.map(String) : [];
+  const req = M.requirements || {};
+  const rows = [];
+  const walk = (o, path) => {
+    for (const [k, v] of Object.entries(o)) {
+      if (!path.length && ['pass', 'passed', 'failures', 'requirements'].includes(k)) continue;
+      if (v && typeof v === 'object' && !Array.isArray(v) && !('value' in v)) walk(v, [...path, k]);
+      else if (v && typeof v === 'object' && 'value' in v) rows.push({ path: [...path, k], leaf: k, ...v });
+      else if (typeof v === 'number' || typeof v === 'boolean' || typeof v === 'string') rows.push({ path: [...path, k], leaf: k, value: v });
+    }
+  };
+  if (Array.isArray(metrics)) metrics.forEach(m => rows.push({ path: [m.name], leaf: m.name, ...m })); else walk(M, []);
   const passCell = (p) => p === true ? el('span.pass', 'PASS') : p === false ? el('span.fail', 'FAIL') : el('span.hint', '—');
   return el('div',
-    passed !== undefined ? el('p', 'Overall: ', el('span#metrics-overall', passCell(passed))) : null,
+    overall !== undefined ? el('p', 'Overall: ', el('span#metrics-overall', passCell(overall))) : null,
+    failures.length ? el('ul.fail-list', failures.map(f => el('li.fail', f))) : null,
     el('table#metrics', el('thead', el('tr', el('th', 'metric'), el('th.num', 'value'), el('th.num', 'limit'), el('th', 'result'))),
-      el('tbody', rows.map(([k, m]) => {
-        const p = m.passed ?? m.pass ?? m.ok;
-        const lim = m.limit ?? m.max ?? m.requirement;
-        return el('tr', el('td.mono', k), el('td.num', metricValue(k, m.value)), el('td.num', lim !== undefined ? metricValue(k, lim) : '—'), el('td', passCell(p)));
-      }))));
+      el('tbody', rows.map((m) => {
+        const end = m.path.map(endLabel).find(Boolean);
+        const lim = m.limit ?? m.max ?? m.requirement ?? req[`max_${m.leaf}`];
+        const named = failures.some(f => f.includes(m.leaf) && (!end || f.startsWith(end + ' ')));
+        const p = m.passed ?? m.pass ?? (named ? false : lim !== undefined && typeof overall === 'boolean' ? true : undefined);
+        return el('tr', el('td.mono', m.path.join(' · ')), el('td.num', metricValue(m.leaf, m.value)),
+          el('td.num', lim !== undefined ? metricValue(m.leaf, lim) : '—'), el('td', passCell(p)));
+      }))),
+    Object.keys(req).length ? el('details', el('summary', 'requirements (server)'),
+      el('dl.meta', Object.entries(req).flatMap(([k, v]) => [el('dt', k), el('dd', metricValue(k.replace(/^max_/, ''), v))]))) : null);
 }

@@ -2,7 +2,7 @@
 import { get, qs } from '../api.js';
 import { el, clear, fmt, showProblem } from '../ui.js';
 
-const KINDS = ['', 'liftup_sim', 'liftup', 'identification', 'rotation', 'touchdown', 'trip'];
+const KINDS = ['', 'liftup_sim', 'liftup', 'land', 'identification', 'rotation', 'touchdown', 'trip', 'recording', 'retune'];
 const STATUSES = ['', 'running', 'completed', 'failed', 'aborted'];
 
 export async function mount(main) {

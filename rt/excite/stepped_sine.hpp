@@ -1,0 +1,193 @@
+#pragma once
+/// @file
+/// Stepped-sine excitation with adaptive amplitude, ramped amplitude changes, lock-in accumulation
+/// and an abort envelope (paper section 5.1 / step VI; issue 6).
+///
+/// Off the cycle: a `SteppedSinePlan` (plain data, SI units) is checked and compiled by
+/// `compile_plan` into a fixed-size `SteppedSineSchedule` (coherent grid, sample counts). On the cycle:
+/// `SteppedSine::step` is called once per control cycle with the measured positions and the
+/// controller's current demands; it adds the excitation to the demand of the active input in place,
+/// accumulates the lock-in of every channel and publishes each finished point. It allocates nothing,
+/// takes no lock, makes no syscall and throws nothing.
+///
+/// ## Coherent grid
+/// A requested frequency f_req becomes f = P/(N·T_s) with P = max(block_min_periods,
+/// ⌈f_req·block_min_s⌉) whole periods in N = round(P/(f_req·T_s)) samples per lock-in block, so every
+/// block spans whole periods exactly (|f − f_req|/f_req ≤ 1/(2N)).
+///
+/// ## Per point
+///   ramp    amplitude moves linearly from the previous to the new amplitude over
+///           max(ramp_periods/f, ramp_min_s) — never a jump; the phase runs on continuously
+///   settle  max(settle_periods/f, settle_min_s) at constant amplitude (closed loop transients decay)
+///   measure M = blocks × N samples into the lock-in bank
+///   adapt   with Y = max over the four radial sensors (or the axial sensor for the axial input)
+///           of |Y_c|: if Y is outside [target·(1−tol), target·(1+tol)] and fewer than
+///           `max_adaptations` were made, A' = clip(A·target/Y, A/2 … 2A, min … max amplitude),
+///           further capped so that A'/A·max_c |U_c| ≤ current_amplitude_limit_a; ramp to A', settle,
+///           measure again. The next point starts from the same rule applied to this point's result.
+/// Between inputs the amplitude ramps to zero on the old input before ramping up on the new one.
+///
+/// ## Abort envelope
+/// Any cycle with |y_c| > displacement_limit_m on a sensor channel or |u_c| > current_limit_a on a
+/// current demand (after the excitation is added) aborts: the amplitude ramps to zero over
+/// abort_ramp_s, the rotor stays levitated under the controller, and every finished point is kept.
+/// The supervisor still trips on anything worse.
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "rt/excite/lock_in.hpp"
+
+namespace rt::excite {
+
+/// The current demand the sine is superposed on (radial xy inputs in the order of DESIGN.md, axial).
+enum class ExcitationInput : std::uint8_t { x_d = 0, y_d = 1, x_nd = 2, y_nd = 3, axial = 4 };
+inline constexpr int kInputCount = 5;
+inline constexpr int kMaxPoints = 160;   ///< frequency points per input
+inline constexpr int kMaxRecords = kMaxPoints * kInputCount;
+
+const char* to_string(ExcitationInput input);
+
+/// What the operator asks for (JSON-able by the server; SI units).
+struct SteppedSinePlan {
+  std::vector<ExcitationInput> inputs{ExcitationInput::x_d, ExcitationInput::y_d, ExcitationInput::x_nd,
+                                      ExcitationInput::y_nd};
+  double start_hz = 1.0;                 ///< log grid from start_hz …
+  double stop_hz = 750.0;                ///< … to stop_hz
+  int points = 36;                       ///< number of log-spaced points
+  std::vector<double> extra_frequencies_hz;  ///< merged into the grid (e.g. a dense band at a mode)
+  double target_displacement_m = 4e-6;   ///< adaptive amplitude: wanted first-harmonic |y|
+  double target_tolerance = 0.5;         ///< accepted band target·(1 ± tol)
+  int max_adaptations = 2;               ///< re-measurements per point for the amplitude
+  double initial_amplitude_a = 0.05;     ///< first point of each input
+  double min_amplitude_a = 0.005;
+  double max_amplitude_a = 1.0;
+  double current_amplitude_limit_a = 2.0;  ///< cap on the first-harmonic |u| of any current channel
+  double ramp_periods = 1.0;
+  double ramp_min_s = 0.005;
+  double settle_periods = 3.0;
+  double settle_min_s = 0.03;
+  int block_min_periods = 1;
+  double block_min_s = 0.02;
+  int blocks = 3;                        ///< M lock-in blocks per point (coherence needs ≥ 2)
+  double displacement_limit_m = 60e-6;   ///< abort envelope, per sensor channel
+  double current_limit_a = 8.0;          ///< abort envelope, per current demand channel
+  double abort_ramp_s = 0.002;
+};
+
+/// One compiled frequency point.
+struct PointTiming {
+  double frequency_hz = 0.0;             ///< coherent f = P/(N·T_s)
+  std::uint32_t periods_per_block = 0;   ///< P
+  std::uint32_t samples_per_block = 0;   ///< N
+  std::uint32_t ramp_samples = 0;
+  std::uint32_t settle_samples = 0;
+};
+
+/// Fixed-size, realtime-usable form of a plan.
+struct SteppedSineSchedule {
+  double sample_time_s = 50e-6;
+  int input_count = 0;
+  std::array<ExcitationInput, kInputCount> inputs{};
+  int point_count = 0;
+  std::array<PointTiming, kMaxPoints> points{};
+  double target_displacement_m = 0.0, target_tolerance = 0.0;
+  int max_adaptations = 0;
+  double initial_amplitude_a = 0.0, min_amplitude_a = 0.0, max_amplitude_a = 0.0;
+  double current_amplitude_limit_a = 0.0;
+  std::uint32_t blocks = 0;
+  double displacement_limit_m = 0.0, current_limit_a = 0.0;
+  std::uint32_t abort_ramp_samples = 1;
+  std::uint64_t nominal_samples = 0;     ///< length without adaptation repeats
+  double nominal_duration_s() const { return static_cast<double>(nominal_samples) * sample_time_s; }
+};
+
+/// Checks every field; throws std::invalid_argument("field = value: reason") on the first bad one.
+SteppedSineSchedule compile_plan(const SteppedSinePlan& plan, double sample_time_s);
+
+/// One finished point of one input.
+struct PointRecord {
+  ExcitationInput input = ExcitationInput::x_d;
+  std::uint16_t point_index = 0;
+  double frequency_hz = 0.0;
+  double amplitude_a = 0.0;             ///< excitation amplitude used for the accepted measurement
+  std::uint8_t adaptations = 0;
+  bool amplitude_limited = false;       ///< clipped by min/max amplitude or the current cap
+  double peak_displacement_m = 0.0;     ///< max |y_c| seen during the measurement
+  double peak_current_a = 0.0;          ///< max |u_c| seen during the measurement
+  LockInResult lock_in;
+};
+
+enum class RunStatus : std::uint8_t { idle = 0, running = 1, finished = 2, aborted = 3 };
+enum class AbortReason : std::uint8_t { none = 0, displacement_envelope = 1, current_envelope = 2, requested = 3 };
+const char* to_string(RunStatus status);
+const char* to_string(AbortReason reason);
+
+/// Measured values of one cycle (the loop's decoded inputs and the controller's demands).
+struct CycleSignals {
+  std::array<double, 5> position_m{};   ///< x_D, y_D, x_ND, y_ND, z
+  std::array<double, 5> current_a{};    ///< demands i_x D, i_y D, i_x ND, i_y ND, i_z (in: controller; out: + excitation)
+};
+
+class SteppedSine {
+ public:
+  /// Loads a schedule and resets the results (off the cycle; only while not running).
+  /// Returns false (and changes nothing) while running.
+  bool load(const SteppedSineSchedule& schedule);
+  /// Arms the run; the first `step` starts the first point.
+  void start() noexcept;
+  /// Requests a clean stop from any thread (ramps down, status aborted/requested).
+  void request_abort() noexcept { abort_requested_.store(true, std::memory_order_relaxed); }
+
+  /// One control cycle: adds the excitation to `signals.current_a[active input]` and accumulates.
+  /// Returns the excitation added (A).
+  double step(CycleSignals& signals) noexcept;
+
+  // --- any thread ---
+  RunStatus status() const noexcept { return status_.load(std::memory_order_acquire); }
+  AbortReason abort_reason() const noexcept { return abort_reason_.load(std::memory_order_acquire); }
+  /// Number of finished records; records [0, count) are immutable once published.
+  std::uint32_t records_published() const noexcept { return published_.load(std::memory_order_acquire); }
+  const PointRecord& record(std::uint32_t i) const noexcept { return records_[i]; }
+  std::uint64_t samples_elapsed() const noexcept { return elapsed_.load(std::memory_order_relaxed); }
+  const SteppedSineSchedule& schedule() const noexcept { return schedule_; }
+
+ private:
+  enum class Phase : std::uint8_t { ramp, settle, measure, ramp_down_input, stopping, done };
+  void begin_point(int point, double amplitude_a) noexcept;
+  void begin_ramp(double to_amplitude_a, std::uint32_t samples) noexcept;
+  void finish_measurement() noexcept;
+  void advance_after_point(double next_amplitude_a) noexcept;
+  double adapted_amplitude(const LockInResult& r, double amplitude_a, bool& limited) const noexcept;
+  void stop(AbortReason reason) noexcept;
+
+  SteppedSineSchedule schedule_{};
+  std::array<PointRecord, kMaxRecords> records_{};
+  std::atomic<std::uint32_t> published_{0};
+  std::atomic<RunStatus> status_{RunStatus::idle};
+  std::atomic<AbortReason> abort_reason_{AbortReason::none};
+  std::atomic<bool> abort_requested_{false};
+  std::atomic<std::uint64_t> elapsed_{0};
+  bool armed_ = false;
+
+  // cycle state
+  Phase phase_ = Phase::done;
+  int input_slot_ = 0;
+  int point_ = 0;
+  std::uint32_t n_ = 0;                 // sample index within the block period (mod N)
+  double phase_offset_rad_ = 0.0;       // θ at n = 0 of the current point (phase-continuous switching)
+  std::uint32_t phase_samples_left_ = 0;
+  double amplitude_a_ = 0.0;            // current (possibly ramping) amplitude
+  double ramp_from_a_ = 0.0, ramp_to_a_ = 0.0;
+  std::uint32_t ramp_length_ = 1, ramp_pos_ = 0;
+  double point_amplitude_a_ = 0.0;      // amplitude for this point's measurement
+  std::uint8_t adaptations_ = 0;
+  bool limited_ = false;
+  double peak_y_ = 0.0, peak_u_ = 0.0;
+  LockInBank bank_;
+};
+
+}  // namespace rt::excite

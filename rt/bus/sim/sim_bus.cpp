@@ -1,0 +1,50 @@
+#include "rt/bus/sim/sim_bus.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace rt::bus::sim {
+
+SimBus::SimBus(const twin::RigSimParameters& parameters, StepMode mode, int extra_pipeline_cycles)
+    : twin_(parameters), mode_(mode), extra_pipeline_cycles_(extra_pipeline_cycles) {
+  if (extra_pipeline_cycles < 0 || extra_pipeline_cycles > kMaxExtraPipelineCycles) {
+    throw std::invalid_argument("SimBus: extra_pipeline_cycles must be 0..4, got " +
+                                std::to_string(extra_pipeline_cycles));
+  }
+}
+
+BusStatus SimBus::exchange(const ProcessOutputs& outputs, ProcessInputs& inputs) {
+  BusStatus status = BusStatus::ok;
+  if (link_down_) {
+    status = BusStatus::link_down;
+  } else if (frames_to_drop_ > 0) {
+    --frames_to_drop_;
+    status = BusStatus::frame_lost;
+  }
+  if (status == BusStatus::ok) {
+    inputs = twin_.inputs();
+    // Pipeline: the slot written now is applied extra_pipeline_cycles exchanges later.
+    pipeline_[static_cast<std::size_t>(pipeline_head_)] = outputs;
+    const int depth = extra_pipeline_cycles_ + 1;
+    const int apply_index = (pipeline_head_ + 1) % depth;
+    twin_.apply_outputs(pipeline_[static_cast<std::size_t>(extra_pipeline_cycles_ == 0 ? pipeline_head_ : apply_index)]);
+    pipeline_head_ = apply_index;
+  } else {
+    ++frames_lost_;
+  }
+  // Time passes whether or not the frame arrived; the drives keep their last references.
+  if (mode_ == StepMode::on_exchange) twin_.step();
+  return status;
+}
+
+void SimBus::advance_virtual_time(double dt_s) {
+  if (mode_ != StepMode::on_advance || !(dt_s > 0.0)) return;
+  const double cycle = twin_.true_parameters().simulation.cycle_time_s;
+  pending_time_s_ += dt_s;
+  const double cycles = std::floor(pending_time_s_ / cycle + 1e-9);
+  for (int k = 0; k < static_cast<int>(cycles); ++k) twin_.step();
+  pending_time_s_ -= cycles * cycle;
+  if (pending_time_s_ < 0.0) pending_time_s_ = 0.0;
+}
+
+}  // namespace rt::bus::sim

@@ -1,0 +1,1 @@
+bc_add_gtest(test_db_crash_recovery SOURCES test_crash_recovery.cpp DEPS bc_db LABELS integration)

@@ -1,0 +1,193 @@
+// Steps II-III: POST /api/designs (job pool); gain sets: list, get, activate.
+#include "config/loader/machine_config.hpp"
+#include "db/store.hpp"
+#include "rt/design/analysis.hpp"
+#include "rt/design/axial_pid.hpp"
+#include "rt/design/gain_set_conversion.hpp"
+#include "rt/design/radial_design.hpp"
+#include "server/api/gainset_service.hpp"
+#include "server/api/json_matrix.hpp"
+#include "server/api/model_service.hpp"
+#include "server/app/app_context.hpp"
+#include "server/app/rig_service.hpp"
+#include "server/http/json_body.hpp"
+#include "server/http/problem.hpp"
+
+namespace server::app {
+
+using nlohmann::json;
+using http::ApiError;
+using http::ApiRequest;
+using http::ApiResponse;
+
+namespace {
+
+rt::design::PlacementMethod parse_placement(const std::optional<std::string>& text, const char* field) {
+  if (!text || *text == "automatic") return rt::design::PlacementMethod::automatic;
+  if (*text == "schur") return rt::design::PlacementMethod::schur;
+  if (*text == "robust") return rt::design::PlacementMethod::robust;
+  throw ApiError(422, std::string("field '") + field + "' must be automatic, schur or robust (got '" + *text + "')", field);
+}
+
+json complex_list_json(const std::vector<std::complex<double>>& v) {
+  json out = json::array();
+  for (auto z : v) out.push_back(complex_to_json(z));
+  return out;
+}
+
+ApiResponse post_design(AppContext& ctx, ApiRequest& r) {
+  const json body = http::parse_json_object_body(r);
+  http::reject_unknown_fields(body, {"method", "m_n", "u_max_a", "integral_weight", "integrator_gain_s",
+                                     "observer_factor", "poles", "observer_poles", "placement_method",
+                                     "observer_placement_method", "name", "model_id"});
+  const auto method_text = http::optional_string(body, "method");
+  if (!method_text) throw ApiError(400, "field 'method' is required (lqr or pole_placement)", "method");
+  rt::design::DesignMethod method;
+  if (*method_text == "lqr") method = rt::design::DesignMethod::lqr;
+  else if (*method_text == "pole_placement") method = rt::design::DesignMethod::pole_placement;
+  else throw ApiError(422, "field 'method' must be lqr or pole_placement (got '" + *method_text + "')", "method");
+
+  db::ModelRecord model_record;
+  rt::model::MachineParameters params;
+  if (auto id = http::optional_id(body, "model_id")) {
+    model_record = ctx.store->get_model(*id);
+    params = cfg::parse_machine_parameters(model_record.parameters);
+  } else {
+    auto current = current_model(ctx);
+    model_record = current.record;
+    params = current.parameters;
+  }
+  auto req = rt::design::default_request(params, method);
+  if (auto v = http::optional_number(body, "m_n")) {
+    http::check_range("m_n", *v, 1e-9, 1e-2);
+    req.max_output_deviation_m = *v;
+  }
+  if (auto v = http::optional_number(body, "u_max_a")) {
+    http::check_range("u_max_a", *v, 1e-3, 1e3);
+    req.max_input_a = *v;
+  }
+  if (auto v = http::optional_number(body, "integral_weight")) {
+    http::check_range("integral_weight", *v, 0.0, 1e15);
+    req.integral_weight = *v;
+  }
+  if (auto v = http::optional_number(body, "integrator_gain_s")) {
+    http::check_range("integrator_gain_s", *v, 1e-9, 10.0);
+    req.integrator_gain_s = *v;
+  }
+  if (auto v = http::optional_number(body, "observer_factor")) {
+    http::check_range("observer_factor", *v, 1.0, 50.0);
+    req.observer_factor = *v;
+  }
+  if (body.contains("poles")) {
+    if (method != rt::design::DesignMethod::pole_placement)
+      throw ApiError(422, "field 'poles' applies only to method pole_placement", "poles");
+    req.requested_poles = complex_list_from_json(body["poles"], "poles");
+  }
+  if (body.contains("observer_poles")) req.requested_observer_poles = complex_list_from_json(body["observer_poles"], "observer_poles");
+  req.placement_method = parse_placement(http::optional_string(body, "placement_method"), "placement_method");
+  req.observer_placement_method = parse_placement(http::optional_string(body, "observer_placement_method"), "observer_placement_method");
+  const std::string name = http::optional_string(body, "name").value_or(*method_text);
+
+  // The design itself (DesignError → 422 naming the field).
+  const auto design = rt::design::design_radial(params, req);
+  const auto analysis = rt::design::analyse_closed_loop(design);
+  const auto axial = rt::design::design_axial_pid(params.axial);
+  (void)rt::design::to_radial_gain_set(design);  // must fit the runtime's bounded matrices
+
+  db::GainSetInput input;
+  input.model_id = model_record.id;
+  input.name = name;
+  input.method = *method_text;
+  input.inputs = {{"m_n", design.request.max_output_deviation_m},
+                  {"u_max_a", design.request.max_input_a},
+                  {"integral_weight", design.request.integral_weight},
+                  {"integrator_gain_s", design.request.integrator_gain_s},
+                  {"observer_factor", design.request.observer_factor},
+                  {"placement_method", rt::design::to_string(design.request.placement_method)}};
+  if (method == rt::design::DesignMethod::pole_placement)
+    input.inputs["poles"] = complex_list_json(design.request.requested_poles);
+  if (!design.request.requested_observer_poles.empty())
+    input.inputs["observer_poles"] = complex_list_json(design.request.requested_observer_poles);
+  input.matrices = {{"K", matrix_to_json(design.k)},
+                    {"K_I", matrix_to_json(design.k_i)},
+                    {"L", matrix_to_json(design.l)},
+                    {"Phi", matrix_to_json(design.discrete.phi)},
+                    {"Gamma", matrix_to_json(design.discrete.gamma)},
+                    {"C", matrix_to_json(design.discrete.c)},
+                    {"sample_time_s", design.sample_time_s},
+                    {"integrator_gain_s", design.request.integrator_gain_s},
+                    {"axial", {{"k_p_a_per_m", axial.k_p_a_per_m},
+                               {"k_i_a_per_m_s", axial.k_i_a_per_m_s},
+                               {"k_d_a_s_per_m", axial.k_d_a_s_per_m},
+                               {"derivative_filter_s", axial.derivative_filter_s}}}};
+  if (design.q.size() > 0) {
+    input.matrices["Q_diag"] = matrix_to_json(design.q.diagonal());
+    input.matrices["R_diag"] = matrix_to_json(design.r.diagonal());
+  }
+  input.closed_loop_poles = complex_vector_to_json(design.closed_loop_poles);
+  input.observer_poles = complex_vector_to_json(design.observer_poles);
+  input.stable = analysis.stable;
+  input.verdict = {{"spectral_radius", design.spectral_radius},
+                   {"observer_spectral_radius", design.observer_spectral_radius},
+                   {"closed_loop_spectral_radius", analysis.spectral_radius},
+                   {"dare_relative_residual", design.dare_relative_residual},
+                   {"dare_reciprocal_condition", design.dare_reciprocal_condition},
+                   {"controller_eigenvector_condition", design.controller_eigenvector_condition},
+                   {"controller_max_pole_error", design.controller_max_pole_error},
+                   {"observer_eigenvector_condition", design.observer_eigenvector_condition},
+                   {"observer_max_pole_error", design.observer_max_pole_error},
+                   {"placement_method_used", rt::design::to_string(design.placement_method_used)},
+                   {"observer_method_used", rt::design::to_string(design.observer_method_used)},
+                   {"checked_on_model_id", model_record.id}};
+  auto record = ctx.store->create_gain_set(input);
+  ctx.log_event("gain_set", r.principal->name, {{"action", "designed"}, {"gain_set_id", record.id}, {"method", record.method}, {"stable", record.stable}});
+  return ApiResponse::json(201, gain_set_json(record, true).dump());
+}
+
+}  // namespace
+
+void register_design_routes(http::Router& router, AppContext& ctx) {
+  router.add({"POST", "/api/designs", http::Access::operator_control, http::Execution::job,
+              [&ctx](ApiRequest& r) { return post_design(ctx, r); },
+              {"Steps II-III: LQR (Bryson) or pole-placement design with observer on the current model → a stored gain set.",
+               R"({"method":"lqr","m_n":2.5e-5,"u_max_a":2.0,"integral_weight":1e6,"observer_factor":10})", {}, {404, 422, 503}}});
+
+  router.add({"GET", "/api/gainsets", http::Access::viewer, http::Execution::io_thread,
+              [&ctx](ApiRequest& r) {
+                std::optional<std::int64_t> model_id;
+                if (auto m = r.query_param("model_id")) model_id = http::parse_query_int("model_id", *m, 1, INT64_MAX);
+                json list = json::array();
+                for (const auto& g : ctx.store->list_gain_sets(model_id)) list.push_back(gain_set_json(g, false));
+                return ApiResponse::json(200, json{{"gainsets", list}}.dump());
+              },
+              {"Stored gain sets, newest first (without matrices).", "", {"model_id"}, {400}}});
+
+  router.add({"GET", "/api/gainsets/{id}", http::Access::viewer, http::Execution::io_thread,
+              [&ctx](ApiRequest& r) {
+                return ApiResponse::json(200, gain_set_json(ctx.store->get_gain_set(http::parse_path_id(r, "id")), true).dump());
+              },
+              {"One gain set with K, K_I, L (and the design model's Phi, Gamma, C), poles and verdict.", "", {}, {404}}});
+
+  router.add({"POST", "/api/gainsets/{id}/activate", http::Access::operator_control, http::Execution::io_thread,
+              [&ctx](ApiRequest& r) {
+                http::parse_json_object_body(r);
+                const auto gs = ctx.store->get_gain_set(http::parse_path_id(r, "id"));
+                const auto current = current_model(ctx);
+                const auto verdict = check_gain_set_on_model(gs, current.parameters);
+                if (!verdict.stable)
+                  throw ApiError(422, "gain set " + std::to_string(gs.id) + " is not stable on the current model " +
+                                          std::to_string(current.record.id) + " (closed-loop spectral radius " +
+                                          std::to_string(verdict.spectral_radius) + ")", "id");
+                if (!ctx.rig) throw ApiError(503, "no rig is running; cannot activate a gain set");
+                ctx.rig->activate_gain_set(gs, r.principal->name);  // 409 when the rig state refuses
+                ctx.store->activate_gain_set(gs.id, r.principal->name);
+                ctx.log_event("gain_set", r.principal->name, {{"action", "activated"}, {"gain_set_id", gs.id}, {"spectral_radius", verdict.spectral_radius}});
+                auto updated = ctx.store->get_gain_set(gs.id);
+                json out = gain_set_json(updated, false);
+                out["check"] = {{"model_id", current.record.id}, {"spectral_radius", verdict.spectral_radius}};
+                return ApiResponse::json(200, out.dump());
+              },
+              {"Make a gain set the rig's active one. 422 unless stable on the current model; 409 unless the rig state allows the switch.", "{}", {}, {404, 422, 503}}});
+}
+
+}  // namespace server::app

@@ -1,0 +1,153 @@
+// Runs: list (filters, cursor pagination), get, samples (min/max decimation), CSV export.
+#include <sstream>
+
+#include "db/store.hpp"
+#include "server/app/app_context.hpp"
+#include "server/http/json_body.hpp"
+#include "server/http/problem.hpp"
+
+namespace server::app {
+
+using nlohmann::json;
+using http::ApiError;
+using http::ApiRequest;
+using http::ApiResponse;
+
+namespace {
+
+bool in_list(const std::string& v, const auto& list) {
+  for (const char* item : list)
+    if (v == item) return true;
+  return false;
+}
+
+std::vector<std::string> split_channels(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+}  // namespace
+
+json run_json(const db::RunRecord& r) {
+  json channels = json::array();
+  for (const auto& c : r.channels) channels.push_back({{"name", c.name}, {"unit", c.unit}});
+  auto opt = [](const std::optional<std::int64_t>& v) { return v ? json(*v) : json(nullptr); };
+  return {{"id", r.id},
+          {"kind", r.kind},
+          {"status", r.status},
+          {"status_detail", r.status_detail},
+          {"started", iso_time(r.started_ns)},
+          {"started_ns", r.started_ns},
+          {"ended", r.ended_ns ? json(iso_time(*r.ended_ns)) : json(nullptr)},
+          {"ended_ns", opt(r.ended_ns)},
+          {"gainset_id", opt(r.gain_set_id)},
+          {"model_id", opt(r.model_id)},
+          {"parent_run_id", opt(r.parent_run_id)},
+          {"software_version", r.software_version},
+          {"config", r.config},
+          {"metrics", r.metrics},
+          {"channels", channels},
+          {"sample_rate_hz", r.sample_rate_hz},
+          {"sample_count", r.sample_count},
+          {"chunk_count", r.chunk_count}};
+}
+
+void register_run_routes(http::Router& router, AppContext& ctx) {
+  router.add({"GET", "/api/runs", http::Access::viewer, http::Execution::io_thread,
+              [&ctx](ApiRequest& r) {
+                db::RunQuery q;
+                if (auto k = r.query_param("kind")) {
+                  if (!in_list(*k, db::kRunKinds)) throw ApiError(422, "query parameter 'kind' = '" + *k + "' is not a run kind", "kind");
+                  q.kind = *k;
+                }
+                if (auto s = r.query_param("status")) {
+                  if (!in_list(*s, db::kRunStatuses)) throw ApiError(422, "query parameter 'status' = '" + *s + "' is not a run status", "status");
+                  q.status = *s;
+                }
+                if (auto ps = r.query_param("page_size")) q.page_size = static_cast<int>(http::parse_query_int("page_size", *ps, 1, db::kMaxPageSize));
+                if (auto pt = r.query_param("page_token")) q.page_token = *pt;
+                db::RunPage page;
+                try {
+                  page = ctx.store->list_runs(q);
+                } catch (const db::InvalidArgument& e) {
+                  throw ApiError(400, e.what(), "page_token");
+                }
+                json runs = json::array();
+                for (const auto& run : page.runs) {
+                  json j = run_json(run);
+                  j.erase("config");
+                  runs.push_back(std::move(j));
+                }
+                return ApiResponse::json(200, json{{"runs", runs}, {"next_page_token", page.next_page_token}}.dump());
+              },
+              {"Runs, newest first; filter by kind and status; cursor pagination (page_size ≤ 1000, page_token).", "",
+               {"kind", "status", "page_size", "page_token"}, {400, 422}}});
+
+  router.add({"GET", "/api/runs/{id}", http::Access::viewer, http::Execution::io_thread,
+              [&ctx](ApiRequest& r) { return ApiResponse::json(200, run_json(ctx.store->get_run(http::parse_path_id(r, "id"))).dump()); },
+              {"Run metadata, config snapshot and metrics.", "", {}, {404}}});
+
+  router.add({"GET", "/api/runs/{id}/samples", http::Access::viewer, http::Execution::io_thread,
+              [&ctx](ApiRequest& r) {
+                const auto id = http::parse_path_id(r, "id");
+                const auto run = ctx.store->get_run(id);
+                db::SampleQuery q;
+                if (auto c = r.query_param("channels")) {
+                  q.channels = split_channels(*c);
+                  for (const auto& name : q.channels) {
+                    bool known = false;
+                    for (const auto& spec : run.channels) known = known || spec.name == name;
+                    if (!known) throw ApiError(422, "run " + std::to_string(id) + " has no channel '" + name + "'", "channels");
+                  }
+                }
+                // from/to in seconds relative to the run start.
+                if (auto f = r.query_param("from")) q.from_ns = run.started_ns + static_cast<std::int64_t>(http::parse_query_double("from", *f) * 1e9);
+                if (auto t = r.query_param("to")) q.to_ns = run.started_ns + static_cast<std::int64_t>(http::parse_query_double("to", *t) * 1e9);
+                if (q.from_ns && q.to_ns && *q.to_ns < *q.from_ns) throw ApiError(422, "query parameter 'to' must not be before 'from'", "to");
+                if (auto m = r.query_param("max_points")) q.max_points = static_cast<int>(http::parse_query_int("max_points", *m, 2, 100000));
+                const auto s = ctx.store->read_samples(id, q);
+                json names = json::array();
+                for (const auto& c : s.channels) names.push_back({{"name", c.name}, {"unit", c.unit}});
+                json out = {{"run_id", id}, {"channels", names}, {"decimated", s.decimated},
+                            {"sample_rate_hz", s.sample_rate_hz}, {"samples_in_range", s.samples_in_range},
+                            {"from_s", (s.from_ns - run.started_ns) * 1e-9}, {"to_s", (s.to_ns - run.started_ns) * 1e-9}};
+                json t = json::array();
+                for (auto ns : s.t_ns) t.push_back((ns - run.started_ns) * 1e-9);
+                out["t_s"] = t;
+                if (s.decimated) {
+                  out["bucket_s"] = s.bucket_ns * 1e-9;
+                  out["min"] = s.min;
+                  out["max"] = s.max;
+                  out["bucket_count"] = s.bucket_count;
+                } else {
+                  out["values"] = s.values;
+                }
+                return ApiResponse::json(200, out.dump());
+              },
+              {"Samples of chosen channels in [from, to] (s since run start); min/max decimated to max_points per channel.",
+               "", {"channels", "from", "to", "max_points"}, {400, 404, 422}}});
+
+  router.add({"GET", "/api/runs/{id}/export", http::Access::viewer, http::Execution::job,
+              [&ctx](ApiRequest& r) {
+                const auto id = http::parse_path_id(r, "id");
+                const auto format = r.query_param("format").value_or("csv");
+                if (format != "csv") throw ApiError(422, "query parameter 'format' must be csv (got '" + format + "')", "format");
+                std::vector<std::string> channels;
+                if (auto c = r.query_param("channels")) channels = split_channels(*c);
+                std::ostringstream out;
+                ctx.store->export_csv(id, out, channels);
+                ApiResponse res;
+                res.status = 200;
+                res.content_type = "text/csv; charset=utf-8";
+                res.body = out.str();
+                res.headers.emplace_back("Content-Disposition", "attachment; filename=\"run-" + std::to_string(id) + ".csv\"");
+                return res;
+              },
+              {"CSV export of a run's samples (runs on the job pool).", "", {"format", "channels"}, {404, 422}}});
+}
+
+}  // namespace server::app

@@ -1,0 +1,167 @@
+// GET /api/health, /api/whoami, control lease, event log, jobs.
+#include <ctime>
+#include <iostream>
+
+#include "db/store.hpp"
+#include "server/app/app_context.hpp"
+#include "server/app/rig_service.hpp"
+#include "server/auth/authenticator.hpp"
+#include "server/http/json_body.hpp"
+#include "server/http/problem.hpp"
+#include "server/jobs/job_pool.hpp"
+#include "server/stream/stream_hub.hpp"
+
+namespace server::app {
+
+using nlohmann::json;
+using http::Access;
+using http::ApiError;
+using http::ApiRequest;
+using http::ApiResponse;
+
+std::int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string iso_time(std::int64_t ns) {
+  const std::time_t seconds = static_cast<std::time_t>(ns / 1'000'000'000);
+  const int millis = static_cast<int>((ns / 1'000'000) % 1000);
+  std::tm tm{};
+  gmtime_r(&seconds, &tm);
+  char text[40];
+  std::snprintf(text, sizeof text, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
+                tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, millis);
+  return text;
+}
+
+void AppContext::log_event(const std::string& kind, const std::string& actor, const json& details,
+                           std::optional<std::int64_t> run_id) const {
+  const auto t = now_ns();
+  try {
+    if (store) store->log_event({kind, actor, run_id, details, t});
+  } catch (const std::exception& e) {
+    std::cerr << "bc-server: could not log event '" << kind << "': " << e.what() << "\n";
+  }
+  if (hub) {
+    json event = {{"kind", kind}, {"actor", actor}, {"details", details}, {"time", iso_time(t)}};
+    if (run_id) event["run_id"] = *run_id;
+    hub->broadcast({{"op", "event"}, {"event", event}});
+  }
+}
+
+namespace {
+
+json control_json(const auth::ControlStatus& s) {
+  return {{"holder", s.holder ? json(*s.holder) : json(nullptr)},
+          {"lease_expires_in_s", s.holder ? s.lease_expires_in_s : 0.0}};
+}
+
+json job_json(const jobs::JobInfo& j) {
+  json out = {{"id", j.id},         {"kind", j.kind},         {"actor", j.actor},
+              {"status", j.status}, {"progress", j.progress}, {"created", iso_time(j.created_ns)}};
+  if (!j.detail.empty()) out["detail"] = j.detail;
+  if (j.finished_ns) out["finished"] = iso_time(j.finished_ns);
+  return out;
+}
+
+json event_json(const db::EventRecord& e) {
+  json out = {{"id", e.id},       {"time", iso_time(e.t_ns)}, {"t_ns", e.t_ns},
+              {"kind", e.kind},   {"actor", e.actor},         {"details", e.details}};
+  out["run_id"] = e.run_id ? json(*e.run_id) : json(nullptr);
+  return out;
+}
+
+}  // namespace
+
+void register_system_routes(http::Router& router, AppContext& ctx) {
+  router.add({"GET", "/api/health", Access::public_, http::Execution::io_thread,
+              [&ctx](ApiRequest&) {
+                const double uptime = std::chrono::duration<double>(std::chrono::steady_clock::now() - ctx.started).count();
+                json body = {{"status", "ok"},
+                             {"version", kSoftwareVersion},
+                             {"rig", ctx.config.rig},
+                             {"rig_running", ctx.rig != nullptr},
+                             {"uptime_s", uptime}};
+                return ApiResponse::json(200, body.dump());
+              },
+              {"Liveness: version, rig selector, uptime. No token needed.", "", {}, {}}});
+
+  router.add({"GET", "/api/whoami", Access::viewer, http::Execution::io_thread,
+              [&ctx](ApiRequest& r) {
+                json body = {{"name", r.principal->name},
+                             {"role", r.principal->role},
+                             {"holds_control", ctx.auth->holds_control(r.principal->name)}};
+                return ApiResponse::json(200, body.dump());
+              },
+              {"The caller's token name and role, and whether it holds control.", "", {}, {}}});
+
+  router.add({"GET", "/api/control", Access::viewer, http::Execution::io_thread,
+              [&ctx](ApiRequest&) { return ApiResponse::json(200, control_json(ctx.auth->control_status()).dump()); },
+              {"Who holds control (one operator at a time) and when the lease expires.", "", {}, {}}});
+
+  router.add({"POST", "/api/control/take", Access::operator_role, http::Execution::io_thread,
+              [&ctx](ApiRequest& r) {
+                http::parse_json_object_body(r);
+                const bool had = ctx.auth->holds_control(r.principal->name);
+                auto s = ctx.auth->take_control(r.principal->name);
+                if (!had) ctx.log_event("auth", r.principal->name, {{"action", "take_control"}});
+                return ApiResponse::json(200, control_json(s).dump());
+              },
+              {"Take (or renew) the control lease. 409 while another operator holds it.", "{}", {}, {409}}});
+
+  router.add({"POST", "/api/control/release", Access::operator_role, http::Execution::io_thread,
+              [&ctx](ApiRequest& r) {
+                http::parse_json_object_body(r);
+                const bool had = ctx.auth->holds_control(r.principal->name);
+                auto s = ctx.auth->release_control(r.principal->name);
+                if (had) ctx.log_event("auth", r.principal->name, {{"action", "release_control"}});
+                return ApiResponse::json(200, control_json(s).dump());
+              },
+              {"Release the control lease. 409 if another operator holds it.", "{}", {}, {409}}});
+
+  router.add({"GET", "/api/events", Access::viewer, http::Execution::io_thread,
+              [&ctx](ApiRequest& r) {
+                db::EventQuery q;
+                if (auto k = r.query_param("kind")) {
+                  bool known = false;
+                  for (const char* kind : db::kEventKinds) known = known || *k == kind;
+                  if (!known) throw ApiError(422, "query parameter 'kind' = '" + *k + "' is not an event kind", "kind");
+                  q.kind = *k;
+                }
+                if (auto rid = r.query_param("run_id")) q.run_id = http::parse_query_int("run_id", *rid, 1, INT64_MAX);
+                if (auto ps = r.query_param("page_size")) q.page_size = static_cast<int>(http::parse_query_int("page_size", *ps, 1, db::kMaxPageSize));
+                if (auto pt = r.query_param("page_token")) q.page_token = *pt;
+                db::EventPage page;
+                try {
+                  page = ctx.store->list_events(q);
+                } catch (const db::InvalidArgument& e) {
+                  throw ApiError(400, e.what(), "page_token");
+                }
+                json events = json::array();
+                for (const auto& e : page.events) events.push_back(event_json(e));
+                return ApiResponse::json(200, json{{"events", events}, {"next_page_token", page.next_page_token}}.dump());
+              },
+              {"Event log, newest first, cursor pagination.", "", {"kind", "run_id", "page_size", "page_token"}, {400, 422}}});
+
+  router.add({"GET", "/api/jobs", Access::viewer, http::Execution::io_thread,
+              [&ctx](ApiRequest&) {
+                json list = json::array();
+                if (ctx.jobs)
+                  for (const auto& j : ctx.jobs->list()) list.push_back(job_json(j));
+                return ApiResponse::json(200, json{{"jobs", list}}.dump());
+              },
+              {"Jobs (design, simulation, export) with status and progress, newest first.", "", {}, {}}});
+
+  router.add({"GET", "/api/jobs/{id}", Access::viewer, http::Execution::io_thread,
+              [&ctx](ApiRequest& r) {
+                const auto id = http::parse_path_id(r, "id");
+                auto j = ctx.jobs ? ctx.jobs->get(static_cast<std::uint64_t>(id)) : std::nullopt;
+                if (!j) throw ApiError(404, "no job with id " + std::to_string(id), "id");
+                return ApiResponse::json(200, job_json(*j).dump());
+              },
+              {"One job.", "", {}, {404}}});
+}
+
+}  // namespace server::app

@@ -1,0 +1,63 @@
+#pragma once
+/// @file
+/// What every API module needs: config, auth, store, stream hub, job pool, the rig (when present).
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "config/loader/server_config.hpp"
+#include "server/http/router.hpp"
+
+namespace db {
+class Store;
+}
+namespace server::auth {
+class Authenticator;
+}
+namespace server::stream {
+class StreamHub;
+}
+namespace server::jobs {
+class JobPool;
+}
+
+namespace server::app {
+
+class RigService;
+
+inline constexpr const char* kSoftwareVersion = "0.1.0";
+
+struct AppContext {
+  cfg::ServerConfig config;
+  auth::Authenticator* auth = nullptr;
+  db::Store* store = nullptr;
+  stream::StreamHub* hub = nullptr;
+  jobs::JobPool* jobs = nullptr;
+  RigService* rig = nullptr;  ///< null when no rig is running (rig endpoints answer 503)
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+
+  /// Logs an event in the store and broadcasts it to stream clients. Never throws (a failure to
+  /// log is reported on stderr and does not undo the action it describes).
+  void log_event(const std::string& kind, const std::string& actor, const nlohmann::json& details,
+                 std::optional<std::int64_t> run_id = std::nullopt) const;
+};
+
+/// Current time, ns since the Unix epoch.
+std::int64_t now_ns();
+/// ISO 8601 UTC text of a time in ns since the epoch ("2026-12-11T23:40:00.123Z").
+std::string iso_time(std::int64_t ns);
+
+/// Route registration, one function per API module.
+void register_system_routes(http::Router& router, AppContext& ctx);
+void register_model_routes(http::Router& router, AppContext& ctx);
+void register_design_routes(http::Router& router, AppContext& ctx);
+void register_run_routes(http::Router& router, AppContext& ctx);
+void register_rig_routes(http::Router& router, AppContext& ctx);
+/// GET /api/openapi.json: registered last, describes every route in `router`.
+void register_openapi_route(http::Router& router);
+
+}  // namespace server::app

@@ -1,0 +1,41 @@
+#pragma once
+/// @file
+/// The server's side of the rig: owns the realtime runtime (rt/loop) over the chosen bus, the
+/// telemetry pump (drains the loop's ring → stream hub + recorder), and step V commands.
+/// Every command method throws http::ApiError 409 with the loop's reason when refused.
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "db/records.hpp"
+
+namespace server::app {
+
+struct AppContext;
+
+struct LiftRequest {
+  std::optional<std::int64_t> gain_set_id;
+  std::string profile = "step";  ///< "step" | "ramp"
+  double ramp_s = 0.2;
+};
+
+class RigService {
+ public:
+  /// Starts the rig selected by ctx.config.rig. Throws std::runtime_error naming what is missing.
+  static std::unique_ptr<RigService> create(AppContext& ctx);
+  virtual ~RigService() = default;
+
+  virtual nlohmann::json state_json() const = 0;
+  virtual nlohmann::json liftup(const LiftRequest& request, const std::string& actor) = 0;
+  virtual nlohmann::json land(const std::string& actor) = 0;
+  virtual nlohmann::json trip(const std::string& reason, const std::string& actor) = 0;
+  virtual nlohmann::json rotate(double speed_rpm, const std::string& actor) = 0;
+  virtual void activate_gain_set(const db::GainSetRecord& gain_set, const std::string& actor) = 0;
+  /// Lands the rotor (trips it if landing does not finish in time), closes recordings, stops.
+  virtual void shutdown() = 0;
+};
+
+}  // namespace server::app

@@ -1,0 +1,88 @@
+#include "server/http/problem.hpp"
+
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "config/loader/machine_config.hpp"
+#include "db/errors.hpp"
+#include "rt/design/design_error.hpp"
+
+namespace server::http {
+
+ApiError::ApiError(int status, std::string detail, std::string field)
+    : std::runtime_error(std::move(detail)), status_(status), field_(std::move(field)) {}
+
+const char* status_title(int status) {
+  switch (status) {
+    case 200: return "OK";
+    case 201: return "Created";
+    case 400: return "Bad Request";
+    case 401: return "Unauthorized";
+    case 403: return "Forbidden";
+    case 404: return "Not Found";
+    case 405: return "Method Not Allowed";
+    case 408: return "Request Timeout";
+    case 409: return "Conflict";
+    case 413: return "Content Too Large";
+    case 415: return "Unsupported Media Type";
+    case 422: return "Unprocessable Content";
+    case 429: return "Too Many Requests";
+    case 431: return "Request Header Fields Too Large";
+    case 500: return "Internal Server Error";
+    case 503: return "Service Unavailable";
+    default: return "Error";
+  }
+}
+
+ApiResponse problem_response(int status, const std::string& detail, const std::string& field,
+                             const std::string& instance) {
+  nlohmann::json body = {{"type", "about:blank"},
+                         {"status", status},
+                         {"title", status_title(status)},
+                         {"detail", detail},
+                         {"instance", instance}};
+  if (!field.empty()) body["field"] = field;
+  ApiResponse r;
+  r.status = status;
+  r.content_type = "application/problem+json";
+  // Replace invalid UTF-8 from client input echoed in details instead of throwing.
+  r.body = body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  if (status == 401) r.headers.emplace_back("WWW-Authenticate", "Bearer");
+  return r;
+}
+
+ApiResponse problem_from_exception(std::exception_ptr error, const std::string& instance) {
+  try {
+    std::rethrow_exception(error);
+  } catch (const ApiError& e) {
+    return problem_response(e.status(), e.what(), e.field(), instance);
+  } catch (const nlohmann::json::parse_error& e) {
+    return problem_response(400, std::string("malformed JSON body: ") + e.what(), "", instance);
+  } catch (const nlohmann::json::type_error& e) {
+    return problem_response(400, std::string("wrong JSON type: ") + e.what(), "", instance);
+  } catch (const nlohmann::json::exception& e) {
+    return problem_response(400, std::string("invalid JSON: ") + e.what(), "", instance);
+  } catch (const rt::design::DesignError& e) {
+    return problem_response(422, e.what(), e.field(), instance);
+  } catch (const cfg::ConfigError& e) {
+    return problem_response(422, e.what(), e.key(), instance);
+  } catch (const db::NotFound& e) {
+    return problem_response(404, e.what(), "", instance);
+  } catch (const db::Conflict& e) {
+    return problem_response(409, e.what(), "", instance);
+  } catch (const db::StorageError& e) {
+    std::cerr << "bc-server: storage error on " << instance << ": " << e.what() << "\n";
+    return problem_response(503, std::string("storage unavailable: ") + e.what(), "", instance);
+  } catch (const std::invalid_argument& e) {
+    return problem_response(422, e.what(), "", instance);
+  } catch (const std::exception& e) {
+    std::cerr << "bc-server: internal error on " << instance << ": " << e.what() << "\n";
+    return problem_response(500, std::string("internal error: ") + e.what(), "", instance);
+  } catch (...) {
+    std::cerr << "bc-server: unknown internal error on " << instance << "\n";
+    return problem_response(500, "internal error", "", instance);
+  }
+}
+
+}  // namespace server::http

@@ -49,8 +49,7 @@ export function liveView({ clearance }) {
   const info = el('span.hint', 'waiting for telemetry…');
   let blocks = 0;
   const off = stream.on('telemetry', (b) => { buffer.push(b); blocks++; });
-  const offInfo = stream.on('server_info', () => stream.subscribe(names, LIVE_RATE_HZ));
-  stream.subscribe(names, LIVE_RATE_HZ);
+  stream.subscribe(names, LIVE_RATE_HZ);   // re-sent by the stream after every (re)connect
 
   const ix = buffer.index;
   let raf = 0;
@@ -76,6 +75,6 @@ export function liveView({ clearance }) {
     el('div.card', el('h2', 'Time traces'), posPlot.node, curPlot.node));
   return {
     node,
-    destroy() { cancelAnimationFrame(raf); off(); offInfo(); stream.unsubscribe(); posPlot.destroy(); curPlot.destroy(); },
+    destroy() { cancelAnimationFrame(raf); off(); stream.unsubscribe(); posPlot.destroy(); curPlot.destroy(); },
   };
 }

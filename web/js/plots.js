@@ -52,24 +52,40 @@ export class RollingBuffer {
 export function decimateWindow(buf, names, from, to, buckets, scale = 1) {
   const idx = names.map(n => buf.index.get(n));
   const width = (to - from) / buckets;
-  const mins = idx.map(() => new Float64Array(buckets).fill(Infinity));
-  const maxs = idx.map(() => new Float64Array(buckets).fill(-Infinity));
+  const { cap, size } = buf;
+  const start = (buf.head - size + cap) % cap;
+  const at = (k) => buf.t[(start + k) % cap];
+  // Binary search for the first sample at or after `from` (the ring is in time order).
+  let lo = 0, hi = size;
+  while (lo < hi) { const mid = (lo + hi) >> 1; if (at(mid) < from) lo = mid + 1; else hi = mid; }
+  const first = lo;
+  // Bucket of every sample once, then one tight loop per channel over the typed arrays.
+  const n = size - first;
+  const bucketOf = new Int32Array(n);
+  let count = 0;
+  for (let k = 0; k < n; k++) {
+    const t = at(first + k);
+    if (t > to) break;
+    bucketOf[k] = Math.min(buckets - 1, Math.floor((t - from) / width));
+    count++;
+  }
   const used = new Uint8Array(buckets);
-  buf.forEach(from, to, (i) => {
-    const b = Math.min(buckets - 1, Math.floor((buf.t[i] - from) / width));
-    used[b] = 1;
-    for (let c = 0; c < idx.length; c++) {
-      const v = buf.v[idx[c]][i];
-      if (v < mins[c][b]) mins[c][b] = v;
-      if (v > maxs[c][b]) maxs[c][b] = v;
-    }
-  });
+  for (let k = 0; k < count; k++) used[bucketOf[k]] = 1;
+  const mins = new Float64Array(buckets), maxs = new Float64Array(buckets);
   const x = [];
-  const ys = idx.map(() => []);
-  for (let b = 0; b < buckets; b++) {
-    if (!used[b]) continue;
-    x.push(from + b * width, from + (b + 0.5) * width);
-    for (let c = 0; c < idx.length; c++) ys[c].push(mins[c][b] * scale, maxs[c][b] * scale);
+  for (let b = 0; b < buckets; b++) if (used[b]) x.push(from + b * width, from + (b + 0.5) * width);
+  const ys = [];
+  for (const c of idx) {
+    const v = buf.v[c];
+    mins.fill(Infinity); maxs.fill(-Infinity);
+    for (let k = 0; k < count; k++) {
+      const val = v[(start + first + k) % cap], b = bucketOf[k];
+      if (val < mins[b]) mins[b] = val;
+      if (val > maxs[b]) maxs[b] = val;
+    }
+    const y = [];
+    for (let b = 0; b < buckets; b++) if (used[b]) y.push(mins[b] * scale, maxs[b] * scale);
+    ys.push(y);
   }
   return [x, ...ys];
 }
@@ -93,7 +109,7 @@ export function timePlot({ title, unit, series, height = 220, xLabel = 't (s)', 
       { label: unit, stroke: '#9aa8b5', grid: { stroke: '#263039' }, ticks: { stroke: '#33404b' }, size: 60 },
     ],
     series: [{ label: 't', value: (u, v) => v === null || v === undefined ? '—' : v.toFixed(4) },
-      ...series.map((s, i) => ({ label: s.label, stroke: s.color || COLORS[i % COLORS.length], width: 1.25,
+      ...series.map((s, i) => ({ label: s.label, stroke: s.color || COLORS[i % COLORS.length], width: 1,
         value: (u, v) => v === null || v === undefined ? '—' : v.toFixed(s.digits ?? 2), points: { show: false } }))],
     hooks: { setScale: [(u, key) => { if (key === 'x' && onZoom) onZoom(u.scales.x.min, u.scales.x.max, u); }] },
   };
@@ -131,7 +147,9 @@ export function rollingPlot({ title, unit, buffer, channels, windows = [0.5, 1, 
     raf = requestAnimationFrame(frame);
     if (paused || !node.isConnected || !buffer.size) return;
     const tEnd = buffer.latestTime();
-    const buckets = Math.max(100, Math.floor(tp.plot.bbox.width / (devicePixelRatio || 1)));
+    // One bucket (a min and a max point) per two pixel columns: the band still reads as the signal's
+    // envelope, at half the path length (the cost that dominates in uPlot, issue #322).
+    const buckets = Math.max(100, Math.floor(tp.plot.bbox.width / (devicePixelRatio || 1) / 2));
     tp.setData(decimateWindow(buffer, names, tEnd - windowS, tEnd, buckets, scale), true);
   }
   raf = requestAnimationFrame(frame);

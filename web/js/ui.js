@@ -44,8 +44,16 @@ export function problemView(err, { dismissable = false } = {}) {
     p.instance ? el('div.hint', p.instance) : null);
   return box;
 }
-/** Shows a problem in the global banner (under the nav), newest first, at most 4. */
+/** Shows a problem in the global banner (under the nav), newest first, at most 4; the input the
+ *  problem's `field` names (data-field) is outlined until it is edited. */
 export function showProblem(err) {
+  const field = err && err.problem && err.problem.field;
+  if (field) {
+    for (const input of document.querySelectorAll(`[data-field="${CSS.escape(field)}"]`)) {
+      input.classList.add('bad');
+      input.addEventListener('input', () => input.classList.remove('bad'), { once: true });
+    }
+  }
   const host = document.getElementById('problems');
   host.prepend(problemView(err, { dismissable: true }));
   while (host.children.length > 4) host.lastChild.remove();

@@ -51,8 +51,8 @@ export function parsePoles(text) {
   return out;
 }
 
-function numberField(label, id, { unit, placeholder, value } = {}) {
-  const input = el('input', { type: 'number', step: 'any', id, placeholder, value });
+function numberField(label, id, { unit, placeholder, value, field } = {}) {
+  const input = el('input', { type: 'number', step: 'any', id, placeholder, value, dataset: field ? { field } : undefined });
   return { input, node: el('label', `${label} `, input, unit ? ` ${unit}` : '') };
 }
 
@@ -80,10 +80,10 @@ export async function mount(main) {
   const bar = progressBar();
 
   // LQR
-  const mn = numberField('m_n', 'lqr-mn', { unit: 'µm', placeholder: 'default 0.083·C_min' });
-  const umax = numberField('u_max', 'lqr-umax', { unit: 'A', placeholder: 'default 2' });
-  const wi = numberField('integral weight', 'lqr-wi', { placeholder: 'server default' });
-  const of1 = numberField('observer ×', 'lqr-of', { placeholder: '10', value: '10' });
+  const mn = numberField('m_n', 'lqr-mn', { unit: 'µm', placeholder: 'default 0.083·C_min', field: 'm_n' });
+  const umax = numberField('u_max', 'lqr-umax', { unit: 'A', placeholder: 'default 2', field: 'u_max_a' });
+  const wi = numberField('integral weight', 'lqr-wi', { placeholder: 'server default', field: 'integral_weight' });
+  const of1 = numberField('observer ×', 'lqr-of', { placeholder: '10', value: '10', field: 'observer_factor' });
   const lqrBtn = opButton('Design LQR', async () => {
     const body = { method: 'lqr' };
     if (mn.input.value !== '') body.m_n = Number(mn.input.value) * 1e-6;
@@ -98,8 +98,8 @@ export async function mount(main) {
   guardInputs(lqrFields, [mn.input, umax.input, wi.input, of1.input]);
 
   // Pole placement
-  const poles = el('textarea', { id: 'pp-poles', rows: 6, cols: 34, placeholder: 'one pole per line: 0.98806 or 0.97+0.01j' });
-  const of2 = numberField('observer ×', 'pp-of', { placeholder: '10', value: '10' });
+  const poles = el('textarea', { id: 'pp-poles', dataset: { field: 'poles' }, rows: 6, cols: 34, placeholder: 'one pole per line: 0.98806 or 0.97+0.01j' });
+  const of2 = numberField('observer ×', 'pp-of', { placeholder: '10', value: '10', field: 'observer_factor' });
   // The paper's initial choice is the server's default for pole placement (no "poles" field): all
   // 16 augmented poles at z = exp(−√(K_x/m)·T_s). One click designs it; the poles it used fill the list.
   const initBtn = opButton("Paper's initial choice", async () => {

@@ -48,7 +48,7 @@ export async function mount(main) {
       if (r.key === 'description' && typeof r.value === 'string') continue;
       let input;
       if (typeof r.value === 'number') {
-        input = el('input', { type: 'number', step: 'any', value: String(r.value), dataset: { path: r.path } });
+        input = el('input', { type: 'number', step: 'any', value: String(r.value), dataset: { path: r.path, field: r.path } });
         input.addEventListener('input', () => input.classList.toggle('changed', Number(input.value) !== r.value));
         inputs.push(input);
       } else {

@@ -9,9 +9,10 @@ import { gainsetPicker, clearanceFromModel } from './common.js';
 export async function mount(main, _params, query) {
   const clearance = await clearanceFromModel();
   const { sel, list } = await gainsetPicker({ id: 'sim-gainset' });
+  sel.dataset.field = 'gainset_id';
   if (query.get('gainset')) sel.value = query.get('gainset');
   else if (list.length && !sel.value) sel.value = String(list[0].id);
-  const dur = el('input', { type: 'number', step: 'any', id: 'sim-duration', value: '0.5' });
+  const dur = el('input', { type: 'number', step: 'any', id: 'sim-duration', value: '0.5', dataset: { field: 'duration_s' } });
   const bar = progressBar();
   const result = el('div#sim-result');
   let figs = null;

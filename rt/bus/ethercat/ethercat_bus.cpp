@@ -14,6 +14,8 @@ static_assert(sizeof(ProcessInputs::drives) == kDriveCount * sizeof(DriveInputs)
 constexpr std::array<std::uint8_t, 6> kBroadcastMac = {0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
 constexpr std::size_t kLrwDatagram = 0;
 constexpr std::size_t kBrdDatagram = 1;
+constexpr std::size_t kTagDatagram = 2;     // NOP carrying the frame's 32-bit sequence number
+constexpr std::size_t kFixedDatagrams = 3;
 constexpr auto relaxed = std::memory_order_relaxed;
 
 void bump(std::atomic<std::uint64_t>& c) { c.fetch_add(1, relaxed); }
@@ -67,18 +69,22 @@ EthercatBus::ReplyStatus EthercatBus::receive_reply() {
       bump(counters_.stale_frames);
       continue;
     }
-    if (reply_.datagrams[0].index != in_flight_index_) {
+    // The 7-bit index wraps every 128 frames; the NOP's 32-bit sequence number does not, so a reply
+    // that was late by a multiple of 128 cycles is not mistaken for the current one.
+    if (reply_.datagrams[0].index != in_flight_index_ || reply_.count < kFixedDatagrams ||
+        reply_.datagrams[kTagDatagram].command != Command::nop || reply_.datagrams[kTagDatagram].address != in_flight_sequence_) {
       bump(counters_.stale_frames);
       continue;
     }
-    last_rtt_ns_ = monotonic_ns() - in_flight_sent_ns_;
+    const std::int64_t stamped = link_.last_receive_timestamp_ns();
+    last_rtt_ns_ = (stamped > 0 ? stamped : monotonic_ns()) - in_flight_sent_ns_;
     return ReplyStatus::ok;
   }
 }
 
 BusStatus EthercatBus::evaluate_reply(ProcessInputs& inputs, bool& any_drive_fault) {
-  const std::size_t status_first = 2 + recovery_action_datagrams_;
-  if (reply_.count < 2 + recovery_action_datagrams_ + status_datagrams_ ||
+  const std::size_t status_first = kFixedDatagrams + recovery_action_datagrams_;
+  if (reply_.count < status_first + status_datagrams_ ||
       reply_.datagrams[kLrwDatagram].command != Command::lrw ||
       reply_.datagrams[kLrwDatagram].length != kLogicalImageBytes ||
       reply_.datagrams[kBrdDatagram].command != Command::brd || reply_.datagrams[kBrdDatagram].length != 2) {
@@ -190,9 +196,11 @@ bool EthercatBus::send_frame(const ProcessOutputs& outputs) {
                                      static_cast<std::uint16_t>(kLogicalImageBytes));
   std::memcpy(image, outputs.drives.data(), kOutputImageBytes);
   builder_.add(Command::brd, in_flight_index_, 0, reg::al_status, 2);
+  builder_.add(Command::nop, in_flight_index_, ++in_flight_sequence_, 0);
   if (recovering_) add_recovery_datagrams();
-  const SendResult sent = link_.send(builder_.finish());
+  const std::span<const std::uint8_t> frame = builder_.finish();
   in_flight_sent_ns_ = monotonic_ns();
+  const SendResult sent = link_.send(frame);
   in_flight_ = sent == SendResult::ok;
   last_send_link_down_ = sent == SendResult::link_down;
   return sent != SendResult::link_down;

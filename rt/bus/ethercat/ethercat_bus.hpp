@@ -7,7 +7,9 @@
 /// The cyclic frame holds
 ///   1. LRW over the logical image (ProcessOutputs bytes then ProcessInputs bytes), expected WKC
 ///      = 3 per drive (read + write) + 1 for the sensor terminal = 16 for the fixed layout;
-///   2. BRD of AL status 0x0130: WKC = slave count, the ORed state must be exactly OP.
+///   2. BRD of AL status 0x0130: WKC = slave count, the ORed state must be exactly OP;
+///   3. NOP whose 32-bit address field carries the frame's sequence number (slaves ignore NOP), so
+///      a reply is matched by index and sequence even after the 7-bit index has wrapped.
 /// While a slave is out of OP, recovery datagrams ride in the same frame (one step per cycle and
 /// slave: acknowledge error -> PRE-OP -> SM/FMMU + SAFE-OP -> OP), followed by an FPRD of each
 /// slave's AL status, so a slave returns to OP without restarting anything.
@@ -86,7 +88,8 @@ class EthercatBus final : public Bus {
   const FaultCounters& counters() const { return counters_; }
   FaultSnapshot snapshot() const;
   std::uint16_t expected_lrw_wkc() const { return expected_lrw_wkc_; }
-  /// Round-trip time of the last matched reply, ns (send of frame k to its reception).
+  /// Round-trip time of the last matched reply, ns: from sending frame k to its arrival (kernel
+  /// receive timestamp where the link has one, else the time `exchange` read it).
   std::int64_t last_round_trip_ns() const { return last_rtt_ns_; }
 
  private:
@@ -110,6 +113,7 @@ class EthercatBus final : public Bus {
   bool in_flight_ = false;
   bool last_send_link_down_ = false;
   std::uint8_t in_flight_index_ = 0;
+  std::uint32_t in_flight_sequence_ = 0;
   std::int64_t in_flight_sent_ns_ = 0;
   std::int64_t last_rtt_ns_ = 0;
   bool recovering_ = false;

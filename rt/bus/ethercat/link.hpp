@@ -25,6 +25,9 @@ class Link {
   virtual bool is_up() = 0;
   /// Virtual-time links advance the emulated slaves; real links ignore it.
   virtual void advance_virtual_time(double /*dt_s*/) {}
+  /// Arrival time (CLOCK_MONOTONIC ns) of the frame last returned by `receive`, as stamped by the
+  /// kernel when available; -1 when the link cannot tell (then the caller uses the time it read it).
+  virtual std::int64_t last_receive_timestamp_ns() const { return -1; }
   /// Source MAC address used in frames.
   virtual std::array<std::uint8_t, 6> mac() const = 0;
 };

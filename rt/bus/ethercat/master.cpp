@@ -180,11 +180,21 @@ BringUpResult Master::bring_up() {
   std::uint8_t init[2];
   put_u16(init, static_cast<std::uint16_t>(static_cast<std::uint16_t>(AlState::init) | kAlErrorFlag));
   std::array<std::uint8_t, 64> zeros{};
-  if (exchange_one(Command::bwr, 0, reg::al_control, init, 2) != count ||
-      exchange_one(Command::bwr, 0, reg::fmmu_base, zeros.data(), 48) != count ||
-      exchange_one(Command::bwr, 0, reg::sm_base, zeros.data(), 32) != count) {
-    fail(result, -1, "reset broadcast not acknowledged by every slave");
-    return finish(false);
+  const struct {
+    std::uint16_t address;
+    std::uint8_t* data;
+    std::uint16_t length;
+    const char* what;
+  } resets[] = {{reg::al_control, init, 2, "AL control INIT+ACK"},
+                {reg::fmmu_base, zeros.data(), 48, "FMMU reset"},
+                {reg::sm_base, zeros.data(), 32, "SyncManager reset"}};
+  for (const auto& r : resets) {
+    const int wkc = exchange_one(Command::bwr, 0, r.address, r.data, r.length);
+    if (wkc != count) {
+      fail(result, -1, std::string(r.what) + " broadcast: " +
+                           (wkc < 0 ? std::string("no reply") : "working counter " + std::to_string(wkc) + " of " + std::to_string(count)));
+      return finish(false);
+    }
   }
   // 2. Station addresses by auto-increment position (ADP = -p).
   for (std::size_t p = 0; p < config_.slaves.size(); ++p) {

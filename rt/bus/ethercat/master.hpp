@@ -51,7 +51,7 @@ class Master {
 
   /// One acyclic frame: sends what `builder` holds, waits for the reply with the same index
   /// (retrying `retries` times on loss). Returns false when no reply came. The reply is in `reply()`.
-  bool transact(FrameBuilder& builder, std::uint8_t index, int retries = 3);
+  bool transact(FrameBuilder& builder, std::uint8_t index, int retries = 10);
   const ParsedFrame& reply() const { return reply_; }
   std::uint8_t next_index() { return index_++; }
   Link& link() { return link_; }

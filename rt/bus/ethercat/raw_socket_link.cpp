@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <cerrno>
 #include <cstring>
+#include <ctime>
 #include <linux/if_packet.h>
 #include <net/ethernet.h>
 #include <net/if.h>
@@ -51,6 +52,12 @@ RawSocketLink::RawSocketLink(const std::string& interface_name, bool busy_poll)
   (void)::setsockopt(fd_, SOL_PACKET, PACKET_ADD_MEMBERSHIP, &mreq, sizeof mreq);  // best effort
   int one = 1;
   (void)::setsockopt(fd_, SOL_PACKET, PACKET_QDISC_BYPASS, &one, sizeof one);  // lower TX latency
+  (void)::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one);
+  timespec rt{};
+  timespec mono{};
+  clock_gettime(CLOCK_REALTIME, &rt);
+  clock_gettime(CLOCK_MONOTONIC, &mono);
+  realtime_minus_monotonic_ns_ = (static_cast<std::int64_t>(rt.tv_sec) - mono.tv_sec) * 1000000000LL + (rt.tv_nsec - mono.tv_nsec);
   // Drain anything queued before bind completed.
   std::array<std::uint8_t, kMaxFrameBytes> scratch;
   while (::recv(fd_, scratch.data(), scratch.size(), MSG_DONTWAIT) > 0) {
@@ -71,12 +78,27 @@ SendResult RawSocketLink::send(std::span<const std::uint8_t> frame) {
 int RawSocketLink::receive(std::span<std::uint8_t> buffer, std::int64_t deadline_ns) {
   for (;;) {
     sockaddr_ll from{};
-    socklen_t from_len = sizeof from;
-    const ssize_t n = ::recvfrom(fd_, buffer.data(), buffer.size(), MSG_DONTWAIT | MSG_TRUNC,
-                                 reinterpret_cast<sockaddr*>(&from), &from_len);
+    iovec iov{buffer.data(), buffer.size()};
+    alignas(cmsghdr) std::uint8_t control[64];
+    msghdr msg{};
+    msg.msg_name = &from;
+    msg.msg_namelen = sizeof from;
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof control;
+    const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT | MSG_TRUNC);
     if (n > 0) {
       if (from.sll_pkttype == PACKET_OUTGOING) continue;  // our own transmission
       if (static_cast<std::size_t>(n) > buffer.size()) continue;  // oversized: not one of ours
+      last_rx_ns_ = -1;
+      for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+          timespec ts{};
+          std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+          last_rx_ns_ = static_cast<std::int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec - realtime_minus_monotonic_ns_;
+        }
+      }
       return static_cast<int>(n);
     }
     if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {

@@ -1,0 +1,14 @@
+# ecat-virtual-rig: the machine's slaves (emulated ESCs + a rig behind them) on a network interface.
+# ecat-master-probe: bring-up + cyclic exchange over an interface, measuring time to OP and RTT.
+set(ecat_rig_deps rt_bus_ethercat cfg nlohmann_json::nlohmann_json Threads::Threads)
+if(TARGET rt_bus_sim)
+  list(APPEND ecat_rig_deps rt_bus_sim)
+endif()
+foreach(tool ecat-virtual-rig ecat-master-probe)
+  string(REPLACE "-" "_" src ${tool})
+  add_executable(${tool} ${src}.cpp rt_setup.cpp)
+  target_link_libraries(${tool} PRIVATE bc_project_options ${ecat_rig_deps})
+  if(TARGET rt_bus_sim)
+    target_compile_definitions(${tool} PRIVATE ECAT_HAVE_TWIN=1)
+  endif()
+endforeach()

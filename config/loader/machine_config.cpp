@@ -63,7 +63,7 @@ const std::vector<FieldSpec>& bryson_fields() {
       {"max_input_a", "A", nullptr, nullptr, &B::max_input_a},
       {"integral_weight", "1/(m s)^2", nullptr, nullptr,
        &B::integral_weight},
-      {"integrator_gain_s", "s or 1", nullptr, nullptr, &B::integrator_gain_s},
+      {"integrator_gain_s", "s", nullptr, nullptr, &B::integrator_gain_s},
       {"observer_speed_factor", "1", nullptr, nullptr, &B::observer_speed_factor},
   };
   return fields;

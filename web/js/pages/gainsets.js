@@ -78,6 +78,10 @@ export async function mount(main, params) {
 
   await load();
   if (params[0]) await inspect(Number(params[0]));
-  const off = session.onChange(() => { /* active marker follows the rig */ });
-  return off;
+  // The "active" marker follows the rig: re-render the list when the active gain set changes.
+  let active = session.rig && session.rig.active_gainset_id;
+  return session.onChange(() => {
+    const now = session.rig && session.rig.active_gainset_id;
+    if (now !== active) { active = now; renderList(); }
+  });
 }

@@ -2,7 +2,7 @@
 //
 // Brings the segment up to OP (time to OP), enables the drives through CiA 402, then runs the
 // pipelined cyclic exchange at --cycle-us for --duration-s on an absolute CLOCK_MONOTONIC schedule
-// (sleep, then spin the last --spin-us). Reports as one JSON line: time to OP, RTT of every matched
+// (sleep, then spin the last --spin-us); a cycle that overruns is skipped, not caught up. Reports as one JSON line: time to OP, RTT of every matched
 // reply (p50/p99/p99.9/max, kernel receive timestamps), frames lost, every fault counter, wake-up
 // lateness and the time spent in exchange(); then, in the same run, the simulated bus (SimBus over
 // the twin, when built with it) and the in-process EtherCAT path timed for the same number of cycles.
@@ -132,8 +132,16 @@ int main(int argc, char** argv) {
     return 3;
   }
   ecat_tools::install_stop_handlers();
-  const std::string rt_granted = ecat_tools::try_realtime(o.fifo);
   EthercatBus bus(*link, config);
+  const std::int64_t cycle_ns = static_cast<std::int64_t>(config.cycle_us) * 1000;
+  const auto cycles = static_cast<std::size_t>(o.duration_s * 1e9 / static_cast<double>(cycle_ns));
+  std::vector<std::int64_t> rtt;
+  std::vector<std::int64_t> late;
+  std::vector<std::int64_t> spent;
+  rtt.reserve(cycles);
+  late.reserve(cycles);
+  spent.reserve(cycles);
+  const std::string rt_granted = ecat_tools::try_realtime(o.fifo);
   json report = {{"tool", "ecat-master-probe"}, {"interface", o.interface_name}, {"cycle_us", config.cycle_us},
                  {"duration_s", o.duration_s}, {"scheduling", rt_granted}, {"busy_poll", o.busy_poll}};
   const BringUpResult up = bus.start();
@@ -144,22 +152,17 @@ int main(int argc, char** argv) {
     return 4;
   }
 
-  const std::int64_t cycle_ns = static_cast<std::int64_t>(config.cycle_us) * 1000;
-  const auto cycles = static_cast<std::size_t>(o.duration_s * 1e9 / static_cast<double>(cycle_ns));
-  std::vector<std::int64_t> rtt;
-  std::vector<std::int64_t> late;
-  std::vector<std::int64_t> spent;
-  rtt.reserve(cycles);
-  late.reserve(cycles);
-  spent.reserve(cycles);
   std::array<std::uint64_t, 5> by_status{};
+  std::uint64_t tail_ok = 0;
+  std::uint64_t tail_cycles = 0;
   std::uint64_t overruns = 0;
   std::int64_t enabled_at_cycle = -1;
   ProcessOutputs out{};
   ProcessInputs in{};
   std::int64_t next = monotonic_ns() + cycle_ns;
+  const std::int64_t end = next + static_cast<std::int64_t>(o.duration_s * 1e9);
   std::size_t done = 0;
-  for (; done < cycles && !ecat_tools::g_stop.load(); ++done) {
+  for (; done < cycles && next < end && !ecat_tools::g_stop.load(); ++done) {
     ecat_tools::sleep_until(next, o.spin_us * 1000);
     const std::int64_t woke = monotonic_ns();
     late.push_back(woke - next);
@@ -172,6 +175,10 @@ int main(int argc, char** argv) {
     const BusStatus s = bus.exchange(out, in);
     spent.push_back(monotonic_ns() - woke);
     ++by_status[static_cast<std::size_t>(s)];
+    if (end - next < 1000000000LL) {  // the last second of the run
+      ++tail_cycles;
+      if (s == BusStatus::ok) ++tail_ok;
+    }
     if (s == BusStatus::ok) rtt.push_back(bus.last_round_trip_ns());
     next += cycle_ns;
     if (monotonic_ns() > next) {  // overran a whole cycle: skip ahead instead of bursting
@@ -197,7 +204,8 @@ int main(int argc, char** argv) {
   report["faults"]["al_status_codes"] = codes;
   report["frames_lost_fraction"] = done > 0 ? static_cast<double>(f.frames_lost) / static_cast<double>(done) : 0.0;
   report["drives_enabled_after_cycles"] = enabled_at_cycle;
-  report["final_status_ok"] = by_status[0] > 0 && bus.snapshot().consecutive_failures == 0;
+  report["ok_fraction_at_end"] = tail_cycles > 0 ? static_cast<double>(tail_ok) / static_cast<double>(tail_cycles) : 0.0;
+  report["cycles_scheduled"] = cycles;
 
   // Same run, simulated buses: SimBus over the twin, and the EtherCAT master over the in-process link.
   const std::size_t compare = std::min(o.compare_cycles, done);

@@ -6,6 +6,7 @@
 #include <ctime>
 #include <sched.h>
 #include <sys/mman.h>
+#include <sys/prctl.h>
 
 #include "rt/bus/ethercat/link.hpp"
 
@@ -23,6 +24,8 @@ void install_stop_handlers() {
 
 std::string try_realtime(int priority) {
   std::string what;
+  // SCHED_OTHER threads get 50 µs of timer slack by default: a whole cycle. 1 ns asks for none.
+  if (prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL) == 0) what += "timer slack 1 ns, ";
   if (priority > 0) {
     sched_param p{};
     p.sched_priority = priority;
@@ -34,7 +37,9 @@ std::string try_realtime(int priority) {
   } else {
     what += "SCHED_OTHER";
   }
-  if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+  // MCL_CURRENT only: with MCL_FUTURE a small RLIMIT_MEMLOCK (user namespaces) turns every later
+  // allocation into bad_alloc. Callers allocate everything first, then lock.
+  if (mlockall(MCL_CURRENT) == 0) {
     what += ", memory locked";
   } else {
     what += std::string(", mlockall refused: ") + std::strerror(errno);

@@ -5,7 +5,8 @@
 #include <string>
 
 namespace ecat_tools {
-/// Tries SCHED_FIFO at `priority` (0 = leave the policy alone) and mlockall; returns a description
+/// Tries SCHED_FIFO at `priority` (0 = leave the policy alone) and mlockall(MCL_CURRENT) (call it
+/// after allocating); returns a description
 /// of what was granted (unprivileged namespaces usually refuse both, which is reported, not fatal).
 std::string try_realtime(int priority);
 /// Set by SIGINT/SIGTERM.

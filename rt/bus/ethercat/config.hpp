@@ -54,7 +54,7 @@ struct EthercatConfig {
   std::uint32_t receive_timeout_us = 20;         ///< how long `exchange` waits for the previous reply, µs
   std::uint32_t consecutive_failures_to_trip = 10;  ///< N failed cycles in a row -> safe outputs + trip
   std::uint32_t bring_up_timeout_ms = 2000;      ///< per AL state transition during bring-up, ms
-  std::uint32_t frame_timeout_us = 2000;         ///< reply timeout for acyclic (bring-up) frames, µs
+  std::uint32_t frame_timeout_us = 10000;        ///< reply timeout for acyclic (bring-up) frames, µs (10 retries)
   std::uint32_t watchdog_ms = 100;               ///< slave SM watchdog: OP -> SAFEOP+ERR without outputs, ms
   std::uint32_t logical_base = 0x00010000;       ///< logical address of the process image
 };

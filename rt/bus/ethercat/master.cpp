@@ -236,7 +236,10 @@ BringUpResult Master::bring_up() {
     std::uint16_t word = sii::word_first_category;
     bool sm_checked = false;
     for (int guard = 0; guard < 64 && !sm_checked; ++guard) {
-      if (!read_sii(station, word, a)) break;
+      if (!read_sii(station, word, a)) {
+        fail(result, static_cast<int>(p), who + ": SII read of category header at word " + hex16(word) + " failed");
+        return finish(false);
+      }
       const std::uint16_t category = get_u16(a.data());
       const std::uint16_t size_words = get_u16(a.data() + 2);
       if (category == sii::category_end) break;
@@ -245,7 +248,8 @@ BringUpResult Master::bring_up() {
         std::array<std::uint8_t, 8> sm3{};
         if (!read_sii(station, static_cast<std::uint16_t>(word + 2 + 8), sm2) ||
             !read_sii(station, static_cast<std::uint16_t>(word + 2 + 12), sm3)) {
-          break;
+          fail(result, static_cast<int>(p), who + ": SII read of the SyncManager category failed");
+          return finish(false);
         }
         const std::uint16_t out_len = get_u16(sm2.data() + 2);
         const std::uint16_t in_len = get_u16(sm3.data() + 2);

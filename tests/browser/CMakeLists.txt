@@ -21,3 +21,13 @@ set_tests_properties(browser_e2e PROPERTIES
   SKIP_RETURN_CODE 77
   ENVIRONMENT "BC_SERVER_BIN=${bc_server_bin};PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1"
   RUN_SERIAL TRUE)
+
+# The UI's pure functions (telemetry decoder, decimation, pole parser, samples adapter) in the same
+# headless Chromium; needs no server.
+add_test(NAME browser_units
+  COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/units.mjs
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(browser_units PROPERTIES
+  LABELS browser
+  TIMEOUT 120
+  ENVIRONMENT "PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")

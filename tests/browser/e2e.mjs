@@ -40,7 +40,7 @@ async function signIn(page, url, tok) {
   await page.fill('#login-token', tok);
   await page.click('#login-submit');
   await page.waitForSelector('#login[hidden]', { state: 'attached' });
-  await page.waitForFunction(() => document.querySelector('#rig-state').textContent !== '—');
+  await page.waitForFunction(() => !document.querySelector('#session-role').textContent.includes('not signed in'));
 }
 async function go(page, hash, readySelector) {
   await page.evaluate((h) => { location.hash = h; }, hash);

@@ -1,0 +1,117 @@
+// Checks of the UI's pure functions, run inside headless Debian Chromium (the browser the UI runs
+// in; web/ files are served to the page from disk through a Playwright route, no server needed):
+// - the binary telemetry decoder against a frame built here byte by byte from docs/api.md's table;
+// - min/max decimation keeps a one-sample spike and the window's extremes;
+// - the pole-list parser (and its error naming the line);
+// - the run-samples adapter (raw and decimated answers of GET /api/runs/{id}/samples).
+import { createRequire } from 'node:module';
+import { readFileSync, mkdtempSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { dirname, join, resolve, extname } from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const here = dirname(fileURLToPath(import.meta.url));
+const repo = resolve(here, '..', '..');
+const require = createRequire(join(repo, 'web', 'package.json'));
+const { chromium } = require('playwright-core');
+
+// docs/api.md: u8 opcode 1, u8 version 1, u16 N, u32 M, u64 t0_ns, u32 period_ns, u32 seq,
+// u16×N ids padded to 4 bytes, f32 × M × N sample-major. Little-endian.
+function frame({ ids, t0_ns, period_ns, seq, rows }) {
+  const n = ids.length, m = rows.length;
+  const pad = Math.ceil((2 * n) / 4) * 4;
+  const buf = Buffer.alloc(24 + pad + 4 * n * m);
+  buf.writeUInt8(1, 0); buf.writeUInt8(1, 1); buf.writeUInt16LE(n, 2); buf.writeUInt32LE(m, 4);
+  buf.writeBigUInt64LE(BigInt(t0_ns), 8); buf.writeUInt32LE(period_ns, 16); buf.writeUInt32LE(seq, 20);
+  ids.forEach((id, c) => buf.writeUInt16LE(id, 24 + 2 * c));
+  let off = 24 + pad;
+  for (const row of rows) for (const v of row) { buf.writeFloatLE(v, off); off += 4; }
+  return [...buf];
+}
+const frameBytes = frame({ ids: [2, 3, 9], t0_ns: 1_500_000_000n, period_ns: 500_000, seq: 7,
+  rows: [[-3e-4, 1e-6, 1.97], [-2.9e-4, 2e-6, 2.5], [-2.8e-4, -1e-6, 3.25]] });
+
+const types = { '.js': 'text/javascript', '.css': 'text/css' };
+const userData = mkdtempSync(join(tmpdir(), 'bc-chromium-units-'));
+const browser = await chromium.launchPersistentContext(userData, {
+  executablePath: '/usr/bin/chromium', headless: true,
+  args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run'],
+});
+let failures = 0;
+try {
+  const page = await browser.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(e.message));
+  page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+  await page.route('http://units.local/**', (route) => {
+    const path = new URL(route.request().url()).pathname;
+    if (path === '/') return route.fulfill({ contentType: 'text/html', body: '<!doctype html><main id="main"></main><div id="problems"></div>' });
+    try { return route.fulfill({ contentType: types[extname(path)] || 'application/octet-stream', body: readFileSync(join(repo, 'web', path)) }); }
+    catch { return route.fulfill({ status: 404, body: '' }); }
+  });
+  await page.goto('http://units.local/');
+  const results = await page.evaluate(async (bytes) => {
+    const out = [];
+    const check = (name, ok, detail = '') => out.push({ name, ok: !!ok, detail });
+    const { decodeTelemetry } = await import('/js/stream.js');
+    const { RollingBuffer, decimateWindow } = await import('/js/plots.js');
+    const { parsePoles } = await import('/js/pages/design.js');
+    const { samplesToColumns } = await import('/js/pages/run.js');
+
+    const b = decodeTelemetry(new Uint8Array(bytes).buffer);
+    const f32 = (x) => Math.fround(x);
+    check('decoder: header', b.ids.join() === '2,3,9' && b.m === 3 && b.seq === 7 && b.t0_s === 1.5 && Math.abs(b.period_s - 5e-4) < 1e-15, JSON.stringify({ ids: b.ids, m: b.m, seq: b.seq, t0: b.t0_s, p: b.period_s }));
+    check('decoder: sample-major data', b.columns[0][0] === f32(-3e-4) && b.columns[1][1] === f32(2e-6) && b.columns[2][2] === f32(3.25), `${b.columns.map(c => Array.from(c)).join(' | ')}`);
+    let threw = '';
+    try { decodeTelemetry(new Uint8Array(bytes.slice(0, 30)).buffer); } catch (e) { threw = e.message; }
+    check('decoder: truncated frame is refused', /bytes/.test(threw), threw);
+    const bad = bytes.slice(); bad[0] = 2;
+    threw = ''; try { decodeTelemetry(new Uint8Array(bad).buffer); } catch (e) { threw = e.message; }
+    check('decoder: unknown opcode is refused', /opcode 2/.test(threw), threw);
+
+    // 10 s at 2 kHz of a 1 µm sine with one 80 µm spike at t = 4.0005 s.
+    const names = ['a', 'b'];
+    const buf = new RollingBuffer(names, 20000);
+    const m = 20000, ca = new Float32Array(m), cb = new Float32Array(m);
+    for (let s = 0; s < m; s++) { ca[s] = 1e-6 * Math.sin(2 * Math.PI * 7 * s / 2000); cb[s] = s; }
+    ca[8001] = 80e-6;
+    buf.push({ names, t0_s: 0, period_s: 1 / 2000, m, columns: [ca, cb] });
+    const d = decimateWindow(buf, names, 2, 6, 100, 1e6);
+    const max = Math.max(...d[1]), min = Math.min(...d[1]);
+    check('decimation: spike survives', Math.abs(max - 80) < 1e-3, `max ${max}`);
+    check('decimation: minimum kept', Math.abs(min + 1) < 0.01, `min ${min}`);
+    const idx = decimateWindow(buf, ['b'], 2, 6, 100, 1)[1];   // channel b = sample index
+    check('decimation: window bounds', idx[0] === 4000 && idx[idx.length - 1] === 12000 && d[0].length === 200, `${idx[0]} … ${idx[idx.length - 1]}, ${d[0].length} points`);
+    check('decimation: x ascending', d[0].every((x, i) => i === 0 || x > d[0][i - 1]));
+    // Ring wrap-around: push 5 s more into the 10 s ring; the window [12, 14] must come from the new data.
+    const more = 10000, ma = new Float32Array(more), mb = new Float32Array(more);
+    for (let s = 0; s < more; s++) { ma[s] = 0; mb[s] = m + s; }
+    buf.push({ names, t0_s: 10, period_s: 1 / 2000, m: more, columns: [ma, mb] });
+    const w = decimateWindow(buf, names, 12, 14, 50, 1);
+    check('decimation: ring wrap-around', w[2][0] === 24000 && w[2][w[2].length - 1] === 28000 && Math.abs(buf.latestTime() - 14.9995) < 1e-9, `${w[2][0]} … ${w[2][w[2].length - 1]}, latest ${buf.latestTime()}`);
+
+    const p = parsePoles('0.98806\n0.95+0.01j\n 0.95 - 0.01i ;0.5');
+    check('poles: parsed', p.length === 4 && p[0].re === 0.98806 && p[1].im === 0.01 && p[2].im === -0.01 && p[3].re === 0.5, JSON.stringify(p));
+    threw = ''; try { parsePoles('0.9\nabc'); } catch (e) { threw = e.message; }
+    check('poles: bad line named', /pole 2/.test(threw) && /abc/.test(threw), threw);
+
+    const raw = samplesToColumns({ channels: [{ name: 'x_d_m', unit: 'm' }, { name: 'y_d_m', unit: 'm' }], decimated: false, t_s: [0, 0.1], values: [[1, 2], [3, 4]] });
+    check('samples: raw', raw.t_s.join() === '0,0.1' && raw.x_d_m.join() === '1,2' && raw.y_d_m.join() === '3,4', JSON.stringify(raw));
+    const dec = samplesToColumns({ channels: [{ name: 'x_d_m', unit: 'm' }], decimated: true, t_s: [0, 1], bucket_s: 1, min: [[-1, -2]], max: [[1, 2]] });
+    check('samples: decimated buckets → min and max points', dec.t_s.join() === '0,0.5,1,1.5' && dec.x_d_m.join() === '-1,1,-2,2', JSON.stringify(dec));
+    return out;
+  }, frameBytes);
+  for (const r of results) {
+    console.log(`${r.ok ? 'ok  ' : 'FAIL'} ${r.name}${r.ok ? '' : ` — ${r.detail}`}`);
+    if (!r.ok) failures++;
+  }
+  if (errors.length) { console.log(`FAIL browser errors: ${errors.join('; ')}`); failures++; }
+} catch (e) {
+  console.log(`FAIL ${e.stack || e.message}`);
+  failures++;
+} finally {
+  await browser.close();
+  rmSync(userData, { recursive: true, force: true });
+}
+console.log(failures ? `${failures} failed` : 'all passed');
+process.exit(failures ? 1 : 0);

@@ -167,6 +167,10 @@ try {
   check(stored, 'a stored run exists');
   await op.click(`#runs-table tbody tr[data-id="${stored.id}"]`);
   await op.waitForSelector('#run-figures .uplot', { timeout: 20000 });
+  const pointsNote = await op.textContent('#run-points');
+  const inRange = Number((pointsNote.match(/^(\d+) samples in range/) || [])[1] || 0);
+  log(`run #${stored.id} (${stored.kind}): ${pointsNote}`);
+  check(inRange > 100, `stored run #${stored.id} has samples (${pointsNote})`);
   await shot(op, '10-run');
   step = 'export CSV';
   const [download] = await Promise.all([op.waitForEvent('download'), op.click('#btn-export')]);

@@ -1,6 +1,7 @@
 // Runs: list (filters, cursor pagination), get, samples (min/max decimation), CSV export.
 #include <sstream>
 
+#include "db/errors.hpp"
 #include "db/store.hpp"
 #include "server/app/app_context.hpp"
 #include "server/http/json_body.hpp"

@@ -2,6 +2,7 @@
 #include <ctime>
 #include <iostream>
 
+#include "db/errors.hpp"
 #include "db/store.hpp"
 #include "server/app/app_context.hpp"
 #include "server/app/rig_service.hpp"

@@ -1,0 +1,8 @@
+# Black-box tests of the real bc-server process on loopback (Python standard library only).
+if(TARGET bc-server)
+  find_package(Python3 COMPONENTS Interpreter REQUIRED)
+  add_test(NAME server_process_test
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/server_process_test.py
+            --server $<TARGET_FILE:bc-server> --repo ${PROJECT_SOURCE_DIR})
+  set_tests_properties(server_process_test PROPERTIES LABELS integration TIMEOUT 300)
+endif()

@@ -1,0 +1,283 @@
+#!/usr/bin/env python3
+"""Runs bc-server as a real process on a free loopback port with a temporary database and
+config tokens, and checks the REST API, auth, errors, the WebSocket stream, restart after kill -9
+and the commissioning script (steps the build supports)."""
+import argparse
+import base64
+import http.client
+import json
+import os
+import shutil
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+
+OP, OP2, VIEW = "operator-token-0123456789", "operator2-token-0123456789", "viewer-token-0123456789"
+failures = []
+
+
+def check(cond, what):
+    print(("ok   " if cond else "FAIL ") + what)
+    if not cond:
+        failures.append(what)
+
+
+def free_port():
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+class Server:
+    def __init__(self, binary, repo, tmp, port):
+        self.binary, self.repo, self.tmp, self.port = binary, repo, tmp, port
+        self.proc = None
+
+    def start(self):
+        log = open(os.path.join(self.tmp, "server.log"), "a")
+        self.proc = subprocess.Popen(
+            [self.binary, "--server-config", os.path.join(self.tmp, "server.json"),
+             "--config", os.path.join(self.repo, "config"), "--port", str(self.port),
+             "--db", os.path.join(self.tmp, "bc.sqlite"), "--web", os.path.join(self.repo, "web")],
+            stdout=log, stderr=subprocess.STDOUT, cwd=self.repo)
+        for _ in range(300):
+            try:
+                if request("GET", "/api/health", port=self.port)[0] == 200:
+                    return
+            except OSError:
+                pass
+            if self.proc.poll() is not None:
+                raise RuntimeError("bc-server exited: see " + os.path.join(self.tmp, "server.log"))
+            time.sleep(0.1)
+        raise RuntimeError("bc-server did not become healthy")
+
+    def stop(self, sig=signal.SIGTERM):
+        self.proc.send_signal(sig)
+        return self.proc.wait(timeout=30)
+
+
+PORT = 0
+
+
+def request(method, path, body=None, token=None, headers=None, port=None, raw=None):
+    conn = http.client.HTTPConnection("127.0.0.1", port or PORT, timeout=60)
+    h = dict(headers or {})
+    if token:
+        h["Authorization"] = "Bearer " + token
+    data = raw
+    if body is not None:
+        data = json.dumps(body).encode()
+        h.setdefault("Content-Type", "application/json")
+    conn.request(method, path, body=data, headers=h)
+    res = conn.getresponse()
+    text = res.read()
+    ctype = res.getheader("Content-Type", "")
+    conn.close()
+    parsed = None
+    if "json" in ctype and text:
+        parsed = json.loads(text)
+    return res.status, parsed, ctype, text
+
+
+def ws_connect(path, protocols=None, origin=None):
+    s = socket.create_connection(("127.0.0.1", PORT), timeout=10)
+    key = base64.b64encode(os.urandom(16)).decode()
+    lines = [f"GET {path} HTTP/1.1", f"Host: 127.0.0.1:{PORT}", "Upgrade: websocket",
+             "Connection: Upgrade", f"Sec-WebSocket-Key: {key}", "Sec-WebSocket-Version: 13"]
+    if protocols:
+        lines.append("Sec-WebSocket-Protocol: " + ", ".join(protocols))
+    if origin:
+        lines.append("Origin: " + origin)
+    s.sendall(("\r\n".join(lines) + "\r\n\r\n").encode())
+    head = b""
+    while b"\r\n\r\n" not in head:
+        chunk = s.recv(4096)
+        if not chunk:
+            break
+        head += chunk
+    status = int(head.split(b" ")[1])
+    return s, status, head.decode(errors="replace")
+
+
+def ws_send_text(s, text):
+    payload = text.encode()
+    mask = os.urandom(4)
+    header = bytes([0x81])
+    n = len(payload)
+    header += bytes([0x80 | n]) if n < 126 else bytes([0x80 | 126]) + struct.pack(">H", n)
+    s.sendall(header + mask + bytes(b ^ mask[i % 4] for i, b in enumerate(payload)))
+
+
+def ws_recv(s):
+    def exact(n):
+        buf = b""
+        while len(buf) < n:
+            chunk = s.recv(n - len(buf))
+            if not chunk:
+                raise ConnectionError("closed")
+            buf += chunk
+        return buf
+    b0, b1 = exact(2)
+    n = b1 & 0x7F
+    if n == 126:
+        n = struct.unpack(">H", exact(2))[0]
+    elif n == 127:
+        n = struct.unpack(">Q", exact(8))[0]
+    return b0 & 0x0F, exact(n)
+
+
+def main():
+    global PORT
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--server", required=True)
+    ap.add_argument("--repo", required=True)
+    args = ap.parse_args()
+    tmp = tempfile.mkdtemp(prefix="bc-server-test-")
+    PORT = free_port()
+    with open(os.path.join(tmp, "server.json"), "w") as f:
+        json.dump({"bind": "127.0.0.1", "port": PORT, "control_lease_s": 30,
+                   "tokens": [{"name": "op", "role": "operator", "token": OP},
+                              {"name": "op2", "role": "operator", "token": OP2},
+                              {"name": "viewer", "role": "viewer", "token": VIEW}]}, f)
+    server = Server(args.server, args.repo, tmp, PORT)
+    server.start()
+    try:
+        run_checks(args)
+        # crash: kill -9, restart, the database opens and the data is there
+        before = request("GET", "/api/gainsets", token=VIEW)[1]
+        server.stop(signal.SIGKILL)
+        server.start()
+        after = request("GET", "/api/gainsets", token=VIEW)[1]
+        check(before == after and len(after["gainsets"]) >= 1, "after kill -9 and restart every gain set is intact")
+        check(server.stop() == 0, "SIGTERM: clean exit code 0")
+    finally:
+        if server.proc.poll() is None:
+            server.proc.kill()
+    if failures:
+        print(f"{len(failures)} failures; server log in {tmp}")
+        return 1
+    shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+def run_checks(args):
+    st, body, ctype, _ = request("GET", "/api/health")
+    check(st == 200 and body["status"] == "ok", "health without token")
+    st, body, ctype, _ = request("GET", "/api/model")
+    check(st == 401 and ctype.startswith("application/problem+json"), "401 problem without token")
+    st, body, _, _ = request("GET", "/api/model", token="wrong")
+    check(st == 401, "401 with unknown token")
+    st, spec, _, _ = request("GET", "/api/openapi.json")
+    check(st == 200 and spec["openapi"].startswith("3."), "openapi document")
+    for p in ["/api/health", "/api/model", "/api/designs", "/api/gainsets/{id}/activate", "/api/runs/{id}/samples",
+              "/api/rig/liftup", "/api/stream", "/api/control/take"]:
+        check(p in spec["paths"], f"openapi lists {p}")
+    st, who, _, _ = request("GET", "/api/whoami", token=VIEW)
+    check(st == 200 and who["role"] == "viewer", "whoami viewer")
+    st, model, _, _ = request("GET", "/api/model", token=VIEW)
+    model_ok = st == 200
+    check(model_ok, f"GET /api/model ({st})")
+    if model_ok:
+        unstable = sorted(p["re"] for p in model["open_loop_poles"] if p["re"] > 1)
+        check(abs(unstable[-1] - 339.7) < 0.5, f"open-loop translation pole 339.7 rad/s (got {unstable[-1]:.2f})")
+    lqr = {"method": "lqr", "m_n": 25e-6, "u_max_a": 2.0, "integral_weight": 1e6, "observer_factor": 10}
+    st, _, _, _ = request("POST", "/api/designs", lqr, token=VIEW)
+    check(st == 403, "viewer cannot design (403)")
+    st, _, _, _ = request("POST", "/api/designs", lqr, token=OP)
+    check(st == 409, "operator without control gets 409")
+    st, c, _, _ = request("POST", "/api/control/take", {}, token=OP)
+    check(st == 200 and c["holder"] == "op", "take control")
+    st, _, _, _ = request("POST", "/api/control/take", {}, token=OP2)
+    check(st == 409, "second operator take → 409")
+    st, p, _, _ = request("POST", "/api/designs", dict(lqr, m_n=-1), token=OP)
+    check(st == 422 and p.get("field") == "m_n", f"out-of-range m_n → 422 naming the field ({st} {p})")
+    st, p, _, _ = request("POST", "/api/designs", dict(lqr, m_n="big"), token=OP)
+    check(st == 400 and p.get("field") == "m_n", "wrong type → 400 naming the field")
+    st, p, _, _ = request("POST", "/api/designs", {"u_max_a": 2}, token=OP)
+    check(st == 400 and p.get("field") == "method", "missing method → 400")
+    st, _, _, _ = request("POST", "/api/designs", raw=b"{}", token=OP, headers={"Content-Type": "text/plain"})
+    check(st == 415, "non-JSON content type → 415")
+    st, _, _, _ = request("POST", "/api/designs", raw=b"[" * 100 + b"]" * 100, token=OP, headers={"Content-Type": "application/json"})
+    check(st == 400, "deeply nested JSON → 400")
+    st, _, _, _ = request("POST", "/api/designs", raw=b"{\"a\":\"" + b"x" * (2 << 20) + b"\"}", token=OP, headers={"Content-Type": "application/json"})
+    check(st == 413, "2 MiB body → 413")
+    st, _, _, _ = request("POST", "/api/designs", raw=b"{\"method\":", token=OP, headers={"Content-Type": "application/json"})
+    check(st == 400, "malformed JSON → 400")
+    n_before = len(request("GET", "/api/gainsets", token=VIEW)[1]["gainsets"])
+    st, gs, _, _ = request("POST", "/api/designs", lqr, token=OP)
+    check(st == 201 and gs["stable"] and len(gs["K"]) == 4 and len(gs["K"][0]) == 12, f"LQR design stored ({st})")
+    st, pp, _, _ = request("POST", "/api/designs", {"method": "pole_placement"}, token=OP)
+    check(st == 201 and pp["method"] == "pole_placement", f"pole placement (paper's 16-fold pole) stored ({st})")
+    n_after = len(request("GET", "/api/gainsets", token=VIEW)[1]["gainsets"])
+    check(n_after == n_before + 2, "bad requests stored nothing; two good ones stored two gain sets")
+    if st == 201:
+        st, g, _, _ = request("GET", f"/api/gainsets/{gs['id']}", token=VIEW)
+        check(st == 200 and g["K_I"] and g["L"], "GET gain set with matrices")
+    check(request("GET", "/api/gainsets/99999", token=VIEW)[0] == 404, "unknown gain set → 404")
+    check(request("GET", "/api/gainsets/abc", token=VIEW)[0] == 404, "non-numeric id → 404")
+    check(request("DELETE", "/api/model", token=OP)[0] == 405, "wrong method → 405")
+    st, runs, _, _ = request("GET", "/api/runs?page_size=5", token=VIEW)
+    check(st == 200 and "next_page_token" in runs, "list runs")
+    check(request("GET", "/api/runs?kind=nonsense", token=VIEW)[0] == 422, "bad run kind → 422")
+    check(request("GET", "/api/runs?page_size=0", token=VIEW)[0] == 422, "page_size 0 → 422")
+    st, ev, _, _ = request("GET", "/api/events?page_size=50", token=VIEW)
+    check(st == 200 and any(e["kind"] == "gain_set" and e["actor"] == "op" for e in ev["events"]), "events record actor")
+    st, _, _, _ = request("GET", "/api/rig/state", token=VIEW)
+    check(st in (200, 503), f"rig state answers 200 or an honest 503 ({st})")
+    st, _, ctype, _ = request("GET", "/../../etc/passwd")
+    check(st in (400, 404), "no path traversal")
+    # PUT model: bad value names the key; good one makes a new version
+    if model_ok:
+        params = model["parameters"]
+        bad = json.loads(json.dumps(params))
+        bad["mass_kg"] = -3
+        st, p, _, _ = request("PUT", "/api/model", bad, token=OP)
+        check(st == 422 and "mass_kg" in (p.get("field", "") + p.get("detail", "")), f"PUT model with negative mass → 422 ({st})")
+        st, m2, _, _ = request("PUT", "/api/model", params, token=OP)
+        check(st == 201 and m2["version"] == model["version"] + 1, f"PUT model → new version ({st})")
+    # WebSocket
+    s, st, _ = ws_connect("/api/stream")
+    check(st == 401, "WS without token → 401")
+    s.close()
+    s, st, _ = ws_connect("/api/stream", ["bc.stream.v1", "bearer." + VIEW], origin="http://evil.example")
+    check(st == 403, "WS from a foreign Origin → 403")
+    s.close()
+    clients = []
+    for i in range(3):
+        s, st, head = ws_connect("/api/stream", ["bc.stream.v1", "bearer." + VIEW], origin=f"http://127.0.0.1:{PORT}")
+        check(st == 101 and "bc.stream.v1" in head, f"WS client {i} upgraded with subprotocol")
+        op, data = ws_recv(s)
+        info = json.loads(data)
+        check(op == 1 and info["op"] == "server_info" and len(info["channels"]) > 0, f"WS client {i} server_info")
+        clients.append((s, info))
+    s, info = clients[0]
+    ws_send_text(s, json.dumps({"op": "subscribe", "channels": [info["channels"][1]["name"]], "rate_hz": 1000}))
+    op, data = ws_recv(s)
+    check(json.loads(data).get("op") == "subscribed" and json.loads(data)["decimation"] == 20, "WS subscribe at 1 kHz")
+    ws_send_text(s, "{bad")
+    op, data = ws_recv(s)
+    check(json.loads(data).get("op") == "error", "WS bad message → error message, connection stays")
+    s2, st, _ = ws_connect("/api/stream?token=" + VIEW)
+    check(st == 101, "WS token as query parameter")
+    s2.close()
+    for s, _ in clients:
+        s.close()
+    # script (the steps this build supports)
+    steps = "model,design"
+    r = subprocess.run([sys.executable, os.path.join(args.repo, "server/scripts/commission_twin.py"),
+                        "--url", f"http://127.0.0.1:{PORT}", "--token", OP, "--steps", steps],
+                       capture_output=True, text=True, timeout=120)
+    print(r.stdout + r.stderr)
+    check(r.returncode == 0, f"commission_twin.py --steps {steps}")
+    st, _, _, _ = request("POST", "/api/control/release", {}, token=OP)
+    check(st == 200, "release control")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,16 @@
+# Unit tests of the server's Beast-free parts (router, JSON bodies, problems, auth + control lease,
+# frame codec, stream hub fan-out and backpressure, static files). In the sanitizer build server/ is
+# not configured, so the same sources are compiled here.
+if(TARGET bc_server_core)
+  set(server_unit_deps bc_server_core)
+else()
+  bc_add_library(bc_server_unit_core SOURCES
+    ${PROJECT_SOURCE_DIR}/server/http/api_types.cpp ${PROJECT_SOURCE_DIR}/server/http/problem.cpp
+    ${PROJECT_SOURCE_DIR}/server/http/router.cpp ${PROJECT_SOURCE_DIR}/server/http/json_body.cpp
+    ${PROJECT_SOURCE_DIR}/server/http/static_files.cpp ${PROJECT_SOURCE_DIR}/server/auth/token_hash.cpp
+    ${PROJECT_SOURCE_DIR}/server/auth/authenticator.cpp ${PROJECT_SOURCE_DIR}/server/stream/frame_codec.cpp
+    ${PROJECT_SOURCE_DIR}/server/stream/stream_hub.cpp ${PROJECT_SOURCE_DIR}/server/jobs/job_pool.cpp
+    DEPS rt_telemetry OpenSSL::Crypto nlohmann_json::nlohmann_json Threads::Threads)
+  set(server_unit_deps bc_server_unit_core)
+endif()
+bc_add_gtest(server_unit_tests SOURCES server_unit_test.cpp DEPS ${server_unit_deps} LABELS unit)

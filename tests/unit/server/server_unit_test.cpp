@@ -1,0 +1,328 @@
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "server/auth/authenticator.hpp"
+#include "server/auth/token_hash.hpp"
+#include "server/http/json_body.hpp"
+#include "server/http/problem.hpp"
+#include "server/http/router.hpp"
+#include "server/http/static_files.hpp"
+#include "server/jobs/job_pool.hpp"
+#include "server/stream/frame_codec.hpp"
+#include "server/stream/stream_hub.hpp"
+
+namespace {
+
+using nlohmann::json;
+using namespace server;
+
+// ---- problem + router ------------------------------------------------------------------------
+TEST(Router, MatchesPathParamsAnd404And405) {
+  http::Router router;
+  router.add({"GET", "/api/runs/{id}", http::Access::public_, http::Execution::io_thread,
+              [](http::ApiRequest& r) { return http::ApiResponse::json(200, r.path_params.at("id")); }, {}});
+  http::ApiRequest r;
+  r.method = "GET";
+  r.path = "/api/runs/42";
+  const auto& route = router.match(r);
+  EXPECT_EQ(route.pattern, "/api/runs/{id}");
+  EXPECT_EQ(r.path_params.at("id"), "42");
+  r.path = "/api/runs/42/x";
+  try {
+    router.match(r);
+    FAIL();
+  } catch (const http::ApiError& e) {
+    EXPECT_EQ(e.status(), 404);
+  }
+  r.path = "/api/runs/1";
+  r.method = "DELETE";
+  try {
+    router.match(r);
+    FAIL();
+  } catch (const http::ApiError& e) {
+    EXPECT_EQ(e.status(), 405);
+  }
+}
+
+TEST(Problem, ExceptionsBecomeProblemJsonWithField) {
+  http::Route route{"POST", "/api/x", http::Access::public_, http::Execution::io_thread,
+                    [](http::ApiRequest&) -> http::ApiResponse { throw http::ApiError(422, "field 'm_n' must be > 0 (got -1)", "m_n"); }, {}};
+  http::ApiRequest r;
+  r.path = "/api/x";
+  const auto res = http::run_route(route, r, [](http::ApiRequest&, http::Access) {});
+  EXPECT_EQ(res.status, 422);
+  EXPECT_EQ(res.content_type, "application/problem+json");
+  const auto body = json::parse(res.body);
+  EXPECT_EQ(body["status"], 422);
+  EXPECT_EQ(body["title"], "Unprocessable Content");
+  EXPECT_EQ(body["field"], "m_n");
+  EXPECT_EQ(body["instance"], "/api/x");
+  EXPECT_NE(body["detail"].get<std::string>().find("-1"), std::string::npos);
+}
+
+// ---- JSON bodies -----------------------------------------------------------------------------
+TEST(JsonBody, DepthLimitContentTypeAndTypes) {
+  std::string deep(40, '[');
+  deep += std::string(40, ']');
+  EXPECT_THROW(http::parse_json_limited(deep, 32), http::ApiError);
+  EXPECT_NO_THROW(http::parse_json_limited("[[[1]]]", 32));
+  http::ApiRequest r;
+  r.body = "{\"a\":1}";
+  r.headers["content-type"] = "text/plain";
+  try {
+    http::parse_json_object_body(r);
+    FAIL();
+  } catch (const http::ApiError& e) {
+    EXPECT_EQ(e.status(), 415);
+  }
+  r.headers["content-type"] = "application/json; charset=utf-8";
+  EXPECT_EQ(http::parse_json_object_body(r)["a"], 1);
+  r.body = "[1]";
+  EXPECT_THROW(http::parse_json_object_body(r), http::ApiError);
+  r.body = "{\"a\":";
+  try {
+    http::parse_json_object_body(r);
+    FAIL();
+  } catch (const http::ApiError& e) {
+    EXPECT_EQ(e.status(), 400);
+  }
+  const json obj = {{"n", "x"}, {"k", 5}};
+  try {
+    http::optional_number(obj, "n");
+    FAIL();
+  } catch (const http::ApiError& e) {
+    EXPECT_EQ(e.status(), 400);
+    EXPECT_EQ(e.field(), "n");
+  }
+  try {
+    http::check_range("k", 5, 0, 1);
+    FAIL();
+  } catch (const http::ApiError& e) {
+    EXPECT_EQ(e.status(), 422);
+    EXPECT_EQ(e.field(), "k");
+  }
+  EXPECT_THROW(http::reject_unknown_fields(obj, {"n"}), http::ApiError);
+  EXPECT_THROW(http::parse_query_int("page_size", "12x", 1, 10), http::ApiError);
+  EXPECT_EQ(http::parse_query_int("page_size", "7", 1, 10), 7);
+}
+
+// ---- auth -----------------------------------------------------------------------------------
+TEST(Auth, Sha256KnownAnswer) {
+  // FIPS 180-2 example "abc".
+  EXPECT_EQ(auth::sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  const auto t1 = auth::generate_token(), t2 = auth::generate_token();
+  EXPECT_EQ(t1.size(), 64u);
+  EXPECT_NE(t1, t2);
+}
+
+TEST(Auth, RolesAndSingleOperatorLease) {
+  auto now = std::chrono::steady_clock::time_point{};
+  auth::Authenticator a(60.0, [&now] { return now; });
+  a.add_token({"alice", "operator", auth::sha256_hex("alice-token-000000")});
+  a.add_token({"bob", "operator", auth::sha256_hex("bob-token-00000000")});
+  a.add_token({"vera", "viewer", auth::sha256_hex("vera-token-0000000")});
+  auto expect_status = [&](const std::string& header, http::Access access, int status) {
+    http::ApiRequest r;
+    if (!header.empty()) r.headers["authorization"] = header;
+    try {
+      a.authorize(r, access);
+      EXPECT_EQ(status, 200) << header;
+    } catch (const http::ApiError& e) {
+      EXPECT_EQ(e.status(), status) << header << ": " << e.what();
+    }
+  };
+  expect_status("", http::Access::viewer, 401);
+  expect_status("Bearer nope", http::Access::viewer, 401);
+  expect_status("Basic abc", http::Access::viewer, 401);
+  expect_status("Bearer vera-token-0000000", http::Access::viewer, 200);
+  expect_status("Bearer vera-token-0000000", http::Access::operator_role, 403);
+  expect_status("Bearer alice-token-000000", http::Access::operator_control, 409);  // not taken
+  a.take_control("alice");
+  expect_status("Bearer alice-token-000000", http::Access::operator_control, 200);
+  expect_status("Bearer bob-token-00000000", http::Access::operator_control, 409);
+  EXPECT_THROW(a.take_control("bob"), http::ApiError);
+  EXPECT_THROW(a.release_control("bob"), http::ApiError);
+  now += std::chrono::seconds(61);  // lease expires without renewal
+  EXPECT_FALSE(a.control_status().holder.has_value());
+  EXPECT_NO_THROW(a.take_control("bob"));
+  EXPECT_EQ(*a.control_status().holder, "bob");
+  a.release_control("bob");
+  EXPECT_FALSE(a.control_status().holder.has_value());
+  EXPECT_THROW(a.add_token({"x", "admin", auth::sha256_hex("x")}), std::invalid_argument);
+}
+
+// ---- frame codec and hub ----------------------------------------------------------------------
+TEST(FrameCodec, LayoutIsLittleEndianAndRoundTrips) {
+  const std::vector<std::uint16_t> ids = {1, 2, 5};
+  const std::vector<float> data = {1.f, 2.f, 3.f, 4.f, 5.f, 6.f};
+  const auto frame = stream::encode_telemetry_frame(ids, 123456789ull, 50000, 7, data);
+  ASSERT_EQ(frame.size(), 24u + 8u + 24u);
+  EXPECT_EQ(static_cast<unsigned char>(frame[0]), 0x01);
+  EXPECT_EQ(static_cast<unsigned char>(frame[2]), 3);  // N low byte
+  EXPECT_EQ(static_cast<unsigned char>(frame[4]), 2);  // M low byte
+  EXPECT_EQ(static_cast<unsigned char>(frame[8]), 123456789ull & 0xff);
+  const auto d = stream::decode_telemetry_frame(frame);
+  EXPECT_EQ(d.channel_ids, ids);
+  EXPECT_EQ(d.samples, 2u);
+  EXPECT_EQ(d.first_sample_time_ns, 123456789ull);
+  EXPECT_EQ(d.period_ns, 50000u);
+  EXPECT_EQ(d.sequence, 7u);
+  EXPECT_EQ(d.data, data);
+}
+
+/// A client that queues into a byte-bounded buffer and never drains unless told (a stalled socket).
+class BoundedClient : public stream::StreamClient {
+ public:
+  explicit BoundedClient(std::size_t limit) : limit_(limit) {}
+  bool try_send(std::shared_ptr<const std::string> m, bool binary) override {
+    std::lock_guard lock(mutex_);
+    if (binary && queued_ + m->size() > limit_) return false;
+    queued_ += m->size();
+    (binary ? frames : texts).push_back(*m);
+    return true;
+  }
+  std::size_t queued_bytes() const override { return queued_; }
+  void drain() {
+    std::lock_guard lock(mutex_);
+    queued_ = 0;
+  }
+  std::vector<std::string> frames, texts;
+
+ private:
+  std::size_t limit_;
+  std::size_t queued_ = 0;
+  std::mutex mutex_;
+};
+
+std::vector<rt::telemetry::Sample> make_samples(std::size_t n) {
+  std::vector<rt::telemetry::Sample> s(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    s[i].time_s = static_cast<double>(i) * 50e-6;
+    s[i].cycle = i;
+    s[i].position_m[0] = static_cast<double>(i) * 1e-6;
+  }
+  return s;
+}
+
+TEST(StreamHub, FullRateDecimatedAndSlowClientDropsWithNotice) {
+  stream::StreamHub hub({20000.0, 0.02, 1 << 20, "test"});
+  auto fast = std::make_shared<BoundedClient>(64u << 20);
+  auto dash = std::make_shared<BoundedClient>(64u << 20);
+  auto slow = std::make_shared<BoundedClient>(8000);
+  const auto id_fast = hub.on_open(fast, {"a", "viewer"});
+  const auto id_dash = hub.on_open(dash, {"b", "viewer"});
+  const auto id_slow = hub.on_open(slow, {"c", "viewer"});
+  ASSERT_EQ(json::parse(fast->texts.at(0))["op"], "server_info");
+  // position channel index from the channel table
+  const auto& table = rt::telemetry::channels();
+  std::string x_name;
+  std::size_t x_index = 0;
+  for (std::size_t i = 0; i < table.size(); ++i)
+    if (table[i].offset == offsetof(rt::telemetry::Sample, position_m)) {
+      x_name = table[i].name;
+      x_index = i;
+    }
+  ASSERT_FALSE(x_name.empty());
+  hub.on_message(id_fast, json({{"op", "subscribe"}, {"channels", {x_name}}, {"rate_hz", 20000}}).dump());
+  hub.on_message(id_dash, json({{"op", "subscribe"}, {"channels", {x_name}}, {"rate_hz", 1000}}).dump());
+  hub.on_message(id_slow, json({{"op", "subscribe"}, {"channels", "all"}, {"rate_hz", 20000}}).dump());
+  EXPECT_EQ(json::parse(dash->texts.back())["decimation"], 20);
+  hub.on_message(id_dash, "{\"op\":\"bogus\"}");
+  EXPECT_EQ(json::parse(dash->texts.back())["op"], "error");
+  hub.on_message(id_dash, "{not json");
+  EXPECT_EQ(json::parse(dash->texts.back())["op"], "error");
+
+  const auto samples = make_samples(20000);  // 1 s of loop time
+  hub.publish(samples.data(), samples.size());
+  // Full rate: every sample arrives, in order, no gaps.
+  std::size_t total = 0;
+  std::uint32_t expected_seq = 0;
+  for (const auto& f : fast->frames) {
+    const auto d = stream::decode_telemetry_frame(f);
+    EXPECT_EQ(d.sequence, expected_seq++);
+    EXPECT_EQ(d.channel_ids.at(0), x_index);
+    for (std::uint32_t k = 0; k < d.samples; ++k)
+      EXPECT_FLOAT_EQ(d.data[k], static_cast<float>((total + k) * 1e-6));
+    total += d.samples;
+  }
+  EXPECT_EQ(total, 20000u);
+  // Dashboard: every 20th sample.
+  std::size_t dash_total = 0;
+  for (const auto& f : dash->frames) {
+    const auto d = stream::decode_telemetry_frame(f);
+    EXPECT_EQ(d.period_ns, 1000000u);
+    dash_total += d.samples;
+  }
+  EXPECT_EQ(dash_total, 1000u);
+  // Slow client: frames beyond its 8000-byte bound dropped and reported.
+  const auto totals = hub.totals();
+  EXPECT_GT(totals.frames_dropped, 0u);
+  bool told = false;
+  for (const auto& t : slow->texts) told = told || json::parse(t)["op"] == "dropped";
+  EXPECT_TRUE(told);
+  EXPECT_LE(slow->queued_bytes(), 8000u + 65536u);
+  hub.on_close(id_slow);
+  EXPECT_EQ(hub.client_count(), 2u);
+}
+
+// ---- static files ----------------------------------------------------------------------------
+TEST(StaticFiles, ServesWithTypesAndRefusesTraversal) {
+  const auto root = std::filesystem::temp_directory_path() / "bc_server_static_test";
+  std::filesystem::create_directories(root / "js");
+  std::ofstream(root / "index.html") << "<html></html>";
+  std::ofstream(root / "js" / "app.js") << "export {};";
+  std::ofstream(root.parent_path() / "bc_server_secret.txt") << "secret";
+  http::StaticFiles files(root);
+  auto index = files.serve("/");
+  ASSERT_TRUE(index);
+  EXPECT_EQ(index->content_type, "text/html; charset=utf-8");
+  auto js = files.serve("/js/app.js");
+  ASSERT_TRUE(js);
+  EXPECT_EQ(js->content_type, "text/javascript; charset=utf-8");
+  EXPECT_THROW(files.serve("/../bc_server_secret.txt"), http::ApiError);
+  EXPECT_FALSE(files.serve("/missing.html"));
+  std::string path;
+  std::map<std::string, std::string> query;
+  http::split_target("/api/runs?kind=liftup&x=a%20b", path, query);
+  EXPECT_EQ(path, "/api/runs");
+  EXPECT_EQ(query["x"], "a b");
+  EXPECT_THROW(http::url_decode("%zz", false), http::ApiError);
+  EXPECT_THROW(http::url_decode("a%00b", false), http::ApiError);
+  std::filesystem::remove_all(root);
+}
+
+// ---- job pool ---------------------------------------------------------------------------------
+TEST(JobPool, RunsOffThreadBoundedQueueAndRecordsFailures) {
+  jobs::JobPool pool(1, 2);
+  std::mutex m;
+  std::condition_variable cv;
+  bool release = false;
+  auto blocker = [&] {
+    std::unique_lock lock(m);
+    cv.wait(lock, [&] { return release; });
+  };
+  ASSERT_TRUE(pool.submit("a", "t", blocker));
+  // Wait until the first job runs so the queue holds only what we add next.
+  for (int i = 0; i < 1000 && pool.list().back().status != "running"; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_TRUE(pool.submit("b", "t", [] {}));
+  const auto failing = pool.submit("c", "t", [] { throw std::runtime_error("boom"); });
+  ASSERT_TRUE(failing);
+  EXPECT_FALSE(pool.submit("d", "t", [] {}));  // queue of 2 is full
+  {
+    std::lock_guard lock(m);
+    release = true;
+  }
+  cv.notify_all();
+  pool.shutdown();
+  const auto c = pool.get(*failing);
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->status, "failed");
+  EXPECT_EQ(c->detail, "boom");
+}
+
+}  // namespace

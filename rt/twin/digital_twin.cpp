@@ -1,6 +1,7 @@
 #include "rt/twin/digital_twin.hpp"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -29,6 +30,22 @@ void axial_discretisation(double mass, double k, double h, Eigen::Matrix2d& phi,
   gamma << (ch - 1.0) / k, sh / (lambda * mass);
 }
 
+/// Complex product without the NaN/Inf recovery of __muldc3 (operands here are always finite).
+inline std::complex<double> mul(std::complex<double> a, std::complex<double> b) {
+  return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
+}
+
+/// Round to nearest and saturate to int32 (non-finite → 0), like rt::bus::metres_to_nanometres,
+/// but without the libm call: adding 1.5·2^52 rounds to nearest in the FPU (ties to even, which
+/// differs from std::round only on exact .5 values).
+inline std::int32_t round_to_int32(double value) {
+  if (!(value > -2147483648.0)) return value != value ? 0 : std::numeric_limits<std::int32_t>::min();
+  if (!(value < 2147483647.0)) return std::numeric_limits<std::int32_t>::max();
+  constexpr double shifter = 6755399441055744.0;  // 1.5·2^52
+  const double shifted = value + shifter;  // IEEE semantics (no -ffast-math) keep this step
+  return static_cast<std::int32_t>(shifted - shifter);
+}
+
 bool divides(double whole, double part) {
   const double ratio = whole / part;
   return ratio >= 1.0 - 1e-9 && std::abs(ratio - std::round(ratio)) < 1e-9;
@@ -37,8 +54,8 @@ bool divides(double whole, double part) {
 std::complex<double> torque_coupling(const DriveModel& torque, double factor) {
   const double psi = torque.parameters().pm_flux_linkage_wb;
   if (psi <= 0.0 || factor == 0.0) return {1.0, 0.0};
-  return 1.0 + factor * torque.parameters().winding_inductance_h *
-                   std::complex<double>(torque.current_a(), torque.current_b()) / psi;
+  const double g = factor * torque.parameters().winding_inductance_h / psi;
+  return {1.0 + g * torque.current_a(), g * torque.current_b()};
 }
 }  // namespace
 
@@ -203,14 +220,31 @@ void DigitalTwin::step() {
   latch_inputs();
 }
 
+std::complex<double> DigitalTwin::rotation_at(double theta) {
+  // At standstill (identification) θ does not change: skip the sin/cos.
+  if (theta != rotation_theta_) {
+    rotation_theta_ = theta;
+    rotation_ = std::complex<double>(std::cos(theta), std::sin(theta));
+  }
+  return rotation_;
+}
+
 bool DigitalTwin::contact_possible() const {
-  const auto p = radial_.head<6>();
-  const auto v = radial_.tail<6>();
+  // Displacement and velocity at both backup planes, written out (W(z) rows) because this runs
+  // every current sample: x(z) = x + z·α_y + φ·η_x, y(z) = y + z·α_x + φ·η_y.
   const double reach = parameters_.backup.radial_clearance_m - 1e-6;
-  for (const auto* w : {&mechanics_.backup_d(), &mechanics_.backup_nd()}) {
-    const Eigen::Vector2d pos = *w * p;
-    const Eigen::Vector2d vel = *w * v;
-    if (pos.norm() + 2.0 * vel.norm() * sample_time_s_ >= reach) return true;
+  const double* s = radial_.data();
+  const double planes[2][2] = {{parameters_.rotor.backup_d_z_m, parameters_.bending.shape_backup_d},
+                               {parameters_.rotor.backup_nd_z_m, parameters_.bending.shape_backup_nd}};
+  for (const auto& plane : planes) {
+    const double z = plane[0], phi = plane[1];
+    const double x = s[0] + z * s[3] + phi * s[4];
+    const double y = s[1] + z * s[2] + phi * s[5];
+    const double vx = s[6] + z * s[9] + phi * s[10];
+    const double vy = s[7] + z * s[8] + phi * s[11];
+    const double r = std::sqrt(x * x + y * y);
+    const double v = std::sqrt(vx * vx + vy * vy);
+    if (r + 2.0 * v * sample_time_s_ >= reach) return true;
   }
   return false;
 }
@@ -225,21 +259,23 @@ void DigitalTwin::current_sample() {
   for (auto& d : drives_) d.update(pole_pairs * omega_);
   mechanics_.prepare(omega_);
 
-  const std::complex<double> rotation(std::cos(theta_), std::sin(theta_));
+  const std::complex<double> rotation = rotation_at(theta_);
   std::complex<double> rotation_e(1.0, 0.0);
-  for (int k = 0; k < pole_pairs; ++k) rotation_e *= rotation;
+  for (int k = 0; k < pole_pairs; ++k) rotation_e = mul(rotation_e, rotation);
 
   const DriveModel& lev_d = drives_[kLevD];
   const DriveModel& lev_nd = drives_[kLevNd];
-  const std::complex<double> force_d = p.bearing_d.current_stiffness_n_per_a *
-                                       std::complex<double>(lev_d.current_a(), lev_d.current_b()) * rotation_e *
-                                       torque_coupling(drives_[kTorqueD], p.motor.cross_coupling_factor_d);
-  const std::complex<double> force_nd = p.bearing_nd.current_stiffness_n_per_a *
-                                        std::complex<double>(lev_nd.current_a(), lev_nd.current_b()) * rotation_e *
-                                        torque_coupling(drives_[kTorqueNd], p.motor.cross_coupling_factor_nd);
+  const std::complex<double> force_d =
+      p.bearing_d.current_stiffness_n_per_a *
+      mul(mul(std::complex<double>(lev_d.current_a(), lev_d.current_b()), rotation_e),
+          torque_coupling(drives_[kTorqueD], p.motor.cross_coupling_factor_d));
+  const std::complex<double> force_nd =
+      p.bearing_nd.current_stiffness_n_per_a *
+      mul(mul(std::complex<double>(lev_nd.current_a(), lev_nd.current_b()), rotation_e),
+          torque_coupling(drives_[kTorqueNd], p.motor.cross_coupling_factor_nd));
   const double omega_sq = omega_ * omega_;
-  const std::complex<double> unbalance_d = omega_sq * unbalance_phase_d_ * rotation;
-  const std::complex<double> unbalance_nd = omega_sq * unbalance_phase_nd_ * rotation;
+  const std::complex<double> unbalance_d = omega_sq * mul(unbalance_phase_d_, rotation);
+  const std::complex<double> unbalance_nd = omega_sq * mul(unbalance_phase_nd_, rotation);
   const Eigen::Vector2d applied_d(force_d.real() + unbalance_d.real(), force_d.imag() + unbalance_d.imag());
   const Eigen::Vector2d applied_nd(force_nd.real() + unbalance_nd.real(), force_nd.imag() + unbalance_nd.imag());
   const RotorMechanics::Coordinates q = gravity_force_ + mechanics_.bearing_d().transpose() * applied_d +
@@ -321,16 +357,16 @@ void DigitalTwin::latch_inputs() {
     const double sigma = d.parameters().current_noise_a;
     const double noise_a = sigma * noise_.gaussian();
     const double noise_b = sigma * noise_.gaussian();
-    in.current_a_ma = bus::amps_to_milliamps(d.current_a() + noise_a);
-    in.current_b_ma = k == kAxial ? 0 : bus::amps_to_milliamps(d.current_b() + noise_b);
+    in.current_a_ma = round_to_int32((d.current_a() + noise_a) * 1e3);
+    in.current_b_ma = k == kAxial ? 0 : round_to_int32((d.current_b() + noise_b) * 1e3);
   }
   const auto coords = radial_.head<6>();
   const Eigen::Vector2d sd = mechanics_.sensor_d() * coords;
   const Eigen::Vector2d snd = mechanics_.sensor_nd() * coords;
-  const std::complex<double> rotation(std::cos(theta_), std::sin(theta_));
-  const std::complex<double> rotation2 = rotation * rotation;
-  const std::complex<double> runout_d = runout_[0] * rotation + runout_[2] * rotation2;
-  const std::complex<double> runout_nd = runout_[1] * rotation + runout_[3] * rotation2;
+  const std::complex<double> rotation = rotation_at(theta_);
+  const std::complex<double> rotation2 = mul(rotation, rotation);
+  const std::complex<double> runout_d = mul(runout_[0], rotation) + mul(runout_[2], rotation2);
+  const std::complex<double> runout_nd = mul(runout_[1], rotation) + mul(runout_[3], rotation2);
   const double values[bus::kPositionChannelCount] = {
       sd.x() + runout_d.real(), sd.y() + runout_d.imag(), snd.x() + runout_nd.real(), snd.y() + runout_nd.imag(),
       axial_z_};
@@ -338,8 +374,8 @@ void DigitalTwin::latch_inputs() {
   for (std::size_t c = 0; c < bus::kPositionChannelCount; ++c) {
     const double sigma = c == 4 ? p.sensors.axial_noise_m : p.sensors.radial_noise_m;
     double v = values[c] + sigma * noise_.gaussian();
-    if (lsb > 0.0) v = std::round(v / lsb) * lsb;
-    inputs_.sensors.position_nm[c] = bus::metres_to_nanometres(v);
+    if (lsb > 0.0) v = round_to_int32(v / lsb) * lsb;
+    inputs_.sensors.position_nm[c] = round_to_int32(v * 1e9);
   }
   inputs_.sensors.encoder_counts = bus::radians_to_encoder_counts(theta_);
   inputs_.sensors.status = sensor_invalid_mask_;

@@ -124,6 +124,7 @@ class DigitalTwin {
   static std::size_t index(bus::DriveIndex d) { return static_cast<std::size_t>(d); }
   void current_sample();
   bool contact_possible() const;
+  std::complex<double> rotation_at(double theta);
   bool axial_contact_possible() const;
   void latch_inputs();
   void pack_linear_state(Eigen::VectorXd& x) const;
@@ -145,6 +146,8 @@ class DigitalTwin {
   Eigen::Vector2d axial_gamma_contact_ = Eigen::Vector2d::Zero();
   double theta_ = 0.0;
   double omega_ = 0.0;
+  double rotation_theta_ = 0.0;                    // cache of e^{jθ}
+  std::complex<double> rotation_{1.0, 0.0};
   std::array<DriveModel, bus::kDriveCount> drives_{};
   std::complex<double> unbalance_phase_d_{1.0, 0.0};
   std::complex<double> unbalance_phase_nd_{1.0, 0.0};

@@ -48,9 +48,11 @@ void DriveModel::update(double omega_e) {
       return;
     }
   }
-  const double ref_norm = std::hypot(ref_a, ref_b);
-  if (ref_norm > parameters_.current_limit_a) {
-    const double scale = parameters_.current_limit_a / ref_norm;
+  // Squared norms: std::hypot's overflow care costs more than the whole winding update.
+  const double ref_norm_sq = ref_a * ref_a + ref_b * ref_b;
+  const double limit = parameters_.current_limit_a;
+  if (ref_norm_sq > limit * limit) {
+    const double scale = limit / std::sqrt(ref_norm_sq);
     ref_a *= scale;
     ref_b *= scale;
   }
@@ -64,10 +66,11 @@ void DriveModel::update(double omega_e) {
     v_a += -omega_e * l_hat * current_b_;
     v_b += omega_e * (l_hat * current_a_ + psi);
   }
-  const double v_norm = std::hypot(v_a, v_b);
-  const bool limited = v_norm > parameters_.voltage_limit_v;
+  const double v_norm_sq = v_a * v_a + v_b * v_b;
+  const double v_max = parameters_.voltage_limit_v;
+  const bool limited = v_norm_sq > v_max * v_max;
   if (limited) {
-    const double scale = parameters_.voltage_limit_v / v_norm;
+    const double scale = v_max / std::sqrt(v_norm_sq);
     v_a *= scale;
     v_b *= scale;
   } else {
@@ -97,7 +100,8 @@ void DriveModel::update(double omega_e) {
     current_a_ = decay_ * i_a + input_gain_ * (u_a + omega_e * l * i_b);
     current_b_ = decay_ * i_b + input_gain_ * (u_b - omega_e * l * i_a - omega_e * psi);
   }
-  if (std::hypot(current_a_, current_b_) > parameters_.overcurrent_trip_a) {
+  const double trip = parameters_.overcurrent_trip_a;
+  if (current_a_ * current_a_ + current_b_ * current_b_ > trip * trip) {
     state_machine_.raise_fault(kErrorOvercurrent);
   }
 }

@@ -115,7 +115,7 @@ int main(int argc, char** argv) {
 #ifdef ECAT_HAVE_TWIN
   std::unique_ptr<sim::SimBus> twin_bus;
   if (o.backend == "twin") {
-    twin::RigSimParameters parameters;  // Table 1 nominal values (rt/twin/rig_sim_parameters.hpp)
+    rt::twin::RigSimParameters parameters;  // Table 1 nominal values (rt/twin/rig_sim_parameters.hpp)
     twin_bus = std::make_unique<sim::SimBus>(parameters, sim::StepMode::on_exchange, 0);
     backend = twin_bus.get();
     drive_fault = [&](DriveIndex d, std::uint16_t code) { twin_bus->inject_drive_fault(d, code); };

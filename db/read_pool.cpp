@@ -4,8 +4,12 @@
 
 namespace db {
 
-ReadPool::ReadPool(std::string path, int max_connections, int busy_timeout_ms)
-    : path_(std::move(path)), max_connections_(max_connections), busy_timeout_ms_(busy_timeout_ms) {
+ReadPool::ReadPool(std::string path, int max_connections, int busy_timeout_ms,
+                   std::int64_t mmap_bytes)
+    : path_(std::move(path)),
+      max_connections_(max_connections),
+      busy_timeout_ms_(busy_timeout_ms),
+      mmap_bytes_(mmap_bytes) {
   if (max_connections_ < 1) {
     throw InvalidArgument("read_connections must be >= 1, got " + std::to_string(max_connections));
   }
@@ -23,7 +27,7 @@ ReadPool::Lease ReadPool::acquire() {
   lock.unlock();
   try {
     return Lease(*this, std::make_unique<sql::Connection>(path_, /*read_only=*/true,
-                                                          busy_timeout_ms_));
+                                                          busy_timeout_ms_, mmap_bytes_));
   } catch (...) {
     std::lock_guard relock(mutex_);
     --open_;

@@ -15,7 +15,7 @@ namespace db {
 
 class ReadPool {
  public:
-  ReadPool(std::string path, int max_connections, int busy_timeout_ms);
+  ReadPool(std::string path, int max_connections, int busy_timeout_ms, std::int64_t mmap_bytes);
 
   class Lease {
    public:
@@ -40,6 +40,7 @@ class ReadPool {
   std::string path_;
   int max_connections_;
   int busy_timeout_ms_;
+  std::int64_t mmap_bytes_;
   std::mutex mutex_;
   std::condition_variable cv_;
   std::vector<std::unique_ptr<sql::Connection>> idle_;

@@ -91,7 +91,8 @@ std::span<const std::byte> Statement::column_blob(int col) const {
   return {static_cast<const std::byte*>(p), static_cast<std::size_t>(n)};
 }
 
-Connection::Connection(const std::string& path, bool read_only, int busy_timeout_ms) {
+Connection::Connection(const std::string& path, bool read_only, int busy_timeout_ms,
+                       std::int64_t mmap_bytes) {
   // Read connections open read-write but set query_only: a READONLY handle cannot recover a
   // hot WAL index, and query_only still refuses every write.
   const int flags = SQLITE_OPEN_READWRITE | (read_only ? 0 : SQLITE_OPEN_CREATE) |
@@ -110,6 +111,9 @@ Connection::Connection(const std::string& path, bool read_only, int busy_timeout
     if (!read_only) exec("PRAGMA journal_mode=WAL");
     exec("PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
     if (read_only) exec("PRAGMA query_only=ON");
+    // Memory-mapped reads: a range query's BLOB pages are copied from the map instead of one
+    // read() per page (measured 3-10x faster for short windows; docs/storage.md).
+    if (mmap_bytes > 0) exec("PRAGMA mmap_size=" + std::to_string(mmap_bytes));
   } catch (...) {
     sqlite3_close_v2(handle_);
     handle_ = nullptr;

@@ -68,8 +68,9 @@ class ScopedStatement {
 class Connection {
  public:
   /// Opens `path` read-write (creating it) or read-only; applies WAL, synchronous=NORMAL,
-  /// foreign_keys=ON and the busy timeout.
-  Connection(const std::string& path, bool read_only, int busy_timeout_ms);
+  /// foreign_keys=ON, the busy timeout and, if mmap_bytes > 0, memory-mapped I/O of that size.
+  Connection(const std::string& path, bool read_only, int busy_timeout_ms,
+             std::int64_t mmap_bytes = 0);
   ~Connection();
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;

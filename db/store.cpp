@@ -67,7 +67,7 @@ Store::Store(const std::filesystem::path& path, StoreOptions options)
   impl_->schema_version = schema::migrate(*writer_connection, schema::latest_version());
   recovered_run_ids_ = abort_interrupted_runs(*writer_connection);
   impl_->reads = std::make_unique<ReadPool>(impl_->path, options.read_connections,
-                                            options.busy_timeout_ms);
+                                            options.busy_timeout_ms, options.read_mmap_bytes);
   Writer::Options wo;
   wo.capacity_tasks = options.queue_capacity_tasks;
   wo.capacity_bytes = options.queue_capacity_bytes;

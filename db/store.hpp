@@ -36,6 +36,7 @@ struct StoreOptions {
   std::size_t max_batch_tasks{64};                ///< commit when a batch holds this many
   int read_connections{4};                        ///< size of the read pool
   int busy_timeout_ms{5000};
+  std::int64_t read_mmap_bytes{1ll << 30};        ///< mmap window of read connections; 0: off
 };
 
 class Store {

@@ -201,15 +201,19 @@ SampleSeries Store::read_samples(std::int64_t run_id, const SampleQuery& q) cons
     out.values.resize(chans.size());
     return out;
   }
+  // Extent of the data, from the two indexes (O(log n), no row reads).
   std::int64_t data_begin = 0;
   std::int64_t data_end = 0;
-  {
+  if (!q.from_ns) {
     auto st = lease->prepare(
-        "SELECT MIN(t0_ns), MAX(t_end_ns) FROM sample_chunks WHERE run_id = ?");
+        "SELECT t0_ns FROM sample_chunks WHERE run_id = ? ORDER BY first_sample LIMIT 1");
     st->bind(1, run_id);
-    st->step();
-    data_begin = st->column_int(0);
-    data_end = st->column_int(1);
+    if (st->step()) data_begin = st->column_int(0);
+  }
+  if (!q.to_ns) {
+    auto st = lease->prepare("SELECT MAX(t_end_ns) FROM sample_chunks WHERE run_id = ?");
+    st->bind(1, run_id);
+    if (st->step()) data_end = st->column_int(0);
   }
   const std::int64_t from = q.from_ns.value_or(data_begin);
   const std::int64_t to = q.to_ns.value_or(data_end);
@@ -248,7 +252,7 @@ SampleSeries Store::read_samples(std::int64_t run_id, const SampleQuery& q) cons
   }
 
   sql::BlobReader blob(*lease, "sample_chunks", "data");
-  std::vector<float> buffer;
+  std::vector<float> buffer;  // one channel's samples of one chunk
   const std::size_t nch = run.channels.size();
   if (out.samples_in_range <= q.max_points) {
     out.values.assign(chans.size(), {});
@@ -268,16 +272,25 @@ SampleSeries Store::read_samples(std::int64_t run_id, const SampleQuery& q) cons
   }
 
   // Decimation: max_points/2 equal time buckets over [from, to], min and max per bucket.
+  // Bucket b holds the samples with from + b*w <= t < from + (b+1)*w, w = ceil((to-from+1)/B).
   out.decimated = true;
   const std::int64_t buckets = q.max_points / 2;
-  const long double span = static_cast<long double>(to) - static_cast<long double>(from) + 1.0L;
-  out.bucket_ns = std::max<std::int64_t>(
-      1, static_cast<std::int64_t>(std::ceil(span / static_cast<long double>(buckets))));
+  const auto span = static_cast<std::uint64_t>(to) - static_cast<std::uint64_t>(from) + 1u;
+  const auto width = std::max<std::uint64_t>(
+      1u, span / static_cast<std::uint64_t>(buckets) +
+              (span % static_cast<std::uint64_t>(buckets) != 0 ? 1u : 0u));
+  out.bucket_ns = static_cast<std::int64_t>(width);
   const auto bucket_of = [&](std::int64_t t) {
-    const auto b = static_cast<std::int64_t>(
-        (static_cast<long double>(t) - static_cast<long double>(from)) /
-        static_cast<long double>(out.bucket_ns));
-    return std::clamp<std::int64_t>(b, 0, buckets - 1);
+    // Unsigned difference: exact for any from <= t.
+    const std::uint64_t b = (static_cast<std::uint64_t>(t) - static_cast<std::uint64_t>(from)) / width;
+    return static_cast<std::int64_t>(std::min<std::uint64_t>(b, static_cast<std::uint64_t>(buckets - 1)));
+  };
+  // Start time of bucket b, saturating at INT64_MAX.
+  const auto bucket_start = [&](std::int64_t b) {
+    const std::uint64_t offset = static_cast<std::uint64_t>(b) * width;
+    const std::uint64_t room =
+        static_cast<std::uint64_t>(INT64_MAX) - static_cast<std::uint64_t>(from);
+    return offset > room ? INT64_MAX : static_cast<std::int64_t>(static_cast<std::uint64_t>(from) + offset);
   };
   const auto nb = static_cast<std::size_t>(buckets);
   std::vector<std::int64_t> counts(nb, 0);
@@ -285,6 +298,7 @@ SampleSeries Store::read_samples(std::int64_t run_id, const SampleQuery& q) cons
                                      std::vector<float>(nb, std::numeric_limits<float>::max()));
   std::vector<std::vector<float>> hi(chans.size(),
                                      std::vector<float>(nb, std::numeric_limits<float>::lowest()));
+  std::vector<std::vector<float>> block(chans.size());
   for (const ChunkMeta& m : metas) {
     const std::int64_t b0 = bucket_of(codec::sample_time_ns(m.t0_ns, m.k0, period));
     const std::int64_t b1 = bucket_of(codec::sample_time_ns(m.t0_ns, m.k1 - 1, period));
@@ -298,28 +312,32 @@ SampleSeries Store::read_samples(std::int64_t run_id, const SampleQuery& q) cons
       }
       continue;
     }
-    std::vector<std::size_t> sample_bucket(static_cast<std::size_t>(m.k1 - m.k0));
-    for (std::int64_t k = m.k0; k < m.k1; ++k) {
-      const auto b =
-          static_cast<std::size_t>(bucket_of(codec::sample_time_ns(m.t0_ns, k, period)));
-      sample_bucket[static_cast<std::size_t>(k - m.k0)] = b;
-      ++counts[b];
-    }
     blob.open(m.rowid);
-    for (std::size_t i = 0; i < chans.size(); ++i) {
-      read_channel(blob, m, chans[i], nch, buffer);
-      for (std::size_t j = 0; j < buffer.size(); ++j) {
-        const std::size_t b = sample_bucket[j];
-        lo[i][b] = std::min(lo[i][b], buffer[j]);
-        hi[i][b] = std::max(hi[i][b], buffer[j]);
+    for (std::size_t i = 0; i < chans.size(); ++i) read_channel(blob, m, chans[i], nch, block[i]);
+    // Walk the buckets this chunk touches; each is a contiguous run of samples.
+    std::int64_t k = m.k0;
+    for (std::int64_t b = b0; b <= b1 && k < m.k1; ++b) {
+      const std::int64_t k_end =
+          b == b1 ? m.k1
+                  : std::min(m.k1, first_at_or_after(m.t0_ns, m.count, period, bucket_start(b + 1)));
+      if (k_end <= k) continue;
+      const auto bi = static_cast<std::size_t>(b);
+      counts[bi] += k_end - k;
+      for (std::size_t i = 0; i < chans.size(); ++i) {
+        const auto first = block[i].begin() + (k - m.k0);
+        const auto last = block[i].begin() + (k_end - m.k0);
+        const auto [mn, mx] = std::minmax_element(first, last);
+        lo[i][bi] = std::min(lo[i][bi], *mn);
+        hi[i][bi] = std::max(hi[i][bi], *mx);
       }
+      k = k_end;
     }
   }
   out.min.assign(chans.size(), {});
   out.max.assign(chans.size(), {});
   for (std::size_t b = 0; b < nb; ++b) {
     if (counts[b] == 0) continue;  // a gap in the recording stays a gap
-    out.t_ns.push_back(from + static_cast<std::int64_t>(b) * out.bucket_ns);
+    out.t_ns.push_back(bucket_start(static_cast<std::int64_t>(b)));
     out.bucket_count.push_back(counts[b]);
     for (std::size_t i = 0; i < chans.size(); ++i) {
       out.min[i].push_back(lo[i][b]);

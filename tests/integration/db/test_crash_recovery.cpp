@@ -59,7 +59,11 @@ bool read_all(int fd, void* p, std::size_t n) {
     s.sample_rate_hz = 20000.0;
     s.started_ns = 0;
     s.software_version = "crash-test";
-    for (std::size_t c = 0; c < kChannels; ++c) s.channels.push_back({"c" + std::to_string(c), "m"});
+    for (std::size_t c = 0; c < kChannels; ++c) {
+      std::string name = "c";  // (not "c" + ...: GCC 12 raises a false -Wrestrict on that)
+      name += std::to_string(c);
+      s.channels.push_back({name, "m"});
+    }
     const std::int64_t run_id = store.begin_run(s).id;
     if (!write_all(fd, &run_id, sizeof run_id)) ::_exit(2);
     for (std::int64_t k = 0; k < 100000; ++k) {

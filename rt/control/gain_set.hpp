@@ -35,7 +35,8 @@ struct RadialGainSet {
   BoundedMatrix<kMaxEstimatorStates, kRadialInputs> gamma;        // n × 4
   BoundedMatrix<kRadialOutputs, kMaxEstimatorStates> c;           // 4 × n
   BoundedMatrix<kRadialInputs, kMaxEstimatorStates> k;            // 4 × n
-  Eigen::Matrix<double, kRadialInputs, kRadialOutputs> k_i;       // 4 × 4
+  Eigen::Matrix<double, kRadialInputs, kRadialOutputs> k_i =      // 4 × 4 (zero-initialised)
+      Eigen::Matrix<double, kRadialInputs, kRadialOutputs>::Zero();
   BoundedMatrix<kMaxEstimatorStates, kRadialOutputs> l;           // n × 4
 };
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <thread>
 
 namespace rt::loop {
 
@@ -123,6 +124,68 @@ LiftupResult run_liftup(bus::Bus& bus, const LoopConfig& config, const control::
   result.final_state = snap.state;
   if (snap.trips > 0) result.trip_cause = snap.last_trip_cause;
   compute_liftup_metrics(tr, options, requirements, result);
+  return result;
+}
+
+namespace {
+void append(LiftupTraces& tr, const telemetry::Sample& s, double t0) {
+  tr.time_s.push_back(s.time_s - t0);
+  for (int i = 0; i < 4; ++i) tr.position_m[i].push_back(s.position_m[i]);
+  for (int e = 0; e < 2; ++e)
+    for (int a = 0; a < 2; ++a) {
+      tr.current_dq_a[e][a].push_back(s.current_meas_dq_a[e][a]);
+      tr.current_ref_dq_a[e][a].push_back(s.current_ref_dq_a[e][a]);
+    }
+  tr.state.push_back(s.state);
+}
+}  // namespace
+
+LiftupResult run_liftup_on_runtime(RigRuntime& runtime, const LiftupOptions& options,
+                                   const LiftupRequirements& requirements) {
+  LiftupResult result;
+  telemetry::Sample s;
+  while (runtime.telemetry().try_pop(s)) {
+  }
+  const RuntimeSnapshot before = runtime.snapshot();
+  Command lift;
+  lift.type = CommandType::lift;
+  lift.profile = options.profile;
+  lift.ramp_time_s = options.ramp_time_s;
+  const auto wall0 = std::chrono::steady_clock::now();
+  const SendResult sent = runtime.send(lift);
+  if (!sent.accepted) {
+    result.failures.push_back("lift refused: " + sent.reason);
+    return result;
+  }
+  const double period = runtime.config().sample_time_s;
+  const double t0 = static_cast<double>(sent.cycle) * period;
+  const int dec = std::max(1, options.trace_decimation);
+  std::uint64_t idx = 0;
+  const auto wall_limit = wall0 + std::chrono::duration<double>(10.0 * options.duration_s + 5.0);
+  double last_t = 0.0;
+  while (last_t < options.duration_s && std::chrono::steady_clock::now() < wall_limit) {
+    bool any = false;
+    while (runtime.telemetry().try_pop(s)) {
+      any = true;
+      if (s.cycle < sent.cycle) continue;
+      last_t = s.time_s - t0;
+      if (s.state == static_cast<std::uint8_t>(control::RigState::levitating)) result.reached_levitation = true;
+      if ((idx++ % static_cast<std::uint64_t>(dec)) == 0) append(result.traces, s, t0);
+    }
+    if (!any) std::this_thread::sleep_for(std::chrono::microseconds(500));
+    if (!runtime.running()) break;
+  }
+  result.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  result.simulated_time_s = last_t;
+  const RuntimeSnapshot snap = runtime.snapshot();
+  result.final_state = snap.state;
+  if (snap.trips > before.trips) result.trip_cause = snap.last_trip_cause;
+  if (snap.dropped_telemetry > before.dropped_telemetry)
+    result.failures.push_back("telemetry dropped during the run: metrics incomplete");
+  std::vector<std::string> extra = result.failures;
+  compute_liftup_metrics(result.traces, options, requirements, result);
+  result.failures.insert(result.failures.end(), extra.begin(), extra.end());
+  result.pass = result.failures.empty();
   return result;
 }
 

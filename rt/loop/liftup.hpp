@@ -22,6 +22,7 @@
 #include "rt/bus/bus.hpp"
 #include "rt/control/gain_set.hpp"
 #include "rt/loop/rig_loop.hpp"
+#include "rt/loop/rig_runtime.hpp"
 
 namespace rt::loop {
 
@@ -81,5 +82,12 @@ void compute_liftup_metrics(const LiftupTraces& traces, const LiftupOptions& opt
 LiftupResult run_liftup(bus::Bus& bus, const LoopConfig& config, const control::RadialGainSet& radial,
                         const control::AxialPidGains& axial, const LiftupOptions& options = {},
                         const LiftupRequirements& requirements = {});
+
+/// Step V on a running `RigRuntime` (wall clock or virtual): sends `lift`, drains the runtime's
+/// telemetry on the calling thread for `options.duration_s` of loop time, computes the metrics from
+/// the measured samples. The caller must be the runtime's only telemetry consumer meanwhile.
+/// Refusals ("loop not running", "lift-up only from landed", ...) are returned as failures.
+LiftupResult run_liftup_on_runtime(RigRuntime& runtime, const LiftupOptions& options = {},
+                                   const LiftupRequirements& requirements = {});
 
 }  // namespace rt::loop

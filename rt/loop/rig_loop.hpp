@@ -49,11 +49,13 @@ struct LoopConfig {
   double axial_reference_m = 0.0;
   double contact_fraction = 0.9;           ///< backup contact when |(x, y)| at a sensor ≥ fraction·clearance
   double contact_release_fraction = 0.8;   ///< contact ends below this fraction (hysteresis)
-  // D-end torque drive speed loop: i_q = k_p·e + k_i·∫e, e = ω_ref,ramped − ω
-  double speed_kp_a_per_rad_s = 0.05;
-  double speed_ki_a_per_rad = 0.5;
+  // D-end torque drive speed loop: i_q = k_p·e + k_i·∫e, e = ω_ref,ramped − ω. Defaults for the
+  // twin's torque constant 1.5·p·ψ_pm = 0.09 N·m/A and J_p = 7.5e-3 kg·m²: k_p·K_t/J_p ≈ 18 rad/s
+  // speed bandwidth, PI zero at 4 rad/s; 50 rad/s² needs J_p·a/K_t ≈ 4.2 A.
+  double speed_kp_a_per_rad_s = 1.5;
+  double speed_ki_a_per_rad = 6.0;
   double speed_filter_s = 0.002;           ///< first-order filter of the encoder speed
-  double speed_accel_rad_s2 = 100.0;       ///< ramp rate of the speed reference
+  double speed_accel_rad_s2 = 50.0;        ///< ramp rate of the speed reference
   double torque_current_limit_a = 10.0;
   double sync_settle_fraction = 0.03;      ///< 1× lock-in accumulates only when |ω − ω_ref| < this·ω_ref
   // rings

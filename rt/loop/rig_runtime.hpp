@@ -86,6 +86,7 @@ class RigRuntime {
   }
   RuntimeSnapshot snapshot() const { return loop_.snapshot(); }
   const StartResult& last_start() const { return last_start_; }
+  const LoopConfig& config() const { return loop_.config(); }
 
  private:
   void run(StartOptions options, std::atomic<int>* ready);

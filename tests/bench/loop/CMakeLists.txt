@@ -1,0 +1,8 @@
+if(NOT TARGET benchmark::benchmark)
+  find_package(benchmark REQUIRED)
+endif()
+add_executable(bench_loop bench_loop.cpp)
+target_link_libraries(bench_loop PRIVATE bc_project_options rt_loop rt_bus_sim rt_twin rt_bus_design_model rt_design
+  rt_model benchmark::benchmark)
+add_executable(bench_wall_loop wall_loop.cpp)
+target_link_libraries(bench_wall_loop PRIVATE bc_project_options rt_loop rt_bus_sim rt_twin rt_design rt_model)

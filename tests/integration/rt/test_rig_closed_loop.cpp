@@ -1,0 +1,291 @@
+// Closed-loop runs of the realtime loop on the digital twin (SimBus, virtual time, fixed seed) and on
+// the design model (step IV). Gain sets come from the project's own LQR / pole-placement designs.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+
+#include <Eigen/Dense>
+
+#include "rt/loop/liftup.hpp"
+#include "rt/loop/rig_runtime.hpp"
+#include "tests/integration/rt/rig_fixture.hpp"
+
+using namespace rt;
+using control::RigState;
+using control::TripCause;
+using design::DesignMethod;
+
+namespace {
+const model::MachineParameters kMachine{};
+
+twin::RigSimParameters twin_params() {
+  twin::RigSimParameters p;  // Table 1 truth unless a test changes it
+  p.simulation.seed = 7;
+  return p;
+}
+
+double gravity_current_a() { return kMachine.mass_kg * kMachine.gravity_m_per_s2 / (2.0 * kMachine.current_stiffness_n_per_a); }
+
+loop::LiftupResult liftup_on_twin(DesignMethod method, loop::LiftupOptions options = {}) {
+  bus::sim::SimBus bus(twin_params());
+  return loop::run_liftup(bus, rt_test::loop_config(kMachine), rt_test::radial_gains(kMachine, method),
+                          rt_test::axial_gains(kMachine), options);
+}
+
+void print(const char* name, const loop::LiftupResult& r) {
+  for (int e = 0; e < 2; ++e)
+    std::printf("%s %s: overshoot %.2f um, settling %.1f ms, peak %.2f A, steady rms %.3f A, final error %.2f um\n",
+                name, e == 0 ? "D " : "ND", r.ends[e].overshoot_m * 1e6, r.ends[e].settling_time_s * 1e3,
+                r.ends[e].peak_current_a, r.ends[e].steady_rms_current_a, r.ends[e].final_error_m * 1e6);
+  for (const auto& f : r.failures) std::printf("  failure: %s\n", f.c_str());
+  std::printf("  simulated %.2f s in %.2f s wall (%.0fx real time)\n", r.simulated_time_s, r.wall_time_s,
+              r.simulated_time_s / std::max(r.wall_time_s, 1e-9));
+}
+}  // namespace
+
+TEST(StepIV, LqrLiftUpOnTheDesignModelMeetsTheRequirements) {
+  bus::DesignModelBus bus(bus::DesignModelBusConfig{});
+  const loop::LiftupResult r = loop::run_liftup(bus, rt_test::loop_config(kMachine),
+                                                rt_test::radial_gains(kMachine, DesignMethod::lqr),
+                                                rt_test::axial_gains(kMachine));
+  print("step IV LQR", r);
+  EXPECT_TRUE(r.pass);
+  EXPECT_TRUE(r.reached_levitation);
+  for (int e = 0; e < 2; ++e) {
+    // the design model has no noise: gravity current exactly m·g/(2K_i) per end
+    EXPECT_NEAR(r.ends[e].steady_rms_current_a, gravity_current_a(), 0.02);
+    EXPECT_LT(r.ends[e].final_error_m, 1e-6);
+  }
+  ASSERT_FALSE(r.traces.time_s.empty());
+  EXPECT_NEAR(r.traces.position_m[1].front(), -kMachine.backup_clearance_m, 2e-6);  // starts on the backup bearing
+}
+
+TEST(StepV, LqrAndPolePlacementLiftTheTwinToTheCentreWithGravityCurrent) {
+  const loop::LiftupResult lqr = liftup_on_twin(DesignMethod::lqr);
+  const loop::LiftupResult pp = liftup_on_twin(DesignMethod::pole_placement);
+  print("twin LQR", lqr);
+  print("twin PP ", pp);
+  for (const auto* r : {&lqr, &pp}) {
+    EXPECT_TRUE(r->reached_levitation);
+    EXPECT_EQ(r->trip_cause, TripCause::none);
+    for (int e = 0; e < 2; ++e) {
+      EXPECT_LT(r->ends[e].final_error_m, 3e-6) << "within a few µm of the centre";
+      // m·g/(2K_i) = 1.97 A (the twin's default truth is Table 1); noise 5 mA per axis
+      EXPECT_NEAR(r->ends[e].steady_rms_current_a, gravity_current_a(), 0.06);
+    }
+  }
+  // the paper's Fig. 9: pole placement overshoots more than LQR (vertical axis, both ends)
+  for (int e = 0; e < 2; ++e) EXPECT_GT(pp.ends[e].overshoot_m, lqr.ends[e].overshoot_m);
+}
+
+TEST(Supervisor, UnstableGainSetWhileLevitatedTripsWithCauseAndFreezesTheTouchdown) {
+  bus::sim::SimBus bus(twin_params());
+  loop::RigLoop loop(rt_test::loop_config(kMachine), bus);
+  rt_test::LoopRunner run(loop);
+  const auto good = rt_test::radial_gains(kMachine, DesignMethod::lqr);
+  ASSERT_TRUE(loop.load_initial_gains(good, rt_test::axial_gains(kMachine), 1).ok);
+  run.keep = false;
+  ASSERT_TRUE(run.send(rt_test::command(loop::CommandType::lift)));
+  ASSERT_TRUE(run.run_until(RigState::levitating, 1.0));
+  run.run_s(0.1);
+  // A deliberately unstable set: a tenth of the state feedback cannot hold the negative stiffness.
+  loop::Command swap = rt_test::command(loop::CommandType::load_gains);
+  swap.radial = good;
+  swap.radial.k *= 0.1;
+  swap.gain_set_id = 99;
+  const std::uint64_t touchdowns_before = loop.snapshot().touchdowns;
+  ASSERT_TRUE(run.send(swap));
+  run.run_s(0.3);
+  const loop::RuntimeSnapshot s = loop.snapshot();
+  EXPECT_EQ(s.state, RigState::tripped);
+  EXPECT_EQ(s.last_trip_cause, TripCause::position_limit);
+  EXPECT_GT(s.last_trip_cycle, 0u);
+  EXPECT_EQ(s.trips, 1u);
+  EXPECT_GT(s.touchdowns, touchdowns_before) << "the rotor fell onto the backup bearing";
+  std::vector<telemetry::Sample> capture;
+  telemetry::CaptureInfo info;
+  bool found_trip = false;
+  while (loop.recorder().collect(capture, info)) {
+    if (info.cause == telemetry::TriggerCause::trip) {
+      found_trip = true;
+      EXPECT_EQ(info.trigger_cycle, s.last_trip_cycle);
+      EXPECT_EQ(capture.size(), info.pre_samples + info.post_samples);
+      EXPECT_EQ(capture[info.pre_samples].cycle, s.last_trip_cycle);
+    }
+  }
+  EXPECT_TRUE(found_trip);
+  // every command but reset and trip is refused while tripped
+  const char* why = nullptr;
+  EXPECT_FALSE(run.send(rt_test::command(loop::CommandType::lift), &why));
+  EXPECT_STREQ(why, "tripped: reset first");
+  EXPECT_TRUE(run.send(rt_test::command(loop::CommandType::reset)));
+  EXPECT_EQ(loop.state(), RigState::landed);
+}
+
+TEST(Supervisor, DriveFaultAndLostFramesTrip) {
+  {
+    bus::sim::SimBus bus(twin_params());
+    loop::RigLoop loop(rt_test::loop_config(kMachine), bus);
+    rt_test::LoopRunner run(loop);
+    run.keep = false;
+    ASSERT_TRUE(loop.load_initial_gains(rt_test::radial_gains(kMachine, DesignMethod::lqr), rt_test::axial_gains(kMachine), 1).ok);
+    ASSERT_TRUE(run.send(rt_test::command(loop::CommandType::lift)));
+    ASSERT_TRUE(run.run_until(RigState::levitating, 1.0));
+    bus.inject_drive_fault(rt::bus::DriveIndex::levitation_nd, 0x2310);
+    run.run_s(0.01);
+    EXPECT_EQ(loop.snapshot().last_trip_cause, TripCause::drive_fault);
+  }
+  {
+    bus::sim::SimBus bus(twin_params());
+    loop::RigLoop loop(rt_test::loop_config(kMachine), bus);
+    rt_test::LoopRunner run(loop);
+    run.keep = false;
+    ASSERT_TRUE(loop.load_initial_gains(rt_test::radial_gains(kMachine, DesignMethod::lqr), rt_test::axial_gains(kMachine), 1).ok);
+    ASSERT_TRUE(run.send(rt_test::command(loop::CommandType::lift)));
+    ASSERT_TRUE(run.run_until(RigState::levitating, 1.0));
+    bus.drop_frames(2);  // two lost frames are tolerated
+    run.run_s(0.01);
+    EXPECT_EQ(loop.state(), RigState::levitating);
+    bus.drop_frames(5);
+    run.run_s(0.01);
+    EXPECT_EQ(loop.snapshot().last_trip_cause, TripCause::bus_fault);
+  }
+}
+
+TEST(GainSwitch, LqrToPolePlacementWhileLevitatedStaysWithinFiveMicrometres) {
+  bus::sim::SimBus bus(twin_params());
+  loop::RigLoop loop(rt_test::loop_config(kMachine), bus);
+  rt_test::LoopRunner run(loop);
+  ASSERT_TRUE(loop.load_initial_gains(rt_test::radial_gains(kMachine, DesignMethod::lqr), rt_test::axial_gains(kMachine), 1).ok);
+  run.keep = false;
+  ASSERT_TRUE(run.send(rt_test::command(loop::CommandType::lift)));
+  ASSERT_TRUE(run.run_until(RigState::levitating, 1.0));
+  run.run_s(0.2);
+  loop::Command swap = rt_test::command(loop::CommandType::load_gains);
+  swap.radial = rt_test::radial_gains(kMachine, DesignMethod::pole_placement);
+  swap.gain_set_id = 2;
+  run.keep = true;
+  ASSERT_TRUE(run.send(swap));
+  run.run_s(0.2);
+  double max_dev = 0.0, max_di = 0.0;
+  for (std::size_t k = 1; k < run.samples.size(); ++k) {
+    for (double p : run.samples[k].position_m) max_dev = std::max(max_dev, std::abs(p));
+    for (int e = 0; e < 2; ++e)
+      for (int a = 0; a < 2; ++a)
+        max_di = std::max(max_di, std::abs(run.samples[k].current_ref_dq_a[e][a] - run.samples[k - 1].current_ref_dq_a[e][a]));
+  }
+  std::printf("gain switch LQR -> PP: max |position| %.2f um, max current step %.3f A\n", max_dev * 1e6, max_di);
+  EXPECT_LT(max_dev, 5e-6);
+  EXPECT_EQ(loop.state(), RigState::levitating);
+  EXPECT_EQ(loop.snapshot().gain_set_id, 2u);
+}
+
+namespace {
+// Expected 1× sensor phasors from the twin's own linearisation (H(z) = C(zI − Φ)⁻¹Γ at standstill)
+// closed with the gain set in the loop's predictor form, for the twin's runout (an output
+// disturbance d) and unbalance (a bearing force, entered as the equivalent current F/K_i):
+//   x(k+1) = Φx + Γ(u + w),  y = Cx + d,  u(k) = −K x̂(k) − K_I x_I(k)
+//   x̂(k+1) = Φ_c x̂ + Γ_c u + L(y − C_c x̂),  x_I(k+1) = x_I + g·y
+Eigen::Vector4cd expected_sync_phasors(const twin::DigitalTwin& tw, const control::RadialGainSet& g, double omega) {
+  const twin::LinearisedPlant p = tw.linearised_plant();
+  const twin::RigSimParameters& tp = tw.true_parameters();
+  const int np = static_cast<int>(p.phi.rows()), nc = g.n_states, n = np + nc + 4;
+  const Eigen::MatrixXd K = g.k, KI = g.k_i, Phc = g.phi, Gac = g.gamma, Cc = g.c, L = g.l;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  A.block(0, 0, np, np) = p.phi;
+  A.block(0, np, np, nc) = -p.gamma * K;
+  A.block(0, np + nc, np, 4) = -p.gamma * KI;
+  A.block(np, 0, nc, np) = L * p.c;
+  A.block(np, np, nc, nc) = Phc - Gac * K - L * Cc;
+  A.block(np, np + nc, nc, 4) = -Gac * KI;
+  A.block(np + nc, 0, 4, np) = g.integrator_gain_s * p.c;
+  A.block(np + nc, np + nc, 4, 4) = Eigen::Matrix4d::Identity();
+  Eigen::MatrixXd Bd = Eigen::MatrixXd::Zero(n, 4), Bw = Eigen::MatrixXd::Zero(n, 4);
+  Bd.block(np, 0, nc, 4) = L;
+  Bd.block(np + nc, 0, 4, 4) = g.integrator_gain_s * Eigen::Matrix4d::Identity();
+  Bw.block(0, 0, np, 4) = p.gamma;
+  Eigen::MatrixXd Cy = Eigen::MatrixXd::Zero(4, n);
+  Cy.block(0, 0, 4, np) = p.c;
+  const std::complex<double> z = std::polar(1.0, omega * p.sample_time_s);
+  const Eigen::MatrixXcd R = (z * Eigen::MatrixXcd::Identity(n, n) - A.cast<std::complex<double>>()).inverse();
+  const Eigen::MatrixXcd Hd = Cy.cast<std::complex<double>>() * R * Bd.cast<std::complex<double>>() + Eigen::MatrixXcd::Identity(4, 4);
+  const Eigen::MatrixXcd Hw = Cy.cast<std::complex<double>>() * R * Bw.cast<std::complex<double>>();
+  const std::complex<double> j(0.0, 1.0);
+  // x = r cos(θ+φ) → phasor r e^{jφ}; y = r sin(θ+φ) → −j r e^{jφ}
+  Eigen::Vector4cd d, w;
+  const std::complex<double> rd = std::polar(tp.sensors.runout_1x_d_m, tp.sensors.runout_1x_d_phase_rad);
+  const std::complex<double> rn = std::polar(tp.sensors.runout_1x_nd_m, tp.sensors.runout_1x_nd_phase_rad);
+  d << rd, -j * rd, rn, -j * rn;
+  const double ki = tp.bearing_d.current_stiffness_n_per_a;
+  const std::complex<double> ud = std::polar(tp.unbalance.d_kg_m * omega * omega / ki, tp.unbalance.d_phase_rad);
+  const std::complex<double> un = std::polar(tp.unbalance.nd_kg_m * omega * omega / ki, tp.unbalance.nd_phase_rad);
+  w << ud, -j * ud, un, -j * un;
+  return Hd * d + Hw * w;
+}
+}  // namespace
+
+TEST(Rotation, At150And300RpmStaysLevitatedAndThe1xOrbitMatchesRunoutAndUnbalance) {
+  twin::RigSimParameters tp = twin_params();
+  tp.sensors.runout_1x_d_m = 2.0e-6;
+  tp.sensors.runout_1x_d_phase_rad = 0.3;
+  tp.sensors.runout_1x_nd_m = 3.0e-6;
+  tp.sensors.runout_1x_nd_phase_rad = -1.0;
+  tp.unbalance.d_kg_m = 2e-4;   // deliberately large so its 1× share is visible at low speed
+  tp.unbalance.nd_kg_m = 1e-4;
+  tp.unbalance.nd_phase_rad = 1.2;
+  bus::sim::SimBus bus(tp);
+  loop::RigLoop loop(rt_test::loop_config(kMachine), bus);
+  rt_test::LoopRunner run(loop);
+  run.keep = false;
+  const auto gains = rt_test::radial_gains(kMachine, DesignMethod::lqr);
+  ASSERT_TRUE(loop.load_initial_gains(gains, rt_test::axial_gains(kMachine), 1).ok);
+  ASSERT_TRUE(run.send(rt_test::command(loop::CommandType::lift)));
+  ASSERT_TRUE(run.run_until(RigState::levitating, 1.0));
+  for (double rpm : {150.0, 300.0}) {
+    const double omega = rpm * 2.0 * M_PI / 60.0;
+    loop::Command rot = rt_test::command(loop::CommandType::rotate);
+    rot.speed_rad_s = omega;
+    ASSERT_TRUE(run.send(rot));
+    // spin up, then average three whole revolutions
+    const double rev_s = 2.0 * M_PI / omega;
+    run.run_s(omega / loop.config().speed_accel_rad_s2 + 0.3);
+    for (int k = 0; k < 200 && loop.snapshot().sync.revolutions < 3; ++k) run.run_s(rev_s / 4);
+    const loop::RuntimeSnapshot s = loop.snapshot();
+    ASSERT_EQ(s.state, RigState::rotating) << "tripped: " << control::to_string(s.last_trip_cause);
+    EXPECT_NEAR(s.speed_rad_s, omega, 0.03 * omega);
+    ASSERT_GE(s.sync.revolutions, 3u);
+    const Eigen::Vector4cd expected = expected_sync_phasors(bus.twin(), gains, omega);
+    for (int i = 0; i < 4; ++i) {
+      std::printf("%.0f r/min channel %d: 1x measured %.3f um, expected %.3f um (runout alone %.3f um)\n", rpm, i,
+                  s.sync.amplitude_m[i] * 1e6, std::abs(expected(i)) * 1e6,
+                  (i < 2 ? tp.sensors.runout_1x_d_m : tp.sensors.runout_1x_nd_m) * 1e6);
+      EXPECT_NEAR(s.sync.amplitude_m[i], std::abs(expected(i)), 0.1 * std::abs(expected(i)) + 0.15e-6);
+    }
+  }
+  ASSERT_TRUE(run.send(rt_test::command(loop::CommandType::stop_rotation)));
+  EXPECT_TRUE(run.run_until(RigState::levitating, 2.0));
+}
+
+TEST(StepV, LiftUpThroughTheThreadedRuntimeComputesMetricsFromStreamedTelemetry) {
+  bus::sim::SimBus bus(twin_params());
+  loop::LoopConfig cfg = rt_test::loop_config(kMachine);
+  cfg.telemetry_capacity = 1 << 16;
+  loop::RigRuntime runtime(cfg, bus);
+  ASSERT_TRUE(runtime.load_initial_gains(rt_test::radial_gains(kMachine, DesignMethod::lqr), rt_test::axial_gains(kMachine), 3).ok);
+  loop::StartOptions o;
+  o.clock = loop::ClockKind::virtual_fast;
+  o.max_cycles = 40000;  // 2 s of loop time, then the thread stops by itself
+  ASSERT_TRUE(runtime.start(o).ok);
+  loop::LiftupOptions lo;
+  lo.duration_s = 0.8;
+  const loop::LiftupResult r = loop::run_liftup_on_runtime(runtime, lo);
+  runtime.stop();
+  print("runtime LQR", r);
+  EXPECT_TRUE(r.reached_levitation);
+  for (int e = 0; e < 2; ++e) EXPECT_NEAR(r.ends[e].steady_rms_current_a, gravity_current_a(), 0.06);
+  // a virtual-fast loop outruns a consumer sometimes; when nothing was dropped the run must pass
+  if (runtime.snapshot().dropped_telemetry == 0) EXPECT_TRUE(r.pass);
+}

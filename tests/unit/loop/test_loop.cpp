@@ -1,0 +1,227 @@
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+#include <thread>
+#include <vector>
+
+#include "rt/bus/design_model/design_model_bus.hpp"
+#include "rt/loop/cycle_clock.hpp"
+#include "rt/loop/frame_transform.hpp"
+#include "rt/loop/rig_loop.hpp"
+#include "rt/loop/rig_runtime.hpp"
+#include "tests/unit/loop/design_fixture.hpp"
+
+// ---- allocation counting: replaced global operator new for this test binary -------------------
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, std::align_val_t al) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  const std::size_t a = static_cast<std::size_t>(al);
+  if (void* p = std::aligned_alloc(a, ((n + a - 1) / a) * a)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n, std::align_val_t al) { return operator new(n, al); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+using namespace rt;
+using control::RigState;
+
+namespace {
+struct Rig {
+  model::MachineParameters machine{};
+  bus::DesignModelBus bus;
+  loop::LoopConfig config;
+  loop::RigLoop loop;
+  loop::VirtualClock clock;
+  static loop::LoopConfig make_config(const model::MachineParameters& m) {
+    loop::LoopConfig c;
+    c.supervisor.clearance_m = m.backup_clearance_m;
+    c.supervisor.axial_clearance_m = m.axial.clearance_m;
+    c.telemetry_capacity = 256;
+    c.pretrigger_samples = 200;
+    c.posttrigger_samples = 50;
+    return c;
+  }
+  Rig()
+      : bus(bus::DesignModelBusConfig{}), config(make_config(machine)), loop(config, bus), clock(machine.sample_time_s) {
+    clock.start();
+  }
+  void run(int cycles, bool drain = true) {
+    telemetry::Sample s;
+    for (int k = 0; k < cycles; ++k) {
+      loop.cycle(clock.wait_next());
+      if (drain)
+        while (loop.telemetry().try_pop(s)) {
+        }
+    }
+  }
+  bool send(loop::Command c, const char** reason = nullptr) {
+    loop.commands().try_push(c);
+    run(1);
+    loop::CommandResult r;
+    bool accepted = false;
+    while (loop.results().try_pop(r)) {
+      accepted = r.accepted;
+      if (reason) *reason = r.reason;
+    }
+    return accepted;
+  }
+};
+}  // namespace
+
+TEST(FrameTransform, DqXyRoundTripAndInverseOfTheTwinForceConvention) {
+  const double theta = 0.7;
+  const loop::DqPair dq = loop::xy_to_dq({1.0, 2.0}, theta);
+  const loop::XyPair xy = loop::dq_to_xy(dq, theta);
+  EXPECT_NEAR(xy.x, 1.0, 1e-15);
+  EXPECT_NEAR(xy.y, 2.0, 1e-15);
+  // twin: F = K_i (i_d + j i_q) e^{jθ_e}; feeding the loop's dq gives back the demanded xy direction
+  const double fx = std::cos(theta) * dq.d - std::sin(theta) * dq.q;
+  const double fy = std::sin(theta) * dq.d + std::cos(theta) * dq.q;
+  EXPECT_NEAR(fx, 1.0, 1e-15);
+  EXPECT_NEAR(fy, 2.0, 1e-15);
+  loop::LevitationFrame f;
+  EXPECT_NEAR(loop::electrical_angle(f, 0.5), 1.0, 1e-15);  // p = 2
+}
+
+TEST(VirtualClock, AdvancesOnePeriodPerCycleWithoutWaiting) {
+  loop::VirtualClock c(50e-6);
+  c.start();
+  loop::CycleTiming t;
+  for (int i = 0; i < 1000; ++i) t = c.wait_next();
+  EXPECT_EQ(t.cycle, 999u);
+  EXPECT_NEAR(t.time_s, 999 * 50e-6, 1e-12);
+  EXPECT_EQ(t.overruns, 0u);
+}
+
+TEST(WallClock, MeasuresLatencyAndCountsOverrunsWhenWorkExceedsThePeriod) {
+  loop::WallClock c(200'000, 20'000, 1'000'000);  // 200 µs period: robust on a loaded machine
+  c.start();
+  std::uint32_t overruns = 0;
+  for (int i = 0; i < 20; ++i) overruns += c.wait_next().overruns;
+  const std::int64_t t0 = loop::monotonic_ns();
+  while (loop::monotonic_ns() - t0 < 1'000'000) {
+  }  // 1 ms of "work": ≥ 4 deadlines missed
+  const loop::CycleTiming late = c.wait_next();
+  EXPECT_GE(late.overruns, 3u);
+  EXPECT_GE(late.wake_latency_ns, 0);
+  (void)overruns;
+}
+
+TEST(RigLoop, RefusesLiftWithoutGainsAndReportsTheReason) {
+  Rig rig;
+  loop::Command lift;
+  lift.type = loop::CommandType::lift;
+  const char* why = nullptr;
+  EXPECT_FALSE(rig.send(lift, &why));
+  ASSERT_NE(why, nullptr);
+  EXPECT_NE(std::string(why).find("gain"), std::string::npos);
+  EXPECT_EQ(rig.loop.state(), RigState::landed);
+}
+
+TEST(RigLoop, ZeroHeapAllocationsAcrossThousandsOfCycles) {
+  Rig rig;
+  const auto radial = rt_test::radial_gains(rig.machine, design::DesignMethod::lqr);
+  ASSERT_TRUE(rig.loop.load_initial_gains(radial, rt_test::axial_gains(rig.machine), 1).ok);
+  rig.run(10);
+  loop::Command lift;
+  lift.type = loop::CommandType::lift;
+  rig.loop.commands().try_push(lift);
+  loop::Command swap;  // a gain switch travels through the ring and is applied inside the cycle
+  swap.type = loop::CommandType::load_gains;
+  swap.radial = radial;
+  swap.gain_set_id = 2;
+  telemetry::Sample s;
+  loop::CommandResult r;
+  loop::Event e;
+  g_allocations.store(0);
+  g_counting.store(true);
+  for (int k = 0; k < 6000; ++k) {  // 0.3 s: lift-up, levitation, gain swap, trip, touchdown capture
+    if (k == 3000) rig.loop.commands().try_push(swap);
+    if (k == 4000) {
+      loop::Command trip;
+      trip.type = loop::CommandType::trip;
+      rig.loop.commands().try_push(trip);
+    }
+    rig.loop.cycle(rig.clock.wait_next());
+    while (rig.loop.telemetry().try_pop(s)) {
+    }
+    while (rig.loop.results().try_pop(r)) {
+    }
+    while (rig.loop.events().try_pop(e)) {
+    }
+  }
+  g_counting.store(false);
+  EXPECT_EQ(g_allocations.load(), 0);
+  const loop::RuntimeSnapshot snap = rig.loop.snapshot();
+  EXPECT_EQ(snap.state, RigState::tripped);
+  EXPECT_EQ(snap.last_trip_cause, control::TripCause::commanded);
+  EXPECT_EQ(snap.gain_set_id, 2u);
+  EXPECT_GE(snap.captures, 1u);
+}
+
+TEST(RigLoop, TelemetryIsDroppedAndCountedWhenNobodyDrains) {
+  Rig rig;
+  rig.run(1000, /*drain=*/false);
+  const loop::RuntimeSnapshot snap = rig.loop.snapshot();
+  EXPECT_EQ(snap.cycles, 1000u);
+  EXPECT_EQ(snap.dropped_telemetry, 1000u - rig.loop.telemetry().capacity());
+}
+
+TEST(RigRuntime, ThreadedVirtualRunAcceptsAndRefusesCommandsWithReasons) {
+  model::MachineParameters m;
+  bus::DesignModelBus bus(bus::DesignModelBusConfig{});
+  loop::LoopConfig c = Rig::make_config(m);
+  loop::RigRuntime rt(c, bus);
+  ASSERT_TRUE(rt.load_initial_gains(rt_test::radial_gains(m, design::DesignMethod::lqr), rt_test::axial_gains(m), 7).ok);
+  loop::Command land;
+  land.type = loop::CommandType::land;
+  EXPECT_EQ(rt.send(land).reason, "loop not running");
+  loop::StartOptions o;
+  o.clock = loop::ClockKind::virtual_fast;
+  ASSERT_TRUE(rt.start(o).ok);
+  loop::SendResult r = rt.send(land);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_EQ(r.reason, "already landed");
+  loop::Command lift;
+  lift.type = loop::CommandType::lift;
+  r = rt.send(lift);
+  EXPECT_TRUE(r.accepted) << r.reason;
+  // drain telemetry on this thread (the server's role) until levitating or 2 s of wall time
+  telemetry::Sample s;
+  const auto t_end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (rt.snapshot().state != RigState::levitating && std::chrono::steady_clock::now() < t_end) {
+    while (rt.telemetry().try_pop(s)) {
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  const loop::RuntimeSnapshot snap = rt.snapshot();
+  EXPECT_EQ(snap.state, RigState::levitating);
+  EXPECT_EQ(snap.gain_set_id, 7u);
+  loop::Command trip;
+  trip.type = loop::CommandType::trip;
+  EXPECT_TRUE(rt.send(trip).accepted);
+  rt.stop();
+  EXPECT_FALSE(rt.running());
+  EXPECT_EQ(rt.snapshot().state, RigState::tripped);
+  EXPECT_EQ(rt.snapshot().last_trip_cause, control::TripCause::commanded);
+}

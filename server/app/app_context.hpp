@@ -57,6 +57,7 @@ void register_model_routes(http::Router& router, AppContext& ctx);
 void register_design_routes(http::Router& router, AppContext& ctx);
 void register_run_routes(http::Router& router, AppContext& ctx);
 void register_rig_routes(http::Router& router, AppContext& ctx);
+void register_simulation_routes(http::Router& router, AppContext& ctx);
 /// GET /api/openapi.json: registered last, describes every route in `router`.
 void register_openapi_route(http::Router& router);
 

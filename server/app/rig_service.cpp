@@ -1,15 +1,308 @@
+// RigService over rt::loop::RigRuntime: the twin (SimBus, wall clock) for --rig sim.
 #include "server/app/rig_service.hpp"
 
+#include <atomic>
+#include <cmath>
+#include <iostream>
+#include <mutex>
+#include <numbers>
 #include <stdexcept>
+#include <thread>
 
+#include "db/errors.hpp"
+#include "db/store.hpp"
+#include "rt/bus/sim/sim_bus.hpp"
+#include "rt/loop/liftup.hpp"
+#include "rt/loop/rig_runtime.hpp"
+#include "server/api/gainset_service.hpp"
+#include "server/api/model_service.hpp"
 #include "server/app/app_context.hpp"
+#include "server/app/loop_config.hpp"
+#include "server/app/recorder.hpp"
+#include "server/http/problem.hpp"
+#include "server/stream/stream_hub.hpp"
 
 namespace server::app {
 
+using nlohmann::json;
+using http::ApiError;
+
+rt::loop::LoopConfig loop_config_for(const rt::model::MachineParameters& machine) {
+  rt::loop::LoopConfig cfg;
+  cfg.sample_time_s = machine.sample_time_s;
+  cfg.supervisor.clearance_m = machine.backup_clearance_m;
+  cfg.supervisor.axial_clearance_m = machine.axial.clearance_m;
+  cfg.radial_current_limit_a = machine.drive_current_limit_a;
+  cfg.axial_current_limit_a = machine.axial.current_limit_a;
+  return cfg;
+}
+
+namespace {
+
+json snapshot_json(const rt::loop::RuntimeSnapshot& s) {
+  json out = {{"state", rt::control::to_string(s.state)},
+              {"active_gainset_id", s.gain_set_id ? json(s.gain_set_id) : json(nullptr)},
+              {"time_s", s.time_s},
+              {"speed_rpm", s.speed_rad_s * 60.0 / (2 * std::numbers::pi)},
+              {"counters", {{"cycles", s.cycles},
+                            {"overruns", s.overruns},
+                            {"late_wakeups", s.late_wakeups},
+                            {"max_wake_latency_ns", s.max_wake_latency_ns},
+                            {"dropped_telemetry", s.dropped_telemetry},
+                            {"trips", s.trips},
+                            {"touchdowns", s.touchdowns},
+                            {"captures", s.captures}}},
+              {"sync_orbit", {{"amplitude_m", s.sync.amplitude_m},
+                              {"radius_m", s.sync.radius_m},
+                              {"revolutions", s.sync.revolutions}}}};
+  out["last_trip"] = s.trips ? json{{"cause", rt::control::to_string(s.last_trip_cause)}, {"cycle", s.last_trip_cycle}}
+                             : json(nullptr);
+  return out;
+}
+
+class SimRigService final : public RigService {
+ public:
+  SimRigService(AppContext& ctx, const rt::model::MachineParameters& machine)
+      : ctx_(ctx),
+        machine_(machine),
+        bus_(rt::twin::RigSimParameters{}, rt::bus::sim::StepMode::on_advance),
+        runtime_(loop_config_for(machine), bus_),
+        recorder_(ctx) {
+    auto started = runtime_.start({.clock = rt::loop::ClockKind::wall});
+    if (!started.ok) throw std::runtime_error("realtime loop did not start: " + started.error);
+    if (!started.warnings.empty()) std::cerr << "bc-server: realtime settings refused:\n" << started.warnings;
+    pump_ = std::thread([this] { pump(); });
+  }
+
+  ~SimRigService() override { shutdown(); }
+
+  json state_json() const override {
+    json out = snapshot_json(runtime_.snapshot());
+    out["rig"] = ctx_.config.rig;
+    out["rig_parameters"] = "twin nominal parameters (paper Table 1; rig-sim.json loader not wired yet)";
+    const auto rec = recorder_.recording_run_id();
+    out["recording_run_id"] = rec ? json(*rec) : json(nullptr);
+    out["recorder"] = recorder_.stats_json();
+    return out;
+  }
+
+  json liftup(const LiftRequest& request, const std::string& actor) override {
+    std::lock_guard lock(command_mutex_);
+    const auto snap = runtime_.snapshot();
+    if (snap.state != rt::control::RigState::landed)
+      throw ApiError(409, std::string("lift-up only from landed (rig is ") + rt::control::to_string(snap.state) + ")");
+    std::int64_t gain_set_id = snap.gain_set_id;
+    if (request.gain_set_id && *request.gain_set_id != snap.gain_set_id) {
+      const auto gs = ctx_.store->get_gain_set(*request.gain_set_id);
+      const auto verdict = check_gain_set_on_model(gs, current_model(ctx_).parameters);
+      if (!verdict.stable)
+        throw ApiError(422, "gain set " + std::to_string(gs.id) + " is not stable on the current model", "gainset_id");
+      load_gains_locked(gs);
+      ctx_.store->activate_gain_set(gs.id, actor);
+      gain_set_id = gs.id;
+    }
+    if (gain_set_id == 0) throw ApiError(409, "no gain set loaded: activate one or pass gainset_id");
+    const auto model = current_model(ctx_);
+    db::RunStart start;
+    start.kind = "liftup";
+    start.gain_set_id = gain_set_id;
+    start.model_id = model.record.id;
+    start.config = {{"rig", ctx_.config.rig}, {"profile", request.profile}, {"ramp_s", request.ramp_s}, {"actor", actor}};
+    start.software_version = kSoftwareVersion;
+    const auto run_id = recorder_.begin(start);
+    rt::loop::Command c;
+    c.type = rt::loop::CommandType::lift;
+    c.profile = request.profile == "ramp" ? rt::control::LiftProfile::ramp : rt::control::LiftProfile::step;
+    c.ramp_time_s = request.ramp_s;
+    const auto r = runtime_.send(c);
+    if (!r.accepted) {
+      recorder_.finish("failed", "lift refused: " + r.reason);
+      throw ApiError(409, "lift-up refused: " + r.reason);
+    }
+    ctx_.log_event("command", actor, {{"command", "lift"}, {"gain_set_id", gain_set_id}, {"cycle", r.cycle}}, run_id);
+    return {{"accepted", true}, {"run_id", run_id}, {"cycle", r.cycle}, {"gainset_id", gain_set_id}};
+  }
+
+  json land(const std::string& actor) override { return simple(rt::loop::CommandType::land, actor, {}); }
+
+  json trip(const std::string& reason, const std::string& actor) override {
+    rt::loop::Command c;
+    c.type = rt::loop::CommandType::trip;
+    const auto r = runtime_.send(c);
+    ctx_.log_event("trip", actor, {{"cause", "commanded"}, {"reason", reason}, {"accepted", r.accepted}});
+    if (!r.accepted) throw ApiError(503, "trip did not reach the loop: " + r.reason);
+    return {{"accepted", true}, {"cycle", r.cycle}};
+  }
+
+  json rotate(double speed_rpm, const std::string& actor) override {
+    if (speed_rpm == 0.0) return simple(rt::loop::CommandType::stop_rotation, actor, {{"speed_rpm", 0}});
+    rt::loop::Command c;
+    c.type = rt::loop::CommandType::rotate;
+    c.speed_rad_s = speed_rpm * 2 * std::numbers::pi / 60.0;
+    return send_logged(c, actor, {{"command", "rotate"}, {"speed_rpm", speed_rpm}});
+  }
+
+  void activate_gain_set(const db::GainSetRecord& gs, const std::string& actor) override {
+    std::lock_guard lock(command_mutex_);
+    const auto state = runtime_.snapshot().state;
+    if (state == rt::control::RigState::lifting || state == rt::control::RigState::landing ||
+        state == rt::control::RigState::identifying)
+      throw ApiError(409, std::string("gain sets are not switched while ") + rt::control::to_string(state));
+    load_gains_locked(gs);
+    ctx_.log_event("command", actor, {{"command", "load_gains"}, {"gain_set_id", gs.id}});
+  }
+
+  void shutdown() override {
+    if (shut_down_.exchange(true)) return;
+    // Land if levitated; trip if landing does not finish in time.
+    using rt::control::RigState;
+    auto state = runtime_.snapshot().state;
+    if (state == RigState::rotating) {
+      rt::loop::Command c;
+      c.type = rt::loop::CommandType::stop_rotation;
+      runtime_.send(c);
+      wait_for({RigState::levitating}, std::chrono::seconds(5));
+      state = runtime_.snapshot().state;
+    }
+    if (state == RigState::identifying) {
+      rt::loop::Command c;
+      c.type = rt::loop::CommandType::identify_end;
+      runtime_.send(c);
+      state = runtime_.snapshot().state;
+    }
+    if (state == RigState::lifting || state == RigState::levitating) {
+      rt::loop::Command c;
+      c.type = rt::loop::CommandType::land;
+      runtime_.send(c);
+      if (!wait_for({RigState::landed}, std::chrono::seconds(5))) {
+        rt::loop::Command t;
+        t.type = rt::loop::CommandType::trip;
+        runtime_.send(t);
+        std::cerr << "bc-server: landing did not finish at shutdown; tripped\n";
+      }
+    } else if (state != RigState::landed && state != RigState::tripped) {
+      rt::loop::Command t;
+      t.type = rt::loop::CommandType::trip;
+      runtime_.send(t);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));  // let the pump take the last samples
+    stop_pump_ = true;
+    if (pump_.joinable()) pump_.join();
+    recorder_.finish(runtime_.snapshot().state == RigState::landed ? "completed" : "aborted", "server shutdown");
+    runtime_.stop();
+  }
+
+ private:
+  json simple(rt::loop::CommandType type, const std::string& actor, json details) {
+    rt::loop::Command c;
+    c.type = type;
+    details["command"] = rt::loop::to_string(type);
+    return send_logged(c, actor, details);
+  }
+
+  json send_logged(rt::loop::Command c, const std::string& actor, const json& details) {
+    std::lock_guard lock(command_mutex_);
+    const auto r = runtime_.send(c);
+    if (!r.accepted) throw ApiError(409, std::string(rt::loop::to_string(c.type)) + " refused: " + r.reason);
+    json d = details;
+    d["cycle"] = r.cycle;
+    ctx_.log_event("command", actor, d, recorder_.recording_run_id());
+    return {{"accepted", true}, {"cycle", r.cycle}};
+  }
+
+  void load_gains_locked(const db::GainSetRecord& gs) {
+    rt::loop::Command c;
+    c.type = rt::loop::CommandType::load_gains;
+    c.radial = radial_gain_set_from_record(gs);
+    c.axial = axial_gains_from_record(gs);
+    c.has_axial = true;
+    c.gain_set_id = static_cast<std::uint32_t>(gs.id);
+    const auto r = runtime_.send(c);
+    if (!r.accepted) throw ApiError(409, "loading gain set " + std::to_string(gs.id) + " refused: " + r.reason);
+  }
+
+  bool wait_for(std::initializer_list<rt::control::RigState> states, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      const auto s = runtime_.snapshot().state;
+      for (auto want : states)
+        if (s == want) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return false;
+  }
+
+  /// The one telemetry consumer: drains the loop's ring into the stream hub and the recorder,
+  /// turns loop events into stored/broadcast events, stores frozen captures as runs.
+  void pump() {
+    std::vector<rt::telemetry::Sample> batch(4096);
+    std::vector<rt::telemetry::Sample> capture;
+    while (!stop_pump_) {
+      const auto n = runtime_.telemetry().pop_many(batch.data(), batch.size());
+      if (n > 0) {
+        ctx_.hub->publish(batch.data(), n);
+        recorder_.add(batch.data(), n);
+      }
+      rt::loop::Event e;
+      while (runtime_.poll_event(e)) handle_event(e);
+      rt::telemetry::CaptureInfo info;
+      while (runtime_.collect_capture(capture, info)) recorder_.store_capture(capture, info, runtime_.snapshot());
+      if (n < batch.size() / 4) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+
+  void handle_event(const rt::loop::Event& e) {
+    json details = {{"event", rt::loop::to_string(e.kind)},
+                    {"state", rt::control::to_string(e.state)},
+                    {"previous", rt::control::to_string(e.previous)},
+                    {"cycle", e.cycle},
+                    {"loop_time_s", e.time_s}};
+    std::string kind = "state_change";
+    if (e.kind == rt::loop::EventKind::trip) {
+      kind = "trip";
+      details["cause"] = rt::control::to_string(e.cause);
+    } else if (e.kind == rt::loop::EventKind::touchdown) {
+      kind = "touchdown";
+    } else if (e.kind == rt::loop::EventKind::gains_switched) {
+      kind = "gain_set";
+      details["gain_set_id"] = e.gain_set_id;
+    } else if (e.kind == rt::loop::EventKind::capture_frozen) {
+      return;  // stored with the capture
+    }
+    ctx_.log_event(kind, "loop", details, recorder_.recording_run_id());
+    if (e.kind == rt::loop::EventKind::state_changed || e.kind == rt::loop::EventKind::trip) {
+      json state = state_json();
+      state["op"] = "state";
+      ctx_.hub->broadcast(state);
+    }
+    // Close the recording when the rotor is down again.
+    if (e.kind == rt::loop::EventKind::trip) {
+      recorder_.finish("failed", std::string("trip: ") + rt::control::to_string(e.cause));
+    } else if (e.kind == rt::loop::EventKind::state_changed && e.state == rt::control::RigState::landed) {
+      recorder_.finish("completed", "");
+    } else if (e.kind == rt::loop::EventKind::state_changed && e.state == rt::control::RigState::levitating &&
+               e.previous == rt::control::RigState::lifting) {
+      recorder_.mark_levitating(e.time_s);
+    }
+  }
+
+  AppContext& ctx_;
+  rt::model::MachineParameters machine_;
+  rt::bus::sim::SimBus bus_;
+  rt::loop::RigRuntime runtime_;
+  Recorder recorder_;
+  std::mutex command_mutex_;
+  std::thread pump_;
+  std::atomic<bool> stop_pump_{false};
+  std::atomic<bool> shut_down_{false};
+};
+
+}  // namespace
+
 std::unique_ptr<RigService> RigService::create(AppContext& ctx) {
-  // The thread-owning realtime runtime of rt/loop is wired in here as it lands; until then the
-  // server runs without a rig and every rig endpoint answers 503 (never a pretend rig).
-  throw std::runtime_error("the realtime runtime for rig '" + ctx.config.rig + "' is not part of this build yet");
+  if (ctx.config.rig != "sim")
+    throw std::runtime_error("rig '" + ctx.config.rig + "': the EtherCAT bus is not wired into bc-server yet; use --rig sim");
+  return std::make_unique<SimRigService>(ctx, current_model(ctx).parameters);
 }
 
 }  // namespace server::app

@@ -241,6 +241,9 @@ Eigen::VectorXcd match_poles(const Eigen::VectorXcd& achieved, const std::vector
         best_distance = distance;
       }
     }
+    if (best < 0) {  // non-finite eigenvalues: take the first unused one, the error check will fail
+      best = static_cast<Eigen::Index>(std::find(used.begin(), used.end(), false) - used.begin());
+    }
     used[best] = true;
     matched(i) = achieved(best);
   }
@@ -274,10 +277,16 @@ PolePlacementResult place_poles(const Eigen::MatrixXd& phi, const Eigen::MatrixX
   const auto finish = [&](Eigen::MatrixXd k, PlacementMethod used) {
     result.k = std::move(k);
     result.method_used = used;
+    if (!result.k.allFinite()) {
+      result.achieved_poles = Eigen::VectorXcd::Constant(n, std::numeric_limits<double>::quiet_NaN());
+      result.eigenvector_condition = std::numeric_limits<double>::infinity();
+      result.max_pole_error = std::numeric_limits<double>::infinity();
+      return;
+    }
     const Eigen::MatrixXd closed_loop = phi - gamma * result.k;
     result.achieved_poles = match_poles(closed_loop.eigenvalues(), poles);
-    result.max_pole_error = 0.0;
-    for (Eigen::Index i = 0; i < n; ++i) {
+    result.max_pole_error = result.k.allFinite() ? 0.0 : std::numeric_limits<double>::infinity();
+    for (Eigen::Index i = 0; i < n && result.k.allFinite(); ++i) {
       result.max_pole_error = std::max(result.max_pole_error, std::abs(result.achieved_poles(i) - poles[i]));
     }
     result.eigenvector_condition = eigenvector_condition(closed_loop);

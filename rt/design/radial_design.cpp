@@ -156,7 +156,14 @@ RadialDesign design_radial(const rt::model::MachineParameters& parameters, const
 
   // Step III: observer on (Φ, C), scaled the same way (outputs in units of m_n).
   if (request.requested_observer_poles.empty()) {
-    design.requested_observer_poles = faster_observer_poles(design.closed_loop_poles, request.observer_factor, n);
+    // Pole placement: speed up the poles the designer asked for (a repeated pole stays exactly
+    // repeated instead of inheriting its numerical splitting); LQR: the optimal closed-loop poles.
+    Eigen::VectorXcd base = design.closed_loop_poles;
+    if (request.method == DesignMethod::pole_placement) {
+      base = Eigen::Map<const Eigen::VectorXcd>(request.requested_poles.data(),
+                                                static_cast<Eigen::Index>(request.requested_poles.size()));
+    }
+    design.requested_observer_poles = faster_observer_poles(base, request.observer_factor, n);
   } else {
     design.requested_observer_poles = request.requested_observer_poles;
   }

@@ -7,7 +7,8 @@
 ///     LQR:  Q = blkdiag(Cᵀ Q̄₁ C, w_I I₄), Q̄₁ = I/m_n², R = I/u_max²   (15)-(18), DARE by SB02OD
 ///     or pole placement on (Φ_a, Γ_a): requested poles, default the paper's 16-fold
 ///           z = exp(−√(K_x/m)·T_s)
-///   → [K K_I] (13) → observer (14) on (Φ, C) with poles `observer_factor` times faster.
+///   → [K K_I] (13) → observer (14) on (Φ, C) with poles `observer_factor` times faster than the
+///     LQR closed-loop poles, or than the requested poles for pole placement (see observer.hpp).
 
 #include <complex>
 #include <string>

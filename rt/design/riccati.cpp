@@ -33,15 +33,19 @@ void require_finite(const Eigen::MatrixXd& matrix, const char* field) {
 void check_stabilisable_detectable(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& gamma, const Eigen::MatrixXd& q) {
   const Eigen::Index n = phi.rows();
   const Eigen::VectorXcd eigenvalues = phi.eigenvalues();
-  const double scale = std::max({phi.norm(), gamma.norm(), q.norm(), 1.0});
+  // Rank is invariant under scaling a block, so bring Γ and Q to the size of Φ first: otherwise a
+  // Q of 1e9 next to Φ ≈ I would make every rank decision meaningless.
+  const double scale = std::max(phi.norm(), 1.0);
+  const Eigen::MatrixXd gamma_n = gamma * (scale / std::max(gamma.norm(), 1e-300));
+  const Eigen::MatrixXd q_n = q * (scale / std::max(q.norm(), 1e-300));
   for (Eigen::Index i = 0; i < n; ++i) {
     const std::complex<double> lambda = eigenvalues(i);
     if (std::abs(lambda) < 1.0 - 1e-9) continue;
     const Eigen::MatrixXcd shifted = phi.cast<std::complex<double>>() - lambda * Eigen::MatrixXcd::Identity(n, n);
     Eigen::MatrixXcd controllability(n, n + gamma.cols());
-    controllability << shifted, gamma.cast<std::complex<double>>();
+    controllability << shifted, gamma_n.cast<std::complex<double>>();
     Eigen::MatrixXcd observability(2 * n, n);
-    observability << shifted, q.cast<std::complex<double>>();
+    observability << shifted, q_n.cast<std::complex<double>>();
     const double tolerance = 1e-11 * scale;
     const auto sigma_c = Eigen::JacobiSVD<Eigen::MatrixXcd>(controllability).singularValues();
     if (sigma_c(n - 1) < tolerance) {

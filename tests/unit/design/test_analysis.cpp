@@ -35,8 +35,12 @@ TEST_F(AnalysisTest, SeparationPrinciple) {
     for (Eigen::Index i = 0; i < analysis.poles.size(); ++i) best = std::min(best, std::abs(analysis.poles(i) - z));
     return best;
   };
-  for (Eigen::Index i = 0; i < design_->closed_loop_poles.size(); ++i) EXPECT_LT(present(design_->closed_loop_poles(i)), 1e-6);
-  for (Eigen::Index i = 0; i < design_->observer_poles.size(); ++i) EXPECT_LT(present(design_->observer_poles(i)), 1e-6);
+  // The four axes make the poles nearly repeated, so single eigenvalues of the 28 × 28 matrix move
+  // by ~1e-5; the trace (sum of all poles) is exact to rounding.
+  for (Eigen::Index i = 0; i < design_->closed_loop_poles.size(); ++i) EXPECT_LT(present(design_->closed_loop_poles(i)), 1e-4);
+  for (Eigen::Index i = 0; i < design_->observer_poles.size(); ++i) EXPECT_LT(present(design_->observer_poles(i)), 1e-4);
+  const std::complex<double> sum = design_->closed_loop_poles.sum() + design_->observer_poles.sum();
+  EXPECT_NEAR(analysis.closed_loop_matrix.trace(), sum.real(), 1e-9);
 }
 
 TEST_F(AnalysisTest, FrequencyResponsesAreConsistent) {
@@ -64,13 +68,13 @@ TEST_F(AnalysisTest, FrequencyResponsesAreConsistent) {
 
 TEST_F(AnalysisTest, PlantResponseMatchesTheRigidBodyClosedForm) {
   // At 10 Hz, translation x: x_D/i_xD + x_D/i_xND from a pure translation force balance:
-  // m s² x = 2K_x x + K_i (i_D + i_ND) ⇒ x/(i_D + i_ND) = K_i/(m s² − 2K_x) times the actuator lag.
+  // m s² x = 2K_x x + K_i (i_D + i_ND); with i_D = i_ND = i: x/i = 2K_i/(m s² − 2K_x) times the lag.
   const MachineParameters p;
   const double f = 10.0, w = 2 * std::numbers::pi * f;
   const auto point = rt::design::frequency_responses(*design_, {f}).front();
   const std::complex<double> s(0.0, w);
   const std::complex<double> lag = p.current_loop_bandwidth_rad_s / (s + p.current_loop_bandwidth_rad_s);
-  const std::complex<double> expected = lag * p.current_stiffness_n_per_a /
+  const std::complex<double> expected = lag * 2.0 * p.current_stiffness_n_per_a /
                                         (p.mass_kg * s * s - 2.0 * p.position_stiffness_n_per_m);
   // Equal currents at both ends → pure translation; the D sensor sees x.
   const std::complex<double> got = point.plant_continuous(0, 0) + point.plant_continuous(0, 2);

@@ -19,10 +19,15 @@ TEST(AxialPid, IdealLoopHasTheTriplePole) {
   EXPECT_NEAR(ki * d.k_d_a_s_per_m / m, 900.0, 1e-9);
   EXPECT_NEAR((ki * d.k_p_a_per_m - kx) / m, 3 * 300.0 * 300.0, 1e-6);
   EXPECT_NEAR(ki * d.k_i_a_per_m_s / m, 300.0 * 300.0 * 300.0, 1e-3);
-  // With τ_d = 1/(1000 ω) three of the four poles are close to −300 and the fourth far left.
-  int near = 0;
-  for (const auto& pole : d.closed_loop_poles) near += std::abs(pole + 300.0) < 30.0 ? 1 : 0;
+  // With τ_d = 1/(1000 ω) the filter pole sits near −1/τ_d and the triple pole splits (a triple
+  // root moves by ~ (perturbation)^(1/3)): three poles within 20 % of −300.
+  int near = 0, far = 0;
+  for (const auto& pole : d.closed_loop_poles) {
+    near += std::abs(pole + 300.0) < 60.0 ? 1 : 0;
+    far += std::abs(pole + 1.0 / d.derivative_filter_s) < 0.01 / d.derivative_filter_s ? 1 : 0;
+  }
   EXPECT_EQ(near, 3);
+  EXPECT_EQ(far, 1);
 }
 
 TEST(AxialPid, DefaultsAreStableAndConvert) {

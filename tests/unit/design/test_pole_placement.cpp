@@ -57,7 +57,10 @@ TEST(PolePlacement, OctaveDistinctRealCaseIsReached) {
     const auto result = rt::design::place_poles(phi_s, gamma_s, poles, method);
     const Eigen::MatrixXd k = result.k * dx.cwiseInverse().asDiagonal();  // back to physical states
     const Eigen::VectorXcd achieved = (phi - gamma * k).eigenvalues();
-    EXPECT_LT(max_error(achieved, expected), 1e-7) << rt::design::to_string(method);
+    // 16 poles 1.5e-3 apart: the robust method reaches them to 1e-7; SB01BD (not optimised for
+    // eigenvector conditioning) to about 1e-6.
+    EXPECT_LT(max_error(achieved, expected), method == PlacementMethod::robust ? 1e-7 : 2e-6)
+        << rt::design::to_string(method);
     EXPECT_GT(result.eigenvector_condition, 1.0);
     EXPECT_TRUE(std::isfinite(result.eigenvector_condition));
   }

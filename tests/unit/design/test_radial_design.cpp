@@ -56,7 +56,7 @@ TEST(RadialDesign, PaperInitialPolePlacement) {
   }
   EXPECT_LT(design.spectral_radius, 1.0);
   EXPECT_GT(design.controller_eigenvector_condition, 1e3);  // honest: a defective pole is ill-conditioned
-  // The 12 observer poles sit at pole^10 (12-fold as well).
+  // The 12 observer poles sit at pole^10 (from the requested, not the perturbed achieved poles).
   for (const auto& o : design.requested_observer_poles) EXPECT_NEAR(o.real(), std::pow(pole, 10), 1e-12);
   EXPECT_LT(design.observer_spectral_radius, 0.95);
 }

@@ -76,7 +76,8 @@ TEST(Dare, UnscaledSolveStillChecksOut) {
     EXPECT_LT(solution.relative_residual, 1e-8);
     EXPECT_LT(solution.spectral_radius, 1.0);
   } catch (const rt::design::DesignError& error) {
-    EXPECT_TRUE(error.code() == DesignErrorCode::riccati_failed || error.code() == DesignErrorCode::unstable_result);
+    EXPECT_TRUE(error.code() == DesignErrorCode::riccati_failed || error.code() == DesignErrorCode::unstable_result)
+        << error.what();
   }
 }
 

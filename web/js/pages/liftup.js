@@ -34,7 +34,7 @@ export async function mount(main) {
       if (!run) { clear(lastRun, el('span.hint', 'no lift-up run stored yet')); return; }
       const full = await get(`/api/runs/${run.id}`);
       clear(lastRun, el('p', el('a', { href: `#/runs/${full.id}` }, `run #${full.id}`), ` · ${full.status} · gain set #${full.gainset_id ?? '—'}`),
-        full.metrics ? metricsTable(full.metrics, full.passed) : el('span.hint', 'no metrics yet'));
+        full.metrics && Object.keys(full.metrics).length ? metricsTable(full.metrics, full.passed) : el('span.hint', 'no metrics yet (stored when the lift-up run ends)'));
     } catch (e) { showProblem(e); }
   }
   loadLast();

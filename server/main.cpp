@@ -1,5 +1,6 @@
 // bc-server: the commissioning server. Usage: see usage() below and docs/server.md.
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <optional>

@@ -65,7 +65,7 @@ rt::control::RadialGainSet radial_gain_set_from_record(const db::GainSetRecord& 
 
 rt::control::AxialPidGains axial_gains_from_record(const db::GainSetRecord& g) {
   rt::control::AxialPidGains a;
-  const auto& ax = g.matrices.value("axial", json::object());
+  const json ax = g.matrices.value("axial", json::object());
   a.k_p_a_per_m = ax.value("k_p_a_per_m", 0.0);
   a.k_i_a_per_m_s = ax.value("k_i_a_per_m_s", 0.0);
   a.k_d_a_s_per_m = ax.value("k_d_a_s_per_m", 0.0);

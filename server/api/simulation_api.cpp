@@ -1,5 +1,7 @@
 // Step IV: POST /api/simulations/liftup — lift-up in virtual time on the design model, stored as a run.
 #include <algorithm>
+#include <cmath>
+#include <iterator>
 
 #include "db/errors.hpp"
 #include "db/store.hpp"

@@ -1,4 +1,5 @@
 // GET /api/health, /api/whoami, control lease, event log, jobs.
+#include <cstdio>
 #include <ctime>
 #include <iostream>
 

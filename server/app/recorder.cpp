@@ -1,5 +1,6 @@
 #include "server/app/recorder.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 

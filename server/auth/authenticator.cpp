@@ -1,5 +1,6 @@
 #include "server/auth/authenticator.hpp"
 
+#include <cctype>
 #include <stdexcept>
 
 #include "server/auth/token_hash.hpp"

@@ -1,5 +1,6 @@
 #include "server/http/json_body.hpp"
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <sstream>

@@ -279,8 +279,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     const bool close = queue_.front()->need_eof();
     queue_.pop_front();
     if (close) return do_close();
-    if (!queue_.empty()) return do_write();
-    maybe_read();
+    if (!queue_.empty()) do_write();
+    maybe_read();  // resumes reading if it paused on a full queue
   }
 
   void do_close() {
@@ -356,14 +356,13 @@ unsigned short HttpServer::port() const { return impl_->bound_port; }
 void HttpServer::stop() {
   if (!impl_) return;
   auto& im = *impl_;
-  asio::post(im.acceptor.get_executor(), [&im] {
-    beast::error_code ec;
-    im.acceptor.close(ec);
-  });
+  // Stop the I/O threads first; then nothing else touches the acceptor and it can be closed here.
   im.ioc.stop();
   for (auto& t : im.threads)
     if (t.joinable()) t.join();
   im.threads.clear();
+  beast::error_code ec;
+  im.acceptor.close(ec);
 }
 
 }  // namespace server::net

@@ -149,12 +149,19 @@ def main():
     server.start()
     try:
         run_checks(args)
-        # crash: kill -9, restart, the database opens and the data is there
+        # crash: kill -9 during a recording, restart, the run is aborted and its committed data readable
+        run_id = liftup_for_crash()
         before = request("GET", "/api/gainsets", token=VIEW)[1]
         server.stop(signal.SIGKILL)
         server.start()
         after = request("GET", "/api/gainsets", token=VIEW)[1]
         check(before == after and len(after["gainsets"]) >= 1, "after kill -9 and restart every gain set is intact")
+        if run_id:
+            st, run, _, _ = request("GET", f"/api/runs/{run_id}", token=VIEW)
+            check(st == 200 and run["status"] == "aborted", f"interrupted recording marked aborted ({run.get('status')})")
+            check(run["sample_count"] >= 2000, f"committed chunks survived the crash ({run['sample_count']} samples)")
+            st, smp, _, _ = request("GET", f"/api/runs/{run_id}/samples?channels=y_d_m&max_points=2000", token=VIEW)
+            check(st == 200 and smp["samples_in_range"] == run["sample_count"], "aborted run's samples readable")
         check(server.stop() == 0, "SIGTERM: clean exit code 0")
     finally:
         if server.proc.poll() is None:
@@ -268,8 +275,23 @@ def run_checks(args):
     s2.close()
     for s, _ in clients:
         s.close()
-    # script (the steps this build supports)
-    steps = "model,design"
+    # step IV directly: bad input, then a stored liftup_sim run with metrics
+    st, p, _, _ = request("POST", "/api/simulations/liftup", {"gainset_id": gs["id"], "duration_s": 99}, token=OP)
+    check(st == 422 and p.get("field") == "duration_s", "simulation duration out of range → 422")
+    st, sim, _, _ = request("POST", "/api/simulations/liftup", {"gainset_id": gs["id"]}, token=OP)
+    check(st == 201 and sim["passed"] and len(sim["traces"]["t_s"]) > 100, f"step IV simulated lift-up passes ({st})")
+    if st == 201:
+        st, run, _, _ = request("GET", f"/api/runs/{sim['run_id']}", token=VIEW)
+        check(st == 200 and run["kind"] == "liftup_sim" and run["status"] == "completed" and run["sample_count"] > 1000,
+              "simulation stored as a completed liftup_sim run")
+        st, smp, _, _ = request("GET", f"/api/runs/{sim['run_id']}/samples?channels=y_d_m&max_points=100", token=VIEW)
+        check(st == 200 and smp["decimated"] and len(smp["min"][0]) <= 100, "decimated samples of the run")
+        # y_D starts on the backup bearing (about -C_min) and ends near the centre
+        check(min(smp["min"][0]) < -200e-6 and abs(smp["max"][0][-1]) < 20e-6, "simulated y_D rises from the backup bearing to the centre")
+        st, _, ctype, text = request("GET", f"/api/runs/{sim['run_id']}/export?format=csv&channels=y_d_m", token=VIEW)
+        check(st == 200 and ctype.startswith("text/csv") and text.count(b"\n") > 1000, "CSV export")
+    # the README script, every step, on the twin
+    steps = "model,design,simulate,liftup,land"
     r = subprocess.run([sys.executable, os.path.join(args.repo, "server/scripts/commission_twin.py"),
                         "--url", f"http://127.0.0.1:{PORT}", "--token", OP, "--steps", steps],
                        capture_output=True, text=True, timeout=120)
@@ -277,6 +299,31 @@ def run_checks(args):
     check(r.returncode == 0, f"commission_twin.py --steps {steps}")
     st, _, _, _ = request("POST", "/api/control/release", {}, token=OP)
     check(st == 200, "release control")
+
+
+def liftup_for_crash():
+    """Lifts the twin and waits until the recording has committed chunks; returns the run id."""
+    request("POST", "/api/control/take", {}, token=OP)
+    gs = request("GET", "/api/gainsets", token=VIEW)[1]["gainsets"][-1]
+    st, lift, _, _ = request("POST", "/api/rig/liftup", {"gainset_id": gs["id"]}, token=OP)
+    check(st == 202 and lift.get("run_id"), f"lift-up accepted and recording ({st} {lift})")
+    if st != 202:
+        return None
+    # stream: a full-rate client sees frames while levitating
+    s, st, _ = ws_connect("/api/stream", ["bc.stream.v1", "bearer." + VIEW])
+    ws_recv(s)
+    ws_send_text(s, json.dumps({"op": "subscribe", "channels": ["y_d_m"], "rate_hz": 20000}))
+    frames = 0
+    deadline = time.time() + 5
+    while time.time() < deadline and frames < 20:
+        op, data = ws_recv(s)
+        frames += op == 2
+    s.close()
+    check(frames >= 20, f"full-rate WS client received telemetry frames ({frames})")
+    time.sleep(1.0)
+    state = request("GET", "/api/rig/state", token=VIEW)[1]
+    check(state["state"] == "levitating", f"twin levitating after lift-up ({state['state']}, last trip {state.get('last_trip')})")
+    return lift["run_id"]
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ namespace db::schema {
 namespace {
 
 // Migrations are append-only: never edit one that has shipped; add the next instead.
-constexpr std::array<const char*, 3> kMigrations = {
+constexpr std::array<const char*, 4> kMigrations = {
     // v1: models, gain sets, runs with channels and sample chunks, events, tokens.
     R"sql(
 CREATE TABLE models(
@@ -131,6 +131,21 @@ BEGIN SELECT RAISE(ABORT, 'gain set is referenced by a run and is immutable'); E
 
 CREATE TRIGGER sample_chunks_append_only BEFORE UPDATE ON sample_chunks
 BEGIN SELECT RAISE(ABORT, 'sample chunks are append-only'); END;
+)sql",
+    // v4: per-run chunk and sample totals kept up to date by a trigger, so listing runs and
+    // opening a range query no longer sum over every chunk row (backfilled here).
+    R"sql(
+ALTER TABLE runs ADD COLUMN chunk_count INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE runs ADD COLUMN sample_count INTEGER NOT NULL DEFAULT 0;
+UPDATE runs SET
+  chunk_count  = (SELECT COUNT(*) FROM sample_chunks c WHERE c.run_id = runs.id),
+  sample_count = (SELECT COALESCE(SUM(c.sample_count), 0) FROM sample_chunks c
+                  WHERE c.run_id = runs.id);
+CREATE TRIGGER sample_chunks_totals AFTER INSERT ON sample_chunks
+BEGIN
+  UPDATE runs SET chunk_count = chunk_count + 1, sample_count = sample_count + NEW.sample_count
+  WHERE id = NEW.run_id;
+END;
 )sql",
 };
 

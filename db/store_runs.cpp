@@ -10,10 +10,7 @@ namespace {
 constexpr const char* kRunColumns =
     "SELECT r.id, r.kind, r.status, r.started_ns, r.ended_ns, r.gain_set_id, r.model_id, "
     "r.parent_run_id, r.config_json, r.software_version, r.metrics_json, r.status_detail, "
-    "r.sample_rate_hz, "
-    "(SELECT COUNT(*) FROM sample_chunks c WHERE c.run_id = r.id), "
-    "(SELECT COALESCE(SUM(c.sample_count), 0) FROM sample_chunks c WHERE c.run_id = r.id) "
-    "FROM runs r ";
+    "r.sample_rate_hz, r.chunk_count, r.sample_count FROM runs r ";
 
 RunRecord read_run(sql::Statement& st) {
   RunRecord r;

@@ -39,7 +39,9 @@ TEST(Schema, MigratesVersionOneDatabaseKeepingItsData) {
         "INSERT INTO runs(kind, status, started_ns, config_json, software_version) "
         "VALUES ('liftup', 'completed', 100, '{}', '0.0.1');"
         "INSERT INTO runs(kind, status, started_ns, config_json, software_version) "
-        "VALUES ('recording', 'running', 200, '{}', '0.0.1');");
+        "VALUES ('recording', 'running', 200, '{}', '0.0.1');"
+        "INSERT INTO sample_chunks(run_id, first_sample, sample_count, t0_ns, t_end_ns, minmax, "
+        "data) VALUES (1, 0, 2, 100, 150, x'0000803f0000803f', x'0000803f0000803f');");
     // v1 has no FRF table and no counters yet.
     EXPECT_THROW(raw.exec("SELECT * FROM frf_points"), db::StorageError);
   }
@@ -49,6 +51,9 @@ TEST(Schema, MigratesVersionOneDatabaseKeepingItsData) {
   EXPECT_EQ(m.name, "rig");
   EXPECT_DOUBLE_EQ(m.parameters["m_kg"].get<double>(), 2.5);
   EXPECT_EQ(store.get_run(1).status, "completed");
+  // v4 backfilled the per-run totals from the chunks already stored.
+  EXPECT_EQ(store.get_run(1).chunk_count, 1);
+  EXPECT_EQ(store.get_run(1).sample_count, 2);
   EXPECT_FALSE(store.get_run(1).parent_run_id.has_value());
   // The v1 run left running is recovered as aborted after migration.
   EXPECT_EQ(store.get_run(2).status, "aborted");

@@ -348,3 +348,25 @@ TEST(TwinPhysics, DriveFaultDropsRotorOntoBackupBearings) {
   EXPECT_NEAR(twin.true_state().q.y(), -p.backup.radial_clearance_m, 20e-6);
   EXPECT_TRUE(twin.forces().in_contact);
 }
+
+// Dry friction at the rings brakes a spinning rotor resting on them:
+// J_p·Ω̇ ≈ −μ·ΣF_n·R with ΣF_n ≈ m·g + ΣK_x·C_min (slip speed ≫ v_ref, so tanh ≈ 1).
+TEST(TwinPhysics, BackupBearingFrictionBrakesTheSpin) {
+  RigSimParameters p = quiet_parameters();
+  p.simulation.start_on_backup_bearings = true;
+  p.motor.viscous_friction_nm_s_per_rad = 0.0;
+  DigitalTwin twin(p);
+  auto s = twin.true_state();
+  const double omega0 = 50.0;
+  s.speed_rad_s = omega0;
+  twin.set_true_state(s);
+  for (int k = 0; k < 20; ++k) twin.step();  // 1 ms
+  const double decel = (omega0 - twin.true_state().speed_rad_s) / 1e-3;
+  const auto& f = twin.forces();
+  const double normal = f.backup_d_n.norm() / std::sqrt(1.0 + p.backup.friction_coefficient * p.backup.friction_coefficient) +
+                        f.backup_nd_n.norm() / std::sqrt(1.0 + p.backup.friction_coefficient * p.backup.friction_coefficient);
+  const double expected = p.backup.friction_coefficient * normal * p.backup.rotor_radius_m / p.rotor.polar_inertia_kgm2;
+  EXPECT_GT(decel, 0.0);
+  EXPECT_NEAR(decel, expected, 0.1 * expected);
+  EXPECT_NEAR(normal, 11.65 * 9.81 + 2.0 * 672e3 * p.backup.radial_clearance_m, 0.1 * normal);
+}

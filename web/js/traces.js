@@ -104,7 +104,10 @@ export function metricsTable(metrics, passed) {
   const walk = (o, path) => {
     for (const [k, v] of Object.entries(o)) {
       if (!path.length && ['pass', 'passed', 'failures', 'requirements'].includes(k)) continue;
-      if (v && typeof v === 'object' && !Array.isArray(v) && !('value' in v)) walk(v, [...path, k]);
+      // Per-end arrays ({"ends": [D, ND]}) become D / ND rows.
+      if (Array.isArray(v) && v.every(e => e && typeof e === 'object')) {
+        v.forEach((e, i) => walk(e, [...path, v.length === 2 ? ['D', 'ND'][i] : `${k}[${i}]`]));
+      } else if (v && typeof v === 'object' && !Array.isArray(v) && !('value' in v)) walk(v, [...path, k]);
       else if (v && typeof v === 'object' && 'value' in v) rows.push({ path: [...path, k], leaf: k, ...v });
       else if (typeof v === 'number' || typeof v === 'boolean' || typeof v === 'string') rows.push({ path: [...path, k], leaf: k, value: v });
     }
@@ -119,8 +122,10 @@ export function metricsTable(metrics, passed) {
         const end = m.path.map(endLabel).find(Boolean);
         const lim = m.limit ?? m.max ?? m.requirement ?? req[`max_${m.leaf}`];
         const named = failures.some(f => f.includes(m.leaf) && (!end || f.startsWith(end + ' ')));
-        const p = m.passed ?? m.pass ?? (named ? false : lim !== undefined && typeof overall === 'boolean' ? true : undefined);
-        return el('tr', el('td.mono', m.path.join(' · ')), el('td.num', metricValue(m.leaf, m.value)),
+        // Per-end figures are judged by the server (its failures list names each failed one).
+        const judged = lim !== undefined || !!end;
+        const p = m.passed ?? m.pass ?? (named ? false : judged && typeof overall === 'boolean' ? true : undefined);
+        return el('tr', { dataset: { metric: m.path.join('.') } }, el('td.mono', m.path.join(' · ')), el('td.num', metricValue(m.leaf, m.value)),
           el('td.num', lim !== undefined ? metricValue(m.leaf, lim) : '—'), el('td', passCell(p)));
       }))),
     Object.keys(req).length ? el('details', el('summary', 'requirements (server)'),

@@ -57,10 +57,11 @@ function numberField(label, id, { unit, placeholder, value, field } = {}) {
 }
 
 /** Runs a POST that the server handles as a job, showing progress from the stream's job messages. */
-export async function runJob(bar, kind, fn) {
+export async function runJob(bar, kind, fn, route) {
   bar.set(0.02, `${kind}: submitted…`);
   const off = stream.on('job', (j) => {
-    if (j.kind && kind && !String(j.kind).startsWith(kind)) return;
+    // The server names a job by its request ("POST /api/designs").
+    if (route && j.kind && !String(j.kind).includes(route)) return;
     bar.set(j.progress ?? 0, `${j.kind || kind} job #${j.id}: ${j.status}${j.progress != null ? ` ${(j.progress * 100).toFixed(0)} %` : ''}`);
   });
   const t0 = performance.now();
@@ -90,7 +91,7 @@ export async function mount(main) {
     if (umax.input.value !== '') body.u_max_a = Number(umax.input.value);
     if (wi.input.value !== '') body.integral_weight = Number(wi.input.value);
     if (of1.input.value !== '') body.observer_factor = Number(of1.input.value);
-    const g = await runJob(bar, 'design', () => post('/api/designs', body));
+    const g = await runJob(bar, 'design', () => post('/api/designs', body), '/api/designs');
     clear(result, gainsetView(g, { title: `Stored gain set #${g.id} (LQR)`, openLoop: model.open_loop_poles_discrete }), nextStep(g));
   }, { cls: 'primary' });
   lqrBtn.querySelector('button').id = 'btn-design-lqr';
@@ -105,7 +106,7 @@ export async function mount(main) {
   const initBtn = opButton("Paper's initial choice", async () => {
     const body = { method: 'pole_placement' };
     if (of2.input.value !== '') body.observer_factor = Number(of2.input.value);
-    const g = await runJob(bar, 'design', () => post('/api/designs', body));
+    const g = await runJob(bar, 'design', () => post('/api/designs', body), '/api/designs');
     if (g.inputs && Array.isArray(g.inputs.poles)) poles.value = g.inputs.poles.map(p => poleText(cplx(p))).join('\n');
     clear(result, gainsetView(g, { title: `Stored gain set #${g.id} (pole placement, paper's initial choice)`, openLoop: model.open_loop_poles_discrete }), nextStep(g));
   }, { title: 'pole placement with the server default: the 16-fold pole z = exp(−√(K_x/m)·T_s) of the paper, section 6' });
@@ -114,7 +115,7 @@ export async function mount(main) {
     const body = { method: 'pole_placement', poles: parsePoles(poles.value) };
     if (!body.poles.length) throw new Error('poles: enter at least one pole');
     if (of2.input.value !== '') body.observer_factor = Number(of2.input.value);
-    const g = await runJob(bar, 'design', () => post('/api/designs', body));
+    const g = await runJob(bar, 'design', () => post('/api/designs', body), '/api/designs');
     clear(result, gainsetView(g, { title: `Stored gain set #${g.id} (pole placement)`, openLoop: model.open_loop_poles_discrete }), nextStep(g));
   }, { cls: 'primary' });
   ppBtn.querySelector('button').id = 'btn-design-pp';

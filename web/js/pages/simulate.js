@@ -12,14 +12,14 @@ export async function mount(main, _params, query) {
   sel.dataset.field = 'gainset_id';
   if (query.get('gainset')) sel.value = query.get('gainset');
   else if (list.length && !sel.value) sel.value = String(list[0].id);
-  const dur = el('input', { type: 'number', step: 'any', id: 'sim-duration', value: '0.5', dataset: { field: 'duration_s' } });
+  const dur = el('input', { type: 'number', step: 'any', id: 'sim-duration', placeholder: 'server default', dataset: { field: 'duration_s' } });
   const bar = progressBar();
   const result = el('div#sim-result');
   let figs = null;
   const runBtn = opButton('Run simulated lift-up', async () => {
     const body = { gainset_id: Number(sel.value) };
     if (dur.value !== '') body.duration_s = Number(dur.value);
-    const r = await runJob(bar, 'simulation', () => post('/api/simulations/liftup', body));
+    const r = await runJob(bar, 'simulation', () => post('/api/simulations/liftup', body), '/api/simulations/liftup');
     if (figs) figs.destroy();
     figs = traceFigures(r.traces || {}, { clearance_m: clearance.value, idPrefix: 'sim' });
     clear(result,

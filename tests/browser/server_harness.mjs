@@ -1,8 +1,8 @@
-// Starts a real bc-server for the browser test: free loopback port, temp database, a temp config
-// directory (the repository's config/*.json plus a server.json with known operator/viewer tokens),
-// the repository's web/ as web root. Stops it with SIGTERM (clean shutdown) at the end.
+// Starts a real bc-server for the browser test: free loopback port, temp database, a temp server.json
+// with fresh operator/viewer tokens (--server-config), the repository's config/ (machine, twin) and
+// web/. Stops it with SIGTERM (clean shutdown: the rotor is landed or tripped) at the end.
 import { spawn } from 'node:child_process';
-import { cpSync, mkdtempSync, readFileSync, writeFileSync, existsSync, rmSync } from 'node:fs';
+import { mkdtempSync, readFileSync, writeFileSync, existsSync, rmSync } from 'node:fs';
 import { createServer } from 'node:net';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
@@ -20,23 +20,24 @@ export function freePort() {
 export async function startServer({ repo, bin, log }) {
   if (!existsSync(bin)) throw Object.assign(new Error(`bc-server not found at ${bin} (set BC_SERVER_BIN)`), { code: 'NO_SERVER' });
   const dir = mkdtempSync(join(tmpdir(), 'bc-browser-'));
-  const configDir = join(dir, 'config');
-  cpSync(join(repo, 'config'), configDir, { recursive: true, filter: (src) => !src.includes('loader') });
   const port = await freePort();
   const tokens = { operator: randomBytes(16).toString('hex'), viewer: randomBytes(16).toString('hex') };
   const base = JSON.parse(readFileSync(join(repo, 'config', 'server.json'), 'utf8'));
   delete base._comment;
   const serverJson = {
     ...base,
-    bind: '127.0.0.1', port, db: join(dir, 'bc.sqlite'), config_dir: configDir, web_dir: join(repo, 'web'),
+    bind: '127.0.0.1', port, db: join(dir, 'bc.sqlite'), config_dir: join(repo, 'config'), web_dir: join(repo, 'web'),
     rig: 'sim',
     tokens: [
       { name: 'e2e-operator', role: 'operator', token: tokens.operator },
       { name: 'e2e-viewer', role: 'viewer', token: tokens.viewer },
     ],
   };
-  writeFileSync(join(configDir, 'server.json'), JSON.stringify(serverJson, null, 2));
-  const args = ['--config', configDir, '--db', serverJson.db, '--port', String(port), '--bind', '127.0.0.1', '--web', serverJson.web_dir];
+  const serverConfig = join(dir, 'server.json');
+  writeFileSync(serverConfig, JSON.stringify(serverJson, null, 2));
+  // The repository's machine.json / rig-sim.json are used as they are; only server.json is ours.
+  const args = ['--server-config', serverConfig, '--config', serverJson.config_dir, '--db', serverJson.db,
+    '--port', String(port), '--bind', '127.0.0.1', '--web', serverJson.web_dir];
   const proc = spawn(bin, args, { cwd: repo, stdio: ['ignore', 'pipe', 'pipe'] });
   let output = '';
   const keep = (d) => { output += d; if (output.length > 200000) output = output.slice(-100000); if (log) process.stderr.write(`[server] ${d}`); };

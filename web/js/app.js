@@ -45,11 +45,13 @@ async function route() {
 }
 
 // ---- top bar -----------------------------------------------------------------------------------------
+let rigError = null;   // the last GET /api/rig/state failure (e.g. 503: no rig running), shown on the badge
 function renderTop() {
   const r = session.rig;
   const st = $('rig-state');
-  st.textContent = r ? r.state : '—';
-  st.dataset.state = r ? r.state : 'unknown';
+  st.textContent = r ? r.state : rigError ? `no rig (${rigError.status || 'error'})` : '—';
+  st.dataset.state = r ? r.state : rigError ? 'fault' : 'unknown';
+  st.title = rigError && !r ? (rigError.problem && rigError.problem.detail) || rigError.message : '';
   $('rig-gainset').textContent = r && r.active_gainset_id != null ? `#${r.active_gainset_id}` : 'none';
   const c = (r && r.counters) || {};
   $('rig-overruns').textContent = c.overruns ?? '—';
@@ -109,10 +111,11 @@ async function start() {
   }
   $('login').hidden = true;
   stream.connect();
-  await Promise.allSettled([refreshControl(), refreshRig()]);
+  const [, rig] = await Promise.allSettled([refreshControl(), refreshRig()]);
+  if (rig.status === 'rejected') { rigError = rig.reason; showProblem(rig.reason); }
   clearInterval(pollTimer);
   pollTimer = setInterval(() => {
-    refreshRig().catch(() => {});
+    refreshRig().then(() => { rigError = null; }).catch((e) => { rigError = e; renderTop(); });
     if (session.who && session.who.role === 'operator') refreshControl().catch(() => {});
   }, 1000);
   await route();

@@ -17,6 +17,7 @@ Writer::~Writer() {
     stop_ = true;
   }
   work_cv_.notify_all();
+  space_cv_.notify_all();
   thread_.join();
 }
 
@@ -85,6 +86,7 @@ void Writer::thread_main() {
 }
 
 void Writer::execute(std::vector<Task>& batch) {
+  // 0: not run (BEGIN failed), 1: ran and succeeded, 2: failed and already told.
   std::vector<char> ok(batch.size(), 0);
   std::exception_ptr commit_error;
   try {
@@ -96,10 +98,12 @@ void Writer::execute(std::vector<Task>& batch) {
         connection_->exec("RELEASE task");
         ok[i] = 1;
       } catch (...) {
-        auto error = std::current_exception();
+        // Tell the caller first: should the rollback itself fail, the whole batch is rolled
+        // back below and this task must not be reported twice.
+        ok[i] = 2;
+        if (batch[i].on_fail) batch[i].on_fail(std::current_exception());
         connection_->exec("ROLLBACK TO task");
         connection_->exec("RELEASE task");
-        if (batch[i].on_fail) batch[i].on_fail(error);
       }
     }
     tx.commit();
@@ -112,7 +116,7 @@ void Writer::execute(std::vector<Task>& batch) {
     std::uint64_t committed = 0;
     std::uint64_t chunks = 0;
     for (std::size_t i = 0; i < batch.size() && !commit_error; ++i) {
-      if (ok[i] == 0) continue;
+      if (ok[i] != 1) continue;
       ++committed;
       if (batch[i].is_chunk) ++chunks;
     }
@@ -122,10 +126,11 @@ void Writer::execute(std::vector<Task>& batch) {
     if (!commit_error) ++stats_.transactions;
   }
   for (std::size_t i = 0; i < batch.size(); ++i) {
-    if (ok[i] == 0) continue;
+    if (ok[i] == 2) continue;
     if (commit_error) {
+      // BEGIN or COMMIT failed: nothing of this batch is stored; every caller hears why.
       if (batch[i].on_fail) batch[i].on_fail(commit_error);
-    } else if (batch[i].on_commit) {
+    } else if (ok[i] == 1 && batch[i].on_commit) {
       batch[i].on_commit();
     }
   }

@@ -9,10 +9,12 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <random>
+#include <thread>
 
 namespace {
 
@@ -87,6 +89,60 @@ void BM_IngestFullRate(benchmark::State& state) {
 }
 BENCHMARK(BM_IngestFullRate)->Arg(1000)->Arg(2000)->Iterations(24)->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// Ingest (100 ms chunks) while a dashboard-like reader keeps querying the last 10 s of the same
+// run (4 channels, 2000 points): WAL readers must not stall the writer.
+void BM_IngestWhileReading(benchmark::State& state) {
+  const std::int64_t chunk = 2000;
+  const std::int64_t chunks_per_iter = static_cast<std::int64_t>(5 * kRateHz) / chunk;
+  const auto dir = bench_dir("ingest_read");
+  std::int64_t samples = 0;
+  std::atomic<std::int64_t> queries{0};
+  {
+    db::Store store(dir / "store.sqlite");
+    const auto run = store.begin_run(full_rate_run());
+    const auto block = noise_block(chunk, 2);
+    std::atomic<bool> stop{false};
+    std::atomic<std::int64_t> written_end_ns{0};
+    std::thread reader([&] {
+      db::SampleQuery q;
+      q.channels = {"c0", "c1", "c2", "c3"};
+      q.max_points = 2000;
+      while (!stop) {
+        const std::int64_t end = written_end_ns.load();
+        if (end > 0) {
+          q.from_ns = std::max<std::int64_t>(0, end - 10'000'000'000);
+          q.to_ns = end;
+          benchmark::DoNotOptimize(store.read_samples(run.id, q).t_ns.size());
+          ++queries;
+        }
+      }
+    });
+    std::int64_t next = 0;
+    for (auto _ : state) {
+      for (std::int64_t i = 0; i < chunks_per_iter; ++i) {
+        db::ChunkInput c;
+        c.first_sample = next;
+        c.t0_ns = next * kPeriodNs;
+        c.count = chunk;
+        c.data = block;
+        store.append_chunk(run.id, std::move(c));
+        next += chunk;
+      }
+      store.flush();
+      written_end_ns = (next - 1) * kPeriodNs;
+    }
+    stop = true;
+    reader.join();
+    samples = next;
+  }
+  state.counters["realtime_x"] =
+      benchmark::Counter(static_cast<double>(samples) / kRateHz, benchmark::Counter::kIsRate);
+  state.counters["reader_queries_per_s"] =
+      benchmark::Counter(static_cast<double>(queries.load()), benchmark::Counter::kIsRate);
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_IngestWhileReading)->Iterations(24)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // A 60 s recording shared by the query benchmarks.
 struct Recorded {

@@ -93,6 +93,30 @@ TEST(Writer, FailingWriteRollsBackOnlyItself) {
   EXPECT_TRUE(store.list_events({}).events.empty());
 }
 
+TEST(Writer, LockedDatabaseFailsCallersInsteadOfHangingThem) {
+  db_test::TempDb tmp;
+  db::StoreOptions o;
+  o.busy_timeout_ms = 50;
+  db::Store store(tmp.path(), o);
+  const auto run = store.begin_run(one_channel_run());
+  db::sql::Connection blocker(tmp.path().string(), false, 1000);
+  blocker.exec("BEGIN IMMEDIATE");  // the writer's BEGIN IMMEDIATE times out
+  db::EventInput e;
+  e.kind = "command";
+  e.actor = "alice";
+  EXPECT_THROW(store.log_event(e), db::StorageError);
+  store.append_chunk(run.id, chunk(0));  // queued; its batch fails too
+  EXPECT_THROW(store.flush(), db::StorageError);
+  EXPECT_GE(store.writer_stats().async_failures, 1u);
+  EXPECT_NE(store.writer_stats().last_async_error.find("sample 0"), std::string::npos)
+      << store.writer_stats().last_async_error;
+  blocker.exec("COMMIT");
+  // The store works again once the lock is gone; nothing of the failed batches was stored.
+  store.log_event(e);
+  EXPECT_EQ(store.list_events({}).events.size(), 1u);
+  EXPECT_EQ(store.get_run(run.id).chunk_count, 0);
+}
+
 TEST(Writer, ReadersRunConcurrentlyWithTheWriter) {
   db_test::TempDb tmp;
   db::Store store(tmp.path());

@@ -31,8 +31,24 @@ SendResult InProcessLink::send(std::span<const std::uint8_t> frame) {
     --drop_replies_remaining_;
     return SendResult::ok;
   }
+  if (hold_next_) {
+    hold_next_ = false;
+    std::memcpy(held_.data(), queue_[slot].data(), frame.size());
+    held_size_ = frame.size();
+    return SendResult::ok;
+  }
   ++count_;
   return SendResult::ok;
+}
+
+void InProcessLink::release_held_reply() {
+  if (held_size_ == 0) return;
+  if (count_ == kQueueDepth) --count_;  // full: the newest queued reply makes room
+  head_ = (head_ + kQueueDepth - 1) % kQueueDepth;
+  std::memcpy(queue_[head_].data(), held_.data(), held_size_);
+  sizes_[head_] = held_size_;
+  ++count_;
+  held_size_ = 0;
 }
 
 int InProcessLink::receive(std::span<std::uint8_t> buffer, std::int64_t /*deadline_ns*/) {

@@ -28,6 +28,10 @@ class InProcessLink final : public Link {
   /// Replies of the next `count` frames are lost on the way back (the slaves did process them).
   void drop_next_replies(std::uint32_t count) { drop_replies_remaining_ = count; }
   void set_up(bool up) { up_ = up; }
+  /// The next reply is held back (as a switch buffering it) until `release_held_reply`, which
+  /// delivers it ahead of everything queued: a reply that arrives very late.
+  void hold_next_reply() { hold_next_ = true; }
+  void release_held_reply();
   std::uint64_t frames_sent() const { return frames_sent_; }
 
  private:
@@ -41,6 +45,9 @@ class InProcessLink final : public Link {
   std::uint32_t drop_remaining_ = 0;
   std::uint32_t drop_replies_remaining_ = 0;
   std::uint64_t frames_sent_ = 0;
+  bool hold_next_ = false;
+  std::array<std::uint8_t, kMaxFrameBytes> held_{};
+  std::size_t held_size_ = 0;
 };
 
 }  // namespace rt::bus::ethercat

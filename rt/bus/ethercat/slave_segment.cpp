@@ -30,6 +30,9 @@ bool SlaveSegment::process(std::span<std::uint8_t> frame) {
 
 void SlaveSegment::advance_time(double dt_s) {
   for (auto& slave : slaves_) slave->advance_time(dt_s);
+  // Backends that integrate on time rather than on exchange (DesignModelBus; SimBus in on_advance
+  // mode) follow the same clock; for on-exchange backends this is a no-op.
+  if (backend_ != nullptr) backend_->advance_virtual_time(dt_s);
 }
 
 void SlaveSegment::run_application() {

@@ -27,7 +27,7 @@ class SlaveSegment {
   /// Processes one frame in place. Returns false (frame left untouched, as an ESC drops a frame
   /// with a bad FCS) when the frame does not parse.
   bool process(std::span<std::uint8_t> frame);
-  /// Advances every slave's local time (SM watchdogs).
+  /// Advances every slave's local time (SM watchdogs) and the backend's virtual time.
   void advance_time(double dt_s);
 
   std::size_t size() const { return slaves_.size(); }

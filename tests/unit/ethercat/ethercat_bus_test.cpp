@@ -233,3 +233,20 @@ TEST(EthercatBus, TripAfterConfiguredConsecutiveLostFramesOnly) {
   EXPECT_EQ(r.bus.snapshot().trips, 1u);
   EXPECT_EQ(r.bus.snapshot().frames_lost, 9u);
 }
+
+TEST(EthercatBus, ReplyLateByAWholeIndexWrapIsNotMistakenForTheCurrentOne) {
+  Rig r;
+  r.enable_drives();
+  r.out.drives[0].current_ref_a_ma = 0;
+  r.cycle();
+  r.link.hold_next_reply();
+  r.cycle();                                  // frame with index i: its reply is held back
+  EXPECT_EQ(r.cycle(), BusStatus::frame_lost);
+  for (int i = 0; i < 126; ++i) r.cycle();    // indices i+1 .. i+127
+  r.out.drives[0].current_ref_a_ma = 3000;
+  r.cycle();                                  // index i again (7-bit wrap), new outputs
+  r.link.release_held_reply();                // the 128-cycle-old reply arrives first
+  EXPECT_EQ(r.cycle(), BusStatus::ok);
+  EXPECT_EQ(r.bus.snapshot().stale_frames, 1u);  // recognised by its sequence tag and skipped
+  EXPECT_EQ(r.bus.snapshot().frames_lost, 1u);
+}

@@ -1,0 +1,39 @@
+#pragma once
+/// @file
+/// What the server needs for `--rig ethercat:<ifname>`: the raw-socket link on the interface and the
+/// EtherCAT bus over it, brought up to OP. Not real-time (opens a socket, allocates, blocks for the
+/// bring-up); the `bus()` it hands out is what goes to the realtime loop (rt::loop::RigRuntime).
+///
+///   auto config = cfg::load_ethercat_config("config/ethercat.json");
+///   auto rig = rt::bus::ethercat::EthercatRig::open("eth1", config);   // throws with the reason
+///   rt::loop::RigRuntime runtime(loop_config, rig->bus());
+///   ... rig->bus().snapshot() for the fault counters (any thread) ...
+
+#include <memory>
+#include <string>
+
+#include "rt/bus/ethercat/config.hpp"
+#include "rt/bus/ethercat/ethercat_bus.hpp"
+#include "rt/bus/ethercat/raw_socket_link.hpp"
+
+namespace rt::bus::ethercat {
+
+class EthercatRig {
+ public:
+  /// Validates `config`, opens `interface_name`, brings the segment to OP. Throws
+  /// std::runtime_error naming the config field, the interface or the failing slave and AL status code.
+  static std::unique_ptr<EthercatRig> open(const std::string& interface_name, const EthercatConfig& config,
+                                           bool busy_poll = true);
+
+  EthercatBus& bus() { return *bus_; }
+  const BringUpResult& bring_up() const { return bring_up_; }
+  const std::string& interface_name() const { return link_->interface_name(); }
+
+ private:
+  EthercatRig() = default;
+  std::unique_ptr<RawSocketLink> link_;
+  std::unique_ptr<EthercatBus> bus_;
+  BringUpResult bring_up_;
+};
+
+}  // namespace rt::bus::ethercat

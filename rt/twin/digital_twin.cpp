@@ -306,20 +306,29 @@ void DigitalTwin::current_sample() {
     forces_.backup_nd_n.setZero();
     advance_spin(sample_time_s_, 0.0);
   } else if (contact_possible()) {
+    // Heun (explicit trapezoidal) on the contact force over each micro-step: the linear part is
+    // still exact, the contact force is averaged between the start and a predicted end, which makes
+    // the landing trajectory converge with h² instead of h.
     const int n = p.simulation.contact_substeps;
+    const auto& wd = mechanics_.backup_d();
+    const auto& wnd = mechanics_.backup_nd();
     for (int k = 0; k < n; ++k) {
-      const auto pos = radial_.head<6>();
-      const auto vel = radial_.tail<6>();
-      const RadialContact cd = radial_contact(mechanics_.backup_d() * pos, mechanics_.backup_d() * vel, omega_, p.backup);
-      const RadialContact cnd =
-          radial_contact(mechanics_.backup_nd() * pos, mechanics_.backup_nd() * vel, omega_, p.backup);
-      const RotorMechanics::Coordinates qc =
-          q + mechanics_.backup_d().transpose() * cd.force_n + mechanics_.backup_nd().transpose() * cnd.force_n;
+      const RadialContact cd = radial_contact(wd * radial_.head<6>(), wd * radial_.tail<6>(), omega_, p.backup);
+      const RadialContact cnd = radial_contact(wnd * radial_.head<6>(), wnd * radial_.tail<6>(), omega_, p.backup);
+      RotorMechanics::State predicted = radial_;
+      const RotorMechanics::Coordinates q_start = q + wd.transpose() * cd.force_n + wnd.transpose() * cnd.force_n;
+      mechanics_.advance_contact(predicted, q_start, omega_);
+      const RadialContact cd_end = radial_contact(wd * predicted.head<6>(), wd * predicted.tail<6>(), omega_, p.backup);
+      const RadialContact cnd_end =
+          radial_contact(wnd * predicted.head<6>(), wnd * predicted.tail<6>(), omega_, p.backup);
+      const Eigen::Vector2d fd = 0.5 * (cd.force_n + cd_end.force_n);
+      const Eigen::Vector2d fnd = 0.5 * (cnd.force_n + cnd_end.force_n);
+      const RotorMechanics::Coordinates qc = q + wd.transpose() * fd + wnd.transpose() * fnd;
       mechanics_.advance_contact(radial_, qc, omega_);
-      advance_spin(contact_step_s_, cd.torque_nm + cnd.torque_nm);
-      forces_.backup_d_n = cd.force_n;
-      forces_.backup_nd_n = cnd.force_n;
-      forces_.in_contact = forces_.in_contact || cd.touching || cnd.touching;
+      advance_spin(contact_step_s_, 0.5 * (cd.torque_nm + cd_end.torque_nm + cnd.torque_nm + cnd_end.torque_nm));
+      forces_.backup_d_n = fd;
+      forces_.backup_nd_n = fnd;
+      forces_.in_contact = forces_.in_contact || cd.touching || cnd.touching || cd_end.touching || cnd_end.touching;
     }
   } else {
     mechanics_.advance(radial_, q);

@@ -370,3 +370,28 @@ TEST(TwinPhysics, BackupBearingFrictionBrakesTheSpin) {
   EXPECT_NEAR(decel, expected, 0.1 * expected);
   EXPECT_NEAR(normal, 11.65 * 9.81 + 2.0 * 672e3 * p.backup.radial_clearance_m, 0.1 * normal);
 }
+
+// The stiff contact is resolved: a ten times finer micro-step changes the landing trajectory
+// (impact at ~0.1 m/s, bounces of ~45 µm, settling) by well under a micrometre.
+TEST(TwinPhysics, LandingTrajectoryConvergesWithContactSubsteps) {
+  auto run = [](int substeps) {
+    RigSimParameters p = quiet_parameters();
+    p.simulation.contact_substeps = substeps;
+    DigitalTwin twin(p);
+    std::vector<double> y;
+    for (int k = 0; k < 600; ++k) {  // 30 ms: fall (~12 ms), impact and bounces
+      twin.step();
+      y.push_back(twin.true_state().q.y());
+    }
+    return y;
+  };
+  const auto coarse = run(10);
+  const auto fine = run(100);
+  double max_difference = 0.0, min_y = 0.0;
+  for (std::size_t k = 0; k < coarse.size(); ++k) {
+    max_difference = std::max(max_difference, std::abs(coarse[k] - fine[k]));
+    min_y = std::min(min_y, fine[k]);
+  }
+  EXPECT_LT(min_y, -0.3e-3);             // it did hit the ring
+  EXPECT_LT(max_difference, 0.5e-6);     // < 0.2 % of the clearance (first-order scheme: ~4 µm)
+}

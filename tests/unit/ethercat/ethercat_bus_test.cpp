@@ -13,6 +13,12 @@ using namespace rt::bus;
 using namespace rt::bus::ethercat;
 
 namespace {
+// Copies a (possibly packed, misaligned) process-image field so gtest does not bind a reference to it.
+template <typename T>
+T value(T v) {
+  return v;
+}
+
 struct Rig {
   EthercatConfig config = [] {
     auto c = ecat_test::machine_config();
@@ -76,15 +82,15 @@ TEST(EthercatBus, OutputsReachTheDrivesAndInputsReturnTwoCyclesLater) {
   r.enable_drives();
   r.bench.set_positions_nm({1, 2, 3, 4, 5});
   for (int i = 0; i < 3; ++i) r.cycle();
-  EXPECT_EQ(r.in.sensors.position_nm[4], 5);
+  EXPECT_EQ(value(r.in.sensors.position_nm[4]), 5);
   r.out.drives[0].current_ref_a_ma = 1000;
   ASSERT_EQ(r.cycle(), BusStatus::ok);  // cycle k: sent
-  EXPECT_EQ(r.segment.last_applied_outputs().drives[0].current_ref_a_ma, 1000);  // applied as the frame passed
-  EXPECT_EQ(r.in.drives[0].current_a_ma, 0);
+  EXPECT_EQ(value(r.segment.last_applied_outputs().drives[0].current_ref_a_ma), 1000);  // applied as the frame passed
+  EXPECT_EQ(value(r.in.drives[0].current_a_ma), 0);
   r.cycle();  // k+1: reply of k carries inputs sampled before k was applied
-  EXPECT_EQ(r.in.drives[0].current_a_ma, 0);
+  EXPECT_EQ(value(r.in.drives[0].current_a_ma), 0);
   r.cycle();  // k+2: first effect; one step of 1 - exp(-50e-6 / 0.5e-3) = 0.0952
-  EXPECT_EQ(r.in.drives[0].current_a_ma, 95);
+  EXPECT_EQ(value(r.in.drives[0].current_a_ma), 95);
 }
 
 TEST(EthercatBus, LostFramesAreCountedAndTheBusCarriesOn) {
@@ -113,11 +119,11 @@ TEST(EthercatBus, ShortWorkingCounterIsCountedAndKeepsLastInputs) {
   r.cycle();
   EXPECT_EQ(r.cycle(), BusStatus::working_counter_low);
   EXPECT_EQ(r.bus.snapshot().last_lrw_wkc, 15);
-  EXPECT_EQ(r.in.sensors.position_nm[1], before);  // inputs of an incomplete frame are not used
+  EXPECT_EQ(value(r.in.sensors.position_nm[1]), before);  // inputs of an incomplete frame are not used
   r.segment.slave(0).set_bypassed(false);
   r.cycle();
   EXPECT_EQ(r.cycle(), BusStatus::ok);
-  EXPECT_EQ(r.in.sensors.position_nm[1], 777);
+  EXPECT_EQ(value(r.in.sensors.position_nm[1]), 777);
   EXPECT_GE(r.bus.snapshot().working_counter_low, 1u);
 }
 
@@ -178,13 +184,13 @@ TEST(EthercatBus, LinkDownTripsThenRecoversAfterWatchdog) {
   // Still tripped: the loop keeps commanding enable, so the bus keeps sending safe outputs.
   EXPECT_TRUE(r.bus.tripped());
   r.cycle();
-  EXPECT_EQ(r.segment.last_applied_outputs().drives[1].current_ref_b_ma, 0);
-  EXPECT_EQ(r.segment.last_applied_outputs().drives[1].controlword, 0);
+  EXPECT_EQ(value(r.segment.last_applied_outputs().drives[1].current_ref_b_ma), 0);
+  EXPECT_EQ(value(r.segment.last_applied_outputs().drives[1].controlword), 0);
   r.bus.clear_trip();
   r.cycle();
   EXPECT_FALSE(r.bus.tripped());
   r.cycle();
-  EXPECT_EQ(r.segment.last_applied_outputs().drives[1].current_ref_b_ma, 2000);
+  EXPECT_EQ(value(r.segment.last_applied_outputs().drives[1].current_ref_b_ma), 2000);
 }
 
 TEST(EthercatBus, DriveFaultIsCountedTripsAndClearsWhenTheLoopDisables) {
@@ -196,11 +202,11 @@ TEST(EthercatBus, DriveFaultIsCountedTripsAndClearsWhenTheLoopDisables) {
   FaultSnapshot s = r.bus.snapshot();
   EXPECT_EQ(s.drive_faults, 1u);  // one fault event, however many cycles it lasts
   EXPECT_TRUE(s.tripped);
-  EXPECT_EQ(r.in.drives[3].error_code, 0x2310);
+  EXPECT_EQ(value(r.in.drives[3].error_code), 0x2310);
   // While tripped every drive receives the safe outputs, whatever the loop writes.
   for (const DriveOutputs& d : r.segment.last_applied_outputs().drives) {
-    EXPECT_EQ(d.controlword, 0);
-    EXPECT_EQ(d.current_ref_b_ma, 0);
+    EXPECT_EQ(value(d.controlword), 0);
+    EXPECT_EQ(value(d.current_ref_b_ma), 0);
   }
   // The loop reacts as a supervisor would: disable everything, then fault-reset the drive (rising
   // edge of bit 7). The reset passes the trip's safe outputs; enabling does not.
@@ -216,7 +222,7 @@ TEST(EthercatBus, DriveFaultIsCountedTripsAndClearsWhenTheLoopDisables) {
   r.enable_drives();
   r.out.drives[3].current_ref_b_ma = 500;
   r.cycle();
-  EXPECT_EQ(r.segment.last_applied_outputs().drives[3].current_ref_b_ma, 500);
+  EXPECT_EQ(value(r.segment.last_applied_outputs().drives[3].current_ref_b_ma), 500);
   EXPECT_EQ(r.bus.snapshot().trips, 1u);
 }
 

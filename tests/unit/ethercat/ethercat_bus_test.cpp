@@ -3,6 +3,8 @@
 // recovery to OP without a restart.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "rt/bus/ethercat/bench_rig.hpp"
 #include "rt/bus/ethercat/cia402.hpp"
 #include "rt/bus/ethercat/ethercat_bus.hpp"
@@ -144,6 +146,8 @@ TEST(EthercatBus, SlaveOutOfOpRecoversToOpWithoutRestart) {
   }
   EXPECT_GT(not_op, 0);
   ASSERT_GT(cycles_to_ok, 0) << "never returned to OP";
+  // Pipelined, one step per cycle: detect (BRD) -> read states (FPRD) -> ack -> OP -> first full reply.
+  EXPECT_EQ(cycles_to_ok, 5);
   EXPECT_EQ(r.segment.slave(2).state(), AlState::op);
   const FaultSnapshot s = r.bus.snapshot();
   EXPECT_EQ(s.recoveries, 1u);
@@ -157,8 +161,13 @@ TEST(EthercatBus, SlaveFallingToInitIsReconfiguredAndReturnsToOp) {
   // Power glitch on the sensor terminal: back in INIT with SyncManagers and FMMUs cleared.
   r.segment.slave(0).fall_back_to_init();
   bool ok = false;
-  for (int i = 0; i < 30 && !ok; ++i) ok = r.cycle() == BusStatus::ok && i > 1;
+  int cycles_to_ok = 0;
+  for (int i = 0; i < 30 && !ok; ++i) {
+    ok = r.cycle() == BusStatus::ok && i > 1;
+    cycles_to_ok = i + 1;
+  }
   EXPECT_TRUE(ok);
+  EXPECT_EQ(cycles_to_ok, 7);  // detect, read, PRE-OP, SM/FMMU + SAFE-OP, OP, first full reply
   EXPECT_EQ(r.segment.slave(0).state(), AlState::op);
   EXPECT_EQ(r.bus.snapshot().recoveries, 1u);
 }

@@ -182,7 +182,9 @@ Eigen::MatrixXd place_robust(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& 
 
   double previous_volume = 0.0;
   iterations = 0;
-  for (int sweep = 0; sweep < 100; ++sweep) {
+  // |det X| rises monotonically; stop when a sweep gains less than 1e-5 relative (scipy's place_poles
+  // uses 1e-3 and 30 sweeps), at most 60 sweeps.
+  for (int sweep = 0; sweep < 60; ++sweep) {
     iterations = sweep + 1;
     for (Eigen::Index j = 0; j < n; ++j) {
       if (is_lower_of_pair(j)) continue;
@@ -204,7 +206,7 @@ Eigen::MatrixXd place_robust(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& 
       if (is_upper_of_pair(j)) x.col(j + 1) = x.col(j).conjugate();
     }
     const double volume = std::abs(Eigen::PartialPivLU<Eigen::MatrixXcd>(x).determinant());
-    if (sweep > 0 && std::abs(volume - previous_volume) <= 1e-8 * std::max(volume, 1e-300)) break;
+    if (sweep > 0 && std::abs(volume - previous_volume) <= 1e-5 * std::max(volume, 1e-300)) break;
     previous_volume = volume;
   }
   Eigen::VectorXcd lambda(n);

@@ -112,3 +112,4 @@ TEST(MachineConfig, FileErrors) {
 }
 
 }  // namespace
+

@@ -1,6 +1,7 @@
 # ecat-virtual-rig: the machine's slaves (emulated ESCs + a rig behind them) on a network interface.
 # ecat-master-probe: bring-up + cyclic exchange over an interface, measuring time to OP and RTT.
-set(ecat_rig_deps rt_bus_ethercat cfg nlohmann_json::nlohmann_json Threads::Threads)
+# cfg first: its ethercat loader needs rt_bus_ethercat after it on the static link line.
+set(ecat_rig_deps cfg rt_bus_ethercat nlohmann_json::nlohmann_json Threads::Threads)
 if(TARGET rt_bus_sim)
   list(APPEND ecat_rig_deps rt_bus_sim)
 endif()

@@ -24,14 +24,15 @@ namespace {
 
 void usage(std::ostream& out) {
   out << "usage: bc-server [--config DIR] [--server-config FILE] [--bind ADDR] [--port N]\n"
-         "                 [--db FILE] [--web DIR] [--rig sim|ethercat:<ifname>] [--io-threads N]\n"
+         "                 [--db FILE] [--web DIR] [--rig sim|ethercat:<ifname>] [--rig-clock wall|virtual]\n"
+         "                 [--io-threads N]\n"
          "  --config DIR          configuration directory (machine.json, rig-sim.json, server.json); default config\n"
          "  --server-config FILE  server settings file; default DIR/server.json\n"
          "Command-line values override the file.\n";
 }
 
 struct Overrides {
-  std::optional<std::string> bind, db, web, rig, server_config;
+  std::optional<std::string> bind, db, web, rig, rig_clock, server_config;
   std::optional<unsigned short> port;
   std::optional<int> io_threads;
   std::string config_dir = "config";
@@ -69,6 +70,7 @@ Overrides parse_args(int argc, char** argv) {
     else if (arg == "--db") o.db = value;
     else if (arg == "--web") o.web = value;
     else if (arg == "--rig") o.rig = value;
+    else if (arg == "--rig-clock") o.rig_clock = value;
     else if (arg == "--io-threads") o.io_threads = static_cast<int>(parse_long(arg, value, 1, 16));
     else if (arg == "--config") {
       o.config_dir = value;
@@ -119,6 +121,10 @@ int main(int argc, char** argv) {
     if (o.db) config.db_path = *o.db;
     if (o.web) config.web_dir = *o.web;
     if (o.rig) config.rig = *o.rig;
+    if (o.rig_clock) {
+      if (*o.rig_clock != "wall" && *o.rig_clock != "virtual") bad_usage("--rig-clock must be wall or virtual");
+      config.rig_clock = *o.rig_clock;
+    }
     if (o.io_threads) config.io_threads = *o.io_threads;
     cfg::validate_rig_selector(config.rig);
   } catch (const cfg::ServerConfigError& e) {

@@ -43,7 +43,7 @@ void validate_rig_selector(const std::string& rig) {
 ServerConfig parse_server_config(const json& doc) {
   if (!doc.is_object()) throw ServerConfigError("", "server config must be a JSON object");
   static const char* known[] = {"bind",          "port",           "db",
-                                "config_dir",    "web_dir",        "rig",
+                                "config_dir",    "web_dir",        "rig",       "rig_clock",
                                 "io_threads",    "control_lease_s", "body_limit_bytes",
                                 "ws_send_queue_bytes", "allowed_origins", "tokens", "_comment"};
   for (auto it = doc.begin(); it != doc.end(); ++it) {
@@ -59,6 +59,9 @@ ServerConfig parse_server_config(const json& doc) {
   c.web_dir = get_string(doc, "web_dir", c.web_dir);
   c.rig = get_string(doc, "rig", c.rig);
   validate_rig_selector(c.rig);
+  c.rig_clock = get_string(doc, "rig_clock", c.rig_clock);
+  if (c.rig_clock != "wall" && c.rig_clock != "virtual")
+    throw ServerConfigError("rig_clock", "rig_clock = \"" + c.rig_clock + "\": must be \"wall\" or \"virtual\"");
   c.io_threads = static_cast<int>(get_number(doc, "io_threads", c.io_threads, 1, 16));
   c.control_lease_s = get_number(doc, "control_lease_s", c.control_lease_s, 1, 86400);
   c.body_limit_bytes = static_cast<std::size_t>(get_number(doc, "body_limit_bytes", static_cast<double>(c.body_limit_bytes), 1024, 64 << 20));

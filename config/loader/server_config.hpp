@@ -26,6 +26,10 @@ struct ServerConfig {
   std::string config_dir = "config";
   std::string web_dir = "web";
   std::string rig = "sim";            ///< "sim" or "ethercat:<ifname>"
+  /// Clock of the simulated rig: "wall" (50 µs deadlines, realtime settings) or "virtual" (the twin
+  /// in virtual time as fast as the CPU allows: for tests on loaded machines, where the wall clock
+  /// overruns and the supervisor trips).
+  std::string rig_clock = "wall";
   int io_threads = 2;
   double control_lease_s = 60.0;
   std::size_t body_limit_bytes = 1 << 20;

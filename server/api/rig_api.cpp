@@ -48,6 +48,13 @@ void register_rig_routes(http::Router& router, AppContext& ctx) {
               },
               {"Land the rotor on the backup bearings.", "{}", {}, {503}}});
 
+  router.add({"POST", "/api/rig/reset", http::Access::operator_control, http::Execution::io_thread,
+              [&ctx](ApiRequest& r) {
+                http::reject_unknown_fields(http::parse_json_object_body(r), {});
+                return ApiResponse::json(200, rig(ctx).reset(r.principal->name).dump());
+              },
+              {"After a trip: tripped → landed (also resets faulted drives). 409 unless tripped.", "{}", {}, {503}}});
+
   router.add({"POST", "/api/rig/trip", http::Access::operator_role, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 const json body = http::parse_json_object_body(r);

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <iterator>
 
+#include "config/loader/machine_config.hpp"
 #include "db/errors.hpp"
 #include "db/store.hpp"
 #include "rt/bus/design_model/design_model_bus.hpp"
@@ -65,7 +66,9 @@ ApiResponse post_liftup_simulation(AppContext& ctx, ApiRequest& r) {
     http::check_range("ramp_s", *v, 0.001, 2.0);
     options.ramp_time_s = *v;
   }
-  const auto model = current_model(ctx);
+  // Step IV simulates the design model the gain set was designed on (the run records it).
+  CurrentModel model{ctx.store->get_model(gs.model_id), {}};
+  model.parameters = cfg::parse_machine_parameters(model.record.parameters);
   const auto radial = radial_gain_set_from_record(gs);
   const auto axial = axial_gains_from_record(gs);
   rt::bus::DesignModelBusConfig bus_config;

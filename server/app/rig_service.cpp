@@ -2,6 +2,7 @@
 #include "server/app/rig_service.hpp"
 
 #include <atomic>
+#include <filesystem>
 #include <cmath>
 #include <iostream>
 #include <mutex>
@@ -9,6 +10,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "config/loader/rig_sim_config.hpp"
 #include "db/errors.hpp"
 #include "db/store.hpp"
 #include "rt/bus/sim/sim_bus.hpp"
@@ -62,13 +64,16 @@ json snapshot_json(const rt::loop::RuntimeSnapshot& s) {
 
 class SimRigService final : public RigService {
  public:
-  SimRigService(AppContext& ctx, const rt::model::MachineParameters& machine)
+  SimRigService(AppContext& ctx, const rt::model::MachineParameters& machine,
+                const rt::twin::RigSimParameters& twin, std::string twin_source)
       : ctx_(ctx),
         machine_(machine),
-        bus_(rt::twin::RigSimParameters{}, rt::bus::sim::StepMode::on_advance),
+        twin_source_(std::move(twin_source)),
+        bus_(twin, rt::bus::sim::StepMode::on_advance),
         runtime_(loop_config_for(machine), bus_),
         recorder_(ctx) {
-    auto started = runtime_.start({.clock = rt::loop::ClockKind::wall});
+    const bool wall = ctx.config.rig_clock == "wall";
+    auto started = runtime_.start({.clock = wall ? rt::loop::ClockKind::wall : rt::loop::ClockKind::virtual_fast});
     if (!started.ok) throw std::runtime_error("realtime loop did not start: " + started.error);
     if (!started.warnings.empty()) std::cerr << "bc-server: realtime settings refused:\n" << started.warnings;
     pump_ = std::thread([this] { pump(); });
@@ -79,7 +84,8 @@ class SimRigService final : public RigService {
   json state_json() const override {
     json out = snapshot_json(runtime_.snapshot());
     out["rig"] = ctx_.config.rig;
-    out["rig_parameters"] = "twin nominal parameters (paper Table 1; rig-sim.json loader not wired yet)";
+    out["rig_parameters"] = twin_source_;
+    out["rig_clock"] = ctx_.config.rig_clock;
     const auto rec = recorder_.recording_run_id();
     out["recording_run_id"] = rec ? json(*rec) : json(nullptr);
     out["recorder"] = recorder_.stats_json();
@@ -102,11 +108,10 @@ class SimRigService final : public RigService {
       gain_set_id = gs.id;
     }
     if (gain_set_id == 0) throw ApiError(409, "no gain set loaded: activate one or pass gainset_id");
-    const auto model = current_model(ctx_);
     db::RunStart start;
     start.kind = "liftup";
     start.gain_set_id = gain_set_id;
-    start.model_id = model.record.id;
+    start.model_id = ctx_.store->get_gain_set(gain_set_id).model_id;  // the gain set's design model
     start.config = {{"rig", ctx_.config.rig}, {"profile", request.profile}, {"ramp_s", request.ramp_s}, {"actor", actor}};
     start.software_version = kSoftwareVersion;
     const auto run_id = recorder_.begin(start);
@@ -124,6 +129,8 @@ class SimRigService final : public RigService {
   }
 
   json land(const std::string& actor) override { return simple(rt::loop::CommandType::land, actor, {}); }
+
+  json reset(const std::string& actor) override { return simple(rt::loop::CommandType::reset, actor, {}); }
 
   json trip(const std::string& reason, const std::string& actor) override {
     rt::loop::Command c;
@@ -288,6 +295,7 @@ class SimRigService final : public RigService {
 
   AppContext& ctx_;
   rt::model::MachineParameters machine_;
+  std::string twin_source_;
   rt::bus::sim::SimBus bus_;
   rt::loop::RigRuntime runtime_;
   Recorder recorder_;
@@ -302,7 +310,15 @@ class SimRigService final : public RigService {
 std::unique_ptr<RigService> RigService::create(AppContext& ctx) {
   if (ctx.config.rig != "sim")
     throw std::runtime_error("rig '" + ctx.config.rig + "': the EtherCAT bus is not wired into bc-server yet; use --rig sim");
-  return std::make_unique<SimRigService>(ctx, current_model(ctx).parameters);
+  // The twin's "true" rig from config/rig-sim.json (errors name the key); the nominal Table 1
+  // values only when the file is absent, and the state says which.
+  const auto file = std::filesystem::path(ctx.config.config_dir) / "rig-sim.json";
+  if (std::filesystem::exists(file))
+    return std::make_unique<SimRigService>(ctx, current_model(ctx).parameters,
+                                           cfg::load_rig_sim_config(file.string()), file.string());
+  std::cerr << "bc-server: " << file.string() << " not found; the twin runs with its nominal parameters\n";
+  return std::make_unique<SimRigService>(ctx, current_model(ctx).parameters, rt::twin::RigSimParameters{},
+                                         "twin nominal parameters (paper Table 1): " + file.string() + " not found");
 }
 
 }  // namespace server::app

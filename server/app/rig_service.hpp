@@ -31,6 +31,8 @@ class RigService {
   virtual nlohmann::json state_json() const = 0;
   virtual nlohmann::json liftup(const LiftRequest& request, const std::string& actor) = 0;
   virtual nlohmann::json land(const std::string& actor) = 0;
+  /// tripped → landed (also resets faulted drives).
+  virtual nlohmann::json reset(const std::string& actor) = 0;
   virtual nlohmann::json trip(const std::string& reason, const std::string& actor) = 0;
   virtual nlohmann::json rotate(double speed_rpm, const std::string& actor) = 0;
   virtual void activate_gain_set(const db::GainSetRecord& gain_set, const std::string& actor) = 0;

@@ -86,6 +86,10 @@ def main():
                 raise ApiFailure("simulated lift-up did not meet the requirements")
         run_id = None
         if "liftup" in steps:
+            state = api.call("GET", "/api/rig/state")
+            if state["state"] == "tripped":
+                print(f"rig was tripped ({state.get('last_trip')}); resetting")
+                api.call("POST", "/api/rig/reset", {})
             api.call("POST", f"/api/gainsets/{gainset_id}/activate", {})
             lift = api.call("POST", "/api/rig/liftup", {"gainset_id": gainset_id, "profile": "ramp", "ramp_s": 0.2})
             run_id = lift.get("run_id")

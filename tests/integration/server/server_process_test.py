@@ -44,7 +44,8 @@ class Server:
         self.proc = subprocess.Popen(
             [self.binary, "--server-config", os.path.join(self.tmp, "server.json"),
              "--config", os.path.join(self.repo, "config"), "--port", str(self.port),
-             "--db", os.path.join(self.tmp, "bc.sqlite"), "--web", os.path.join(self.repo, "web")],
+             "--db", os.path.join(self.tmp, "bc.sqlite"), "--web", os.path.join(self.repo, "web"),
+             "--rig-clock", os.environ.get("BC_RIG_CLOCK", "virtual")],
             stdout=log, stderr=subprocess.STDOUT, cwd=self.repo)
         for _ in range(300):
             try:
@@ -304,7 +305,9 @@ def run_checks(args):
 def liftup_for_crash():
     """Lifts the twin and waits until the recording has committed chunks; returns the run id."""
     request("POST", "/api/control/take", {}, token=OP)
-    gs = request("GET", "/api/gainsets", token=VIEW)[1]["gainsets"][-1]
+    gs = request("GET", "/api/gainsets", token=VIEW)[1]["gainsets"][0]
+    if request("GET", "/api/rig/state", token=VIEW)[1]["state"] == "tripped":
+        request("POST", "/api/rig/reset", {}, token=OP)
     st, lift, _, _ = request("POST", "/api/rig/liftup", {"gainset_id": gs["id"]}, token=OP)
     check(st == 202 and lift.get("run_id"), f"lift-up accepted and recording ({st} {lift})")
     if st != 202:

@@ -48,6 +48,17 @@ void RadialController::reset() {
   saturated_ = false;
 }
 
+void RadialController::initialise_from_measurement(const RadialVector& y_m) {
+  reset();
+  if (!loaded()) return;
+  const Eigen::Matrix<double, kRadialOutputs, kRadialOutputs> cct = gains_.c * gains_.c.transpose();
+  Eigen::FullPivLU<Eigen::Matrix<double, kRadialOutputs, kRadialOutputs>> lu(cct);
+  if (!lu.isInvertible()) return;
+  const RadialVector w = lu.solve(y_m);
+  x_hat_.noalias() = gains_.c.transpose() * w;
+  if (!x_hat_.allFinite()) x_hat_.setZero(gains_.n_states);
+}
+
 GainCheck RadialController::switch_gains(const RadialGainSet& gains) {
   const GainCheck check = validate(gains);
   if (!check.ok) return check;
@@ -77,7 +88,18 @@ const RadialVector& RadialController::update(const RadialVector& y_m, const Radi
     return u_;
   }
   const RadialVector innovation = y_m - gains_.c * x_hat_;
-  if (!saturated_) x_i_ += gains_.integrator_gain_s * (y_m - r_m);
+  // Directional conditional integration: while an end is saturated, integrate only if the change the
+  // integrator makes to the output, Δu = −K_I·g·(y − r), does not push that end further into its limit.
+  const RadialVector dxi = gains_.integrator_gain_s * (y_m - r_m);
+  bool hold = false;
+  if (saturated_) {
+    const RadialVector du = -(gains_.k_i * dxi);
+    for (int end = 0; end < 2; ++end) {
+      const bool end_saturated = std::hypot(u_(2 * end), u_(2 * end + 1)) >= current_limit_a_ * (1.0 - 1e-12);
+      if (end_saturated && du(2 * end) * u_(2 * end) + du(2 * end + 1) * u_(2 * end + 1) > 0.0) hold = true;
+    }
+  }
+  if (!hold) x_i_ += dxi;
   scratch_.noalias() = gains_.phi * x_hat_;
   scratch_.noalias() += gains_.gamma * applied_a;
   scratch_.noalias() += gains_.l * innovation;

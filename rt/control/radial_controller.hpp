@@ -12,8 +12,11 @@
 ///
 /// and returns u(k+1), the current to send at the next exchange. Saturation limits the magnitude of
 /// each end's (i_x, i_y) pair to `current_limit_a` (the drive's dq current limit is a magnitude), keeping
-/// its direction. Anti-windup is conditional integration: the integrator holds while any end saturates,
-/// and the estimator always sees the applied current, so it stays consistent with the plant.
+/// its direction. Anti-windup is directional conditional integration: while an end saturates, the
+/// integrator holds only if its step Δu = −K_I·g·(y − r) would push that end further into the limit
+/// (a plain freeze would disable the integral action that low-stiffness designs, e.g. the paper's
+/// pole placement, need to pull the rotor off the backup bearing). The estimator always sees the
+/// applied current, so it stays consistent with the plant.
 ///
 /// Bumpless switching: `switch_gains` keeps the physical estimator states (the leading
 /// min(n_old, n_new) states, same order by the gain-set convention) and solves the new integrator state
@@ -51,6 +54,12 @@ class RadialController {
   GainCheck load(const RadialGainSet& gains);
   /// Zeroes the estimator, integrator and last output (used when the currents are switched on).
   void reset();
+  /// Starts the estimator at the state consistent with the measured sensor positions (lift-up from the
+  /// backup bearings: the rotor rests 0.3 mm off centre, and an estimator started at x̂ = 0 would see a
+  /// 300 µm innovation and answer with a saturated transient of arbitrary sign). Minimum-norm solution
+  /// of C x̂ = y:  x̂ = Cᵀ (C Cᵀ)⁻¹ y  (for the rigid model only the bearing positions are non-zero;
+  /// currents and velocities start at 0). Integrator and output are zeroed. No allocation.
+  void initialise_from_measurement(const RadialVector& y_m);
   /// Replaces the gains while running, bumplessly (see file comment). On failure nothing changes.
   GainCheck switch_gains(const RadialGainSet& gains);
 

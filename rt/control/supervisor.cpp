@@ -31,8 +31,9 @@ TripCause Supervisor::check(const SupervisorInputs& in) {
   if (overrun_bucket_ > static_cast<std::int64_t>(config_.max_overruns) * window) return TripCause::overruns;
   if (is_levitated(in.state)) {
     const double limit = config_.position_trip_fraction * config_.clearance_m;
-    for (double p : in.position_m)
-      if (std::abs(p) > limit) return TripCause::position_limit;
+    // the backup clearance is a circle: compare each end's radial displacement |(x, y)|
+    for (int end = 0; end < 2; ++end)
+      if (std::hypot(in.position_m[2 * end], in.position_m[2 * end + 1]) > limit) return TripCause::position_limit;
     if (std::abs(in.axial_position_m) > config_.position_trip_fraction * config_.axial_clearance_m)
       return TripCause::position_limit;
   }

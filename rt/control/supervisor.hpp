@@ -9,7 +9,7 @@
 ///   5. |i| of any drive (dq magnitude) > overcurrent_a       → overcurrent
 ///   6. overrun budget exceeded (leaky bucket: more than `max_overruns` within about
 ///      `overrun_window_cycles` cycles)                       → overruns
-///   7. while levitated: max |sensor position| > position_trip_fraction · clearance_m,
+///   7. while levitated: an end's radial displacement |(x, y)| at its sensor > position_trip_fraction · clearance_m,
 ///      or |z| > position_trip_fraction · axial_clearance_m  → position_limit
 ///   8. |speed| > max_speed_rad_s                             → speed_limit
 

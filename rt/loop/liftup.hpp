@@ -31,7 +31,7 @@ struct LiftupRequirements {
   double max_overshoot_m = 100e-6;          ///< ISO 14839-2 zone A/B is 0.3·C_min = 90 µm; allow 100 µm during lift
   double settle_band_m = 10e-6;             ///< band for the settling time
   double max_settling_time_s = 0.3;         ///< from the lift command
-  double max_peak_current_a = 10.0;         ///< the drive limit
+  double max_peak_current_a = 10.0;         ///< the drive limit (+1 % for measurement noise)
   double max_steady_rms_current_a = 3.0;    ///< gravity needs ≈ 1.97 A per end
   double max_final_error_m = 5e-6;          ///< "within a few µm of the centre"
 };

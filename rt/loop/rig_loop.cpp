@@ -271,7 +271,11 @@ void RigLoop::cycle(const CycleTiming& timing) {
   for (int e = 0; e < 2; ++e) max_radius = std::max(max_radius, std::hypot(y_m_(2 * e), y_m_(2 * e + 1)));
   const double clearance = config_.supervisor.clearance_m;
   bool touchdown = false;
-  if (!in_contact_ && max_radius >= config_.contact_fraction * clearance) {
+  if (!contact_known_) {
+    // a rotor already resting on the backup bearings at start is not a touchdown
+    in_contact_ = max_radius >= config_.contact_fraction * clearance;
+    contact_known_ = true;
+  } else if (!in_contact_ && max_radius >= config_.contact_fraction * clearance) {
     in_contact_ = true;
     touchdown = true;
   } else if (in_contact_ && max_radius < config_.contact_release_fraction * clearance) {
@@ -337,7 +341,7 @@ void RigLoop::cycle(const CycleTiming& timing) {
   double axial_a = 0.0;
   if (want_on && drives_ready) {
     if (!controllers_running_) {
-      radial_.reset();
+      radial_.initialise_from_measurement(y_m_);
       axial_.reset();
       sent_u_.setZero();
       controllers_running_ = true;

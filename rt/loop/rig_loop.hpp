@@ -182,6 +182,7 @@ class RigLoop {
   double speed_integral_a_ = 0.0;
   double torque_q_a_ = 0.0;
   bool in_contact_ = false;
+  bool contact_known_ = false;
   int fault_reset_cycles_ = 0;
   bool gain_switch_flag_ = false;
 

@@ -159,6 +159,10 @@ TEST(Supervisor, EachCauseTripsWithItsName) {
     EXPECT_EQ(s.check(in), TripCause::none);
     in.state = RigState::levitating;
     in.position_m[3] = 0.0;
+    in.position_m[0] = 110e-6;  // each axis below 150 µm, the radius 155.6 µm above
+    in.position_m[1] = 110e-6;
+    EXPECT_EQ(s.check(in), TripCause::position_limit);
+    in.position_m[0] = in.position_m[1] = 0.0;
     in.axial_position_m = 200e-6;
     EXPECT_EQ(s.check(in), TripCause::position_limit);
   }

@@ -23,7 +23,7 @@ class EthercatRig {
   /// Validates `config`, opens `interface_name`, brings the segment to OP. Throws
   /// std::runtime_error naming the config field, the interface or the failing slave and AL status code.
   static std::unique_ptr<EthercatRig> open(const std::string& interface_name, const EthercatConfig& config,
-                                           bool busy_poll = true);
+                                           bool busy_poll = false);
 
   EthercatBus& bus() { return *bus_; }
   const BringUpResult& bring_up() const { return bring_up_; }

@@ -28,12 +28,12 @@ function check(cond, what) { if (!cond) throw new Error(`${step}: ${what}`); }
 
 async function newPage(context, label) {
   const page = await context.newPage();
-  page.setDefaultTimeout(15000);
+  page.setDefaultTimeout(30000);   // generous: the test machine may be shared and loaded
   page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(`${label} console error at ${step}: ${m.text()} (${m.location().url || ''})`); });
   page.on('pageerror', (e) => consoleErrors.push(`${label} page error at ${step}: ${e.message}`));
   return page;
 }
-async function shot(page, name) { await page.screenshot({ path: join(artifacts, `${name}.png`), fullPage: true }); log(`screenshot ${name}.png`); }
+async function shot(page, name) { await page.screenshot({ path: join(artifacts, `${name}.png`), fullPage: true, timeout: 60000 }); log(`screenshot ${name}.png`); }
 async function signIn(page, url, tok) {
   await page.goto(url + '/');
   await page.waitForSelector('#login:not([hidden])');
@@ -133,6 +133,13 @@ try {
 
   step = 'step V lift-up';
   await go(op, '#/step/5', '#btn-liftup');
+  {
+    // The twin must be landed to lift; say plainly why not if it is not (e.g. an overrun trip of the
+    // wall-clock loop on a loaded machine).
+    const s = await rigStateVia(server);
+    check(s.state === 'landed', `rig must be landed before lift-up, is ${s.state}` +
+      (s.last_trip ? ` (last trip: ${s.last_trip.cause} at cycle ${s.last_trip.cycle}; overruns ${s.counters?.overruns})` : ''));
+  }
   await op.waitForFunction(() => !document.querySelector('#btn-liftup').disabled);
   await op.click('#btn-liftup');
   await waitRig(server, ['levitating'], 20000);

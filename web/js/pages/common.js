@@ -15,7 +15,17 @@ export async function clearanceFromModel() {
 const LIFTABLE = new Set(['landed']);
 const LANDABLE = new Set(['lifting', 'levitating', 'identifying', 'rotating']);
 
-/** Lift-up / land buttons, enabled by role, control and rig state. */
+// The API's own description decides which rig commands exist (a reset from `tripped` appears only
+// when the server offers POST /api/rig/reset).
+let openapiPaths = null;
+export async function apiHasPath(path) {
+  if (!openapiPaths) {
+    try { openapiPaths = Object.keys((await get('/api/openapi.json')).paths || {}); } catch { openapiPaths = []; }
+  }
+  return openapiPaths.includes(path);
+}
+
+/** Lift-up / land buttons (and reset, if the API has it), enabled by role, control and rig state. */
 export function rigControls({ gainsetId } = {}) {
   const state = () => session.rig && session.rig.state;
   const lift = opButton('Lift up', async () => {
@@ -29,7 +39,18 @@ export function rigControls({ gainsetId } = {}) {
   const land = opButton('Land', async () => { await post('/api/rig/land', {}); await refreshRig(); },
     { extra: () => LANDABLE.has(state()) ? null : `rig is ${state() || 'unknown'}, nothing to land` });
   land.querySelector('button').id = 'btn-land';
-  return el('div.row', lift, land);
+  const row = el('div.row', lift, land);
+  apiHasPath('/api/rig/reset').then((has) => {
+    if (!has) {
+      row.append(el('span.hint#no-reset', { title: 'the loop supports tripped → landed, the REST API does not expose it yet' }, 'no reset in this API: a tripped rig stays tripped until the server restarts'));
+      return;
+    }
+    const reset = opButton('Reset trip', async () => { await post('/api/rig/reset', {}); await refreshRig(); },
+      { extra: () => state() === 'tripped' ? null : 'only a tripped rig is reset' });
+    reset.querySelector('button').id = 'btn-reset';
+    row.append(reset);
+  });
+  return row;
 }
 
 /** Rig state, counters (loop health) and stream health; re-rendered on every session change. */

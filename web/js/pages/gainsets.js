@@ -43,7 +43,13 @@ export async function mount(main, params) {
     const refusal = el('div');
     const act = opButton(`Activate #${g.id}`, async () => {
       refusal.replaceChildren();
-      try { await post(`/api/gainsets/${g.id}/activate`, {}); await refreshRig(); refusal.append(el('div.notice', `Gain set #${g.id} is active.`)); renderList(); }
+      try {
+        await post(`/api/gainsets/${g.id}/activate`, {});
+        await refreshRig();
+        await inspect(g.id);
+        detail.querySelector('.card').append(el('div.notice', `Gain set #${g.id} is active.`));
+        await load();
+      }
       catch (e) { refusal.append(el('h3', 'Activation refused by the server'), problemView(e)); }
     }, { cls: 'primary', extra: () => session.rig && session.rig.active_gainset_id === g.id ? 'already active' : null });
     act.querySelector('button').id = 'btn-activate';

@@ -24,7 +24,7 @@ loop::LoopConfig config() {
 template <typename Bus>
 void levitate_and_measure(benchmark::State& state, Bus& bus) {
   loop::RigLoop loop(config(), bus);
-  loop.load_initial_gains(rt_test::radial_gains(kMachine, design::DesignMethod::lqr), rt_test::axial_gains(kMachine), 1);
+  loop.load_initial_gains(rt_test::radial_gains(kMachine, design::DesignMethod::lqr, 4.0), rt_test::axial_gains(kMachine), 1);
   loop::VirtualClock clock(kMachine.sample_time_s);
   clock.start();
   loop::Command lift;
@@ -50,7 +50,7 @@ void levitate_and_measure(benchmark::State& state, Bus& bus) {
 
 static void BM_RadialControllerUpdate(benchmark::State& state) {
   control::RadialController ctl;
-  ctl.load(rt_test::radial_gains(kMachine, design::DesignMethod::lqr));
+  ctl.load(rt_test::radial_gains(kMachine, design::DesignMethod::lqr, 4.0));
   control::RadialVector y, r = control::RadialVector::Zero(), u = control::RadialVector::Zero();
   y << 1e-6, -2e-6, 0.5e-6, 1e-6;
   for (auto _ : state) {

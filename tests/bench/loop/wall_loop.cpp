@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
   c.telemetry_capacity = 4096;
   bus::sim::SimBus bus(twin::RigSimParameters{});
   loop::RigLoop rig(c, bus);
-  rig.load_initial_gains(rt_test::radial_gains(m, design::DesignMethod::lqr), rt_test::axial_gains(m), 1);
+  rig.load_initial_gains(rt_test::radial_gains(m, design::DesignMethod::lqr, 4.0), rt_test::axial_gains(m), 1);
   loop::Command lift;
   lift.type = loop::CommandType::lift;
   rig.commands().try_push(lift);

@@ -53,10 +53,13 @@ export function liveView({ clearance }) {
 
   const ix = buffer.index;
   let raf = 0;
+  let drawnEnd = NaN, orbitDirty = true;
   function drawOrbits() {
     raf = requestAnimationFrame(drawOrbits);
     if (!buffer.size) return;
     const tEnd = buffer.latestTime();
+    if (tEnd === drawnEnd && !orbitDirty) return;   // nothing new since the last frame
+    drawnEnd = tEnd; orbitDirty = false;
     const xs = [[], [], [], []];
     buffer.forEach(tEnd - ORBIT_S, tEnd, (i) => { for (let c = 0; c < 4; c++) xs[c].push(buffer.v[ix.get(POSITION_CHANNELS[c])][i] * 1e6); });
     orbitD.draw(xs[0], xs[1]);
@@ -66,7 +69,7 @@ export function liveView({ clearance }) {
   raf = requestAnimationFrame(drawOrbits);
 
   const c_um = clearance.value * 1e6;
-  const scaleSel = el('select#orbit-scale', { onchange: () => { const l = Number(scaleSel.value); orbitD.setLimit(l); orbitND.setLimit(l); } },
+  const scaleSel = el('select#orbit-scale', { onchange: () => { const l = Number(scaleSel.value); orbitD.setLimit(l); orbitND.setLimit(l); orbitDirty = true; } },
     [[limit_um, `±${limit_um.toFixed(0)} µm (backup clearance)`], [0.55 * c_um, `±${(0.55 * c_um).toFixed(0)} µm (zones)`],
       [c_um / 6, `±${(c_um / 6).toFixed(0)} µm`], [c_um / 30, `±${(c_um / 30).toFixed(0)} µm`]]
       .map(([v, label]) => el('option', { value: String(v) }, label)));

@@ -134,6 +134,7 @@ export function rollingPlot({ title, unit, buffer, channels, windows = [0.5, 1, 
   const hint = el('span.hint', 'live');
   function setPaused(p) {
     paused = p;
+    drawnEnd = NaN;   // redraw on resume even without new samples (the view may have been zoomed)
     pauseBtn.textContent = p ? 'Resume' : 'Pause';
     hint.textContent = p ? 'paused — drag to zoom, double-click to reset' : 'live';
     tp.plot.cursor.drag.setScale = p;
@@ -143,10 +144,15 @@ export function rollingPlot({ title, unit, buffer, channels, windows = [0.5, 1, 
   const names = channels.map(c => c.name);
   const scale = channels[0]?.scale ?? 1;
   let raf = 0;
+  let drawnEnd = NaN, drawnWindow = NaN;
   function frame() {
     raf = requestAnimationFrame(frame);
     if (paused || !node.isConnected || !buffer.size) return;
     const tEnd = buffer.latestTime();
+    // Redraw only when new samples arrived (or the window changed): the stream delivers blocks at
+    // about 50 Hz, so most animation frames have nothing new to show.
+    if (tEnd === drawnEnd && windowS === drawnWindow) return;
+    drawnEnd = tEnd; drawnWindow = windowS;
     // One bucket (a min and a max point) per two pixel columns: the band still reads as the signal's
     // envelope, at half the path length (the cost that dominates in uPlot, issue #322).
     const buckets = Math.max(100, Math.floor(tp.plot.bbox.width / (devicePixelRatio || 1) / 2));

@@ -77,6 +77,22 @@ TEST(RadialDesign, ExplicitDistinctPolesAreReachedTightly) {
   EXPECT_TRUE(std::isfinite(design.controller_eigenvector_condition));
 }
 
+TEST(RadialDesign, IntegratorConventionsGiveTheSameController) {
+  // x_I with g = T_s is T_s times x_I with g = 1; weighting it by w/T_s² is the same cost, so K
+  // is unchanged and K_I scales by 1/T_s (the documented meaning of the integral weight).
+  const MachineParameters p;
+  auto paper = rt::design::default_request(p, DesignMethod::lqr);
+  paper.integrator_gain_s = 1.0;
+  paper.integral_weight = 1e6;
+  auto physical = paper;
+  physical.integrator_gain_s = p.sample_time_s;
+  physical.integral_weight = 1e6 / (p.sample_time_s * p.sample_time_s);
+  const auto a = rt::design::design_radial(p, paper);
+  const auto b = rt::design::design_radial(p, physical);
+  EXPECT_LT((a.k - b.k).norm() / a.k.norm(), 1e-7);
+  EXPECT_LT((a.k_i - b.k_i * p.sample_time_s).norm() / a.k_i.norm(), 1e-7);
+}
+
 TEST(RadialDesign, GainSetCarriesTheDesign) {
   const MachineParameters p;
   const auto design = rt::design::design_radial(p, rt::design::default_request(p, DesignMethod::lqr));

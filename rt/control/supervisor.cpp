@@ -4,6 +4,11 @@
 
 namespace rt::control {
 
+namespace {
+// sqrt(x² + y²) without std::hypot's overflow protection (slow, and these are µm and A)
+inline double magnitude(double x, double y) { return std::sqrt(x * x + y * y); }
+}  // namespace
+
 void Supervisor::reset_counters() {
   consecutive_bus_errors_ = 0;
   overrun_bucket_ = 0;
@@ -33,7 +38,7 @@ TripCause Supervisor::check(const SupervisorInputs& in) {
     const double limit = config_.position_trip_fraction * config_.clearance_m;
     // the backup clearance is a circle: compare each end's radial displacement |(x, y)|
     for (int end = 0; end < 2; ++end)
-      if (std::hypot(in.position_m[2 * end], in.position_m[2 * end + 1]) > limit) return TripCause::position_limit;
+      if (magnitude(in.position_m[2 * end], in.position_m[2 * end + 1]) > limit) return TripCause::position_limit;
     if (std::abs(in.axial_position_m) > config_.position_trip_fraction * config_.axial_clearance_m)
       return TripCause::position_limit;
   }

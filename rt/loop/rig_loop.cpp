@@ -5,6 +5,11 @@
 
 namespace rt::loop {
 
+namespace {
+// sqrt(x² + y²) without std::hypot's overflow protection (slow, and these are µm and A)
+inline double magnitude(double x, double y) { return std::sqrt(x * x + y * y); }
+}  // namespace
+
 using bus::DriveIndex;
 using control::RigState;
 using control::TripCause;
@@ -111,7 +116,7 @@ void RigLoop::decode_inputs() {
   for (std::size_t d = 0; d < bus::kDriveCount; ++d) {
     const double a = bus::milliamps_to_amps(inputs_.drives[d].current_a_ma);
     const double b = bus::milliamps_to_amps(inputs_.drives[d].current_b_ma);
-    current_mag_a_[d] = std::hypot(a, b);
+    current_mag_a_[d] = magnitude(a, b);
   }
   meas_dq_[0] = {bus::milliamps_to_amps(inputs_.drives[kLevD].current_a_ma),
                  bus::milliamps_to_amps(inputs_.drives[kLevD].current_b_ma)};
@@ -232,7 +237,7 @@ void RigLoop::update_sync(double angle_rad) {
       sync_samples_total_ += sync_samples_rev_;
       ++sync_revs_;
       const double scale = 2.0 / static_cast<double>(sync_samples_total_);
-      for (int i = 0; i < 4; ++i) sync_.amplitude_m[i] = scale * std::hypot(sync_re_total_[i], sync_im_total_[i]);
+      for (int i = 0; i < 4; ++i) sync_.amplitude_m[i] = scale * magnitude(sync_re_total_[i], sync_im_total_[i]);
       for (int e = 0; e < 2; ++e) {
         const double ax = sync_.amplitude_m[2 * e], ay = sync_.amplitude_m[2 * e + 1];
         sync_.radius_m[e] = std::sqrt(0.5 * (ax * ax + ay * ay));
@@ -268,7 +273,7 @@ void RigLoop::cycle(const CycleTiming& timing) {
 
   // backup-bearing contact with hysteresis; a rising edge is a touchdown
   double max_radius = 0.0;
-  for (int e = 0; e < 2; ++e) max_radius = std::max(max_radius, std::hypot(y_m_(2 * e), y_m_(2 * e + 1)));
+  for (int e = 0; e < 2; ++e) max_radius = std::max(max_radius, magnitude(y_m_(2 * e), y_m_(2 * e + 1)));
   const double clearance = config_.supervisor.clearance_m;
   bool touchdown = false;
   if (!contact_known_) {
@@ -386,7 +391,7 @@ void RigLoop::cycle(const CycleTiming& timing) {
 
   // 6. write: limit, xy → dq at the angle the rotor will have when the outputs take effect
   for (int e = 0; e < 2; ++e) {
-    const double mag = std::hypot(u(2 * e), u(2 * e + 1));
+    const double mag = magnitude(u(2 * e), u(2 * e + 1));
     if (mag > config_.radial_current_limit_a) {
       u.segment<2>(2 * e) *= config_.radial_current_limit_a / mag;
       flags |= telemetry::flag::saturated;

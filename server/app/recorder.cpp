@@ -106,6 +106,7 @@ json Recorder::metrics_locked() {
   if (levitating_at_s_) m["levitating_after_s"] = *levitating_at_s_;
   if (traces_.time_s.size() > 100) {
     rt::loop::LiftupResult result;
+    result.reached_levitation = levitating_at_s_.has_value();
     rt::loop::compute_liftup_metrics(traces_, kMetricOptions, {}, result);
     json ends = json::array();
     for (const auto& e : result.ends)

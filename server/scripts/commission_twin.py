@@ -55,6 +55,7 @@ def main():
     parser.add_argument("--token", required=True, help="operator token")
     parser.add_argument("--steps", default=",".join(ALL_STEPS))
     parser.add_argument("--levitate-timeout-s", type=float, default=10.0)
+    parser.add_argument("--observer-factor", type=float, default=4.0)
     args = parser.parse_args()
     steps = args.steps.split(",")
     for s in steps:
@@ -71,9 +72,12 @@ def main():
             print(f"model {model['id']} v{model['version']}: {len(unstable)} unstable open-loop poles, "
                   f"max {max(p['re'] for p in unstable):.1f} rad/s")
         if "design" in steps:
+            # Observer 4x faster than the loop (the low end of the paper's 4-10x): the twin has a
+            # non-collocated 600 Hz bending mode that the rigid-model LQR with a 10x observer
+            # destabilises (currents chatter at the limit, the rotor never lifts; docs/realtime.md).
             gs = api.call("POST", "/api/designs",
                           {"method": "lqr", "m_n": 25e-6, "u_max_a": 2.0, "integral_weight": 1e6,
-                           "observer_factor": 10})
+                           "observer_factor": args.observer_factor})
             gainset_id = gs["id"]
             radius = max(abs(complex(p["re"], p["im"])) for p in gs["closed_loop_poles"])
             print(f"gain set {gainset_id}: stable={gs['stable']}, closed-loop spectral radius {radius:.5f}")

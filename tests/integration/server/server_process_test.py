@@ -86,6 +86,9 @@ def request(method, path, body=None, token=None, headers=None, port=None, raw=No
     return res.status, parsed, ctype, text
 
 
+LEFTOVER = {}
+
+
 def ws_connect(path, protocols=None, origin=None):
     s = socket.create_connection(("127.0.0.1", PORT), timeout=10)
     key = base64.b64encode(os.urandom(16)).decode()
@@ -103,7 +106,9 @@ def ws_connect(path, protocols=None, origin=None):
             break
         head += chunk
     status = int(head.split(b" ")[1])
-    return s, status, head.decode(errors="replace")
+    end = head.index(b"\r\n\r\n") + 4
+    LEFTOVER[s.fileno()] = head[end:]  # the first frame may arrive with the handshake
+    return s, status, head[:end].decode(errors="replace")
 
 
 def ws_send_text(s, text):
@@ -117,7 +122,8 @@ def ws_send_text(s, text):
 
 def ws_recv(s):
     def exact(n):
-        buf = b""
+        pending = LEFTOVER.get(s.fileno(), b"")
+        buf, LEFTOVER[s.fileno()] = pending[:n], pending[n:]
         while len(buf) < n:
             chunk = s.recv(n - len(buf))
             if not chunk:
@@ -213,8 +219,13 @@ def run_checks(args):
     check(st == 415, "non-JSON content type → 415")
     st, _, _, _ = request("POST", "/api/designs", raw=b"[" * 100 + b"]" * 100, token=OP, headers={"Content-Type": "application/json"})
     check(st == 400, "deeply nested JSON → 400")
-    st, _, _, _ = request("POST", "/api/designs", raw=b"{\"a\":\"" + b"x" * (2 << 20) + b"\"}", token=OP, headers={"Content-Type": "application/json"})
-    check(st == 413, "2 MiB body → 413")
+    # declared 2 MiB body: refused from the header, before the body is read
+    raw = socket.create_connection(("127.0.0.1", PORT), timeout=10)
+    raw.sendall((f"POST /api/designs HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer {OP}\r\n"
+                 f"Content-Type: application/json\r\nContent-Length: {2 << 20}\r\n\r\n{{").encode())
+    reply = raw.recv(4096).decode(errors="replace")
+    raw.close()
+    check(reply.startswith("HTTP/1.1 413") and "problem+json" in reply, "2 MiB body → 413 problem")
     st, _, _, _ = request("POST", "/api/designs", raw=b"{\"method\":", token=OP, headers={"Content-Type": "application/json"})
     check(st == 400, "malformed JSON → 400")
     n_before = len(request("GET", "/api/gainsets", token=VIEW)[1]["gainsets"])

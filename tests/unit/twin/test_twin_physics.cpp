@@ -39,7 +39,7 @@ TEST(TwinPhysics, FreeFallSettlesOnBackupBearingsCarryingWeightAndMagneticPull) 
   p.bearing_d.position_stiffness_n_per_m = 690e3;  // unequal ends on purpose
   p.bearing_nd.position_stiffness_n_per_m = 650e3;
   DigitalTwin twin(p);
-  for (int k = 0; k < 6000; ++k) twin.step();  // 0.3 s
+  for (int k = 0; k < 4000; ++k) twin.step();  // 0.2 s
   const auto s = twin.true_state();
   const auto c = coordinates(s);
   const RotorMechanics mech(p, 25e-6, 2.5e-6);

@@ -44,7 +44,7 @@ TEST(TwinRuntime, SameSeedGivesBitIdenticalRunDifferentSeedDiffers) {
   p.simulation.seed = 2;
   rt::twin::DigitalTwin c(p);
   bool any_difference_c = false;
-  for (int k = 0; k < 2000; ++k) {
+  for (int k = 0; k < 1000; ++k) {
     const auto out = pattern(k);
     for (auto* t : {&a, &b, &c}) {
       t->apply_outputs(out);

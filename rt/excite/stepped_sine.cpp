@@ -103,6 +103,9 @@ SteppedSineSchedule compile_plan(const SteppedSinePlan& plan, double ts) {
     bad("block_min_periods", plan.block_min_periods, "must be 1..1000");
   require_non_negative("block_min_s", plan.block_min_s);
   if (plan.blocks < 1 || plan.blocks > 64) bad("blocks", plan.blocks, "must be 1..64");
+  if (plan.max_blocks < plan.blocks || plan.max_blocks > 1024) bad("max_blocks", plan.max_blocks, "must be blocks..1024");
+  require_positive("max_relative_std", plan.max_relative_std);
+  require_non_negative("max_measure_s", plan.max_measure_s);
   require_positive("displacement_limit_m", plan.displacement_limit_m);
   if (plan.target_displacement_m * (1.0 + plan.target_tolerance) >= plan.displacement_limit_m)
     bad("target_displacement_m", plan.target_displacement_m, "target band must stay below displacement_limit_m");
@@ -146,6 +149,9 @@ SteppedSineSchedule compile_plan(const SteppedSinePlan& plan, double ts) {
   s.max_amplitude_a = plan.max_amplitude_a;
   s.current_amplitude_limit_a = plan.current_amplitude_limit_a;
   s.blocks = static_cast<std::uint32_t>(plan.blocks);
+  s.max_blocks = static_cast<std::uint32_t>(plan.max_blocks);
+  s.max_relative_std = plan.max_relative_std;
+  s.max_measure_s = plan.max_measure_s;
   s.displacement_limit_m = plan.displacement_limit_m;
   s.current_limit_a = plan.current_limit_a;
   s.abort_ramp_samples = samples_for(plan.abort_ramp_s, ts);
@@ -342,13 +348,26 @@ double SteppedSine::step(CycleSignals& sig) noexcept {
       if (phase_samples_left_ <= 1) {
         phase_ = Phase::measure;
         bank_.reset(pt.samples_per_block);
+        target_blocks_ = schedule_.blocks;
         peak_y_ = peak_u_ = 0.0;
       } else {
         --phase_samples_left_;
       }
       break;
     case Phase::measure:
-      if (bank_.blocks_done() >= schedule_.blocks) finish_measurement();
+      if (bank_.blocks_done() >= target_blocks_) {
+        const LockInResult r = bank_.result();
+        const int in = static_cast<int>(schedule_.inputs[input_slot_]);
+        const double g2 = std::clamp(r.coherence[ch_x_d + in], 1e-12, 1.0);
+        const double rel_std = std::sqrt((1.0 - g2) / (static_cast<double>(r.blocks) * g2));
+        const double extended_s = 2.0 * target_blocks_ * pt.samples_per_block * schedule_.sample_time_s;
+        if (rel_std > schedule_.max_relative_std && target_blocks_ < schedule_.max_blocks &&
+            extended_s <= schedule_.max_measure_s) {
+          target_blocks_ = std::min(schedule_.max_blocks, 2 * target_blocks_);
+        } else {
+          finish_measurement();
+        }
+      }
       break;
     case Phase::ramp_down_input:
       if (ramp_pos_ >= ramp_length_) {

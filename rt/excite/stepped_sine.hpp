@@ -20,6 +20,9 @@
 ///           max(ramp_periods/f, ramp_min_s) — never a jump; the phase runs on continuously
 ///   settle  max(settle_periods/f, settle_min_s) at constant amplitude (closed loop transients decay)
 ///   measure M = blocks × N samples into the lock-in bank
+///   extend  while the relative standard deviation of the mean coefficient of the excited axis'
+///           own sensor, √((1 − γ²)/(M·γ²)), exceeds max_relative_std, M doubles (up to max_blocks);
+///           the sums carry on, nothing is thrown away
 ///   adapt   with Y = max over the four radial sensors (or the axial sensor for the axial input)
 ///           of |Y_c|: if Y is outside [target·(1−tol), target·(1+tol)] and fewer than
 ///           `max_adaptations` were made, A' = clip(A·target/Y, A/2 … 2A, min … max amplitude),
@@ -64,8 +67,8 @@ struct SteppedSinePlan {
   int max_adaptations = 2;               ///< re-measurements per point for the amplitude
   double initial_amplitude_a = 0.05;     ///< first point of each input
   double min_amplitude_a = 0.005;
-  double max_amplitude_a = 1.0;
-  double current_amplitude_limit_a = 2.0;  ///< cap on the first-harmonic |u| of any current channel
+  double max_amplitude_a = 1.5;
+  double current_amplitude_limit_a = 3.0;  ///< cap on the first-harmonic |u| of any current channel
   double ramp_periods = 1.0;
   double ramp_min_s = 0.005;
   double settle_periods = 3.0;
@@ -73,6 +76,9 @@ struct SteppedSinePlan {
   int block_min_periods = 1;
   double block_min_s = 0.02;
   int blocks = 3;                        ///< M lock-in blocks per point (coherence needs ≥ 2)
+  double max_relative_std = 0.01;        ///< extend the measurement while the excited axis' sensor has a larger σ/|Y|
+  int max_blocks = 48;                   ///< … up to this many blocks (doubling M each time)
+  double max_measure_s = 0.5;            ///< … and only while the extended measurement stays this short
   double displacement_limit_m = 60e-6;   ///< abort envelope, per sensor channel
   double current_limit_a = 8.0;          ///< abort envelope, per current demand channel
   double abort_ramp_s = 0.002;
@@ -99,6 +105,9 @@ struct SteppedSineSchedule {
   double initial_amplitude_a = 0.0, min_amplitude_a = 0.0, max_amplitude_a = 0.0;
   double current_amplitude_limit_a = 0.0;
   std::uint32_t blocks = 0;
+  double max_relative_std = 0.0;
+  std::uint32_t max_blocks = 0;
+  double max_measure_s = 0.0;
   double displacement_limit_m = 0.0, current_limit_a = 0.0;
   std::uint32_t abort_ramp_samples = 1;
   std::uint64_t nominal_samples = 0;     ///< length without adaptation repeats
@@ -185,6 +194,7 @@ class SteppedSine {
   std::uint32_t ramp_length_ = 1, ramp_pos_ = 0;
   double point_amplitude_a_ = 0.0;      // amplitude for this point's measurement
   std::uint8_t adaptations_ = 0;
+  std::uint32_t target_blocks_ = 0;
   bool limited_ = false;
   double peak_y_ = 0.0, peak_u_ = 0.0;
   LockInBank bank_;

@@ -1,1 +1,1 @@
-bc_add_gtest(test_ident SOURCES test_flexible_model.cpp DEPS rt_ident LABELS unit)
+bc_add_gtest(test_ident SOURCES test_flexible_model.cpp test_closed_loop_identification.cpp DEPS rt_ident rt_control LABELS unit)

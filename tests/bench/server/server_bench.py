@@ -9,6 +9,7 @@ and prints p50/p99 latency, frames received/dropped per client class, overruns A
 usage: server_bench.py --server build/release/server/bc-server --repo . [--phase-s 10]
 """
 import argparse, json, os, re, shutil, signal, socket, subprocess, sys, tempfile, threading, time
+os.environ.setdefault("BC_RIG_CLOCK", "wall")  # the loop on its 50 µs wall clock (overruns are the point)
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "integration", "server"))
 import server_process_test as t  # noqa: E402  (reuses its HTTP and WebSocket helpers)
 
@@ -44,7 +45,7 @@ def main():
     srv.start()
     try:
         t.request("POST", "/api/control/take", {}, token=t.OP)
-        st, gs, _, _ = t.request("POST", "/api/designs", {"method": "lqr"}, token=t.OP)
+        st, gs, _, _ = t.request("POST", "/api/designs", {"method": "lqr", "observer_factor": 4}, token=t.OP)
         assert st == 201, gs
         st, lift, _, _ = t.request("POST", "/api/rig/liftup", {"gainset_id": gs["id"]}, token=t.OP)
         print("liftup:", st, lift)
@@ -75,7 +76,9 @@ def main():
         full = clients[0][1]
         dash = [c[1] for c in clients[1:]]
         result = {
-            "state": s2["state"],
+            "state": s2["state"], "last_trip": s2.get("last_trip"), "rig_clock": s2.get("rig_clock"),
+            "late_wakeups_without_clients": s1["counters"]["late_wakeups"] - s0["counters"]["late_wakeups"],
+            "late_wakeups_with_clients": s2["counters"]["late_wakeups"] - s1["counters"]["late_wakeups"],
             "phase_s": a.phase_s,
             "overruns_without_clients": s1["counters"]["overruns"] - s0["counters"]["overruns"],
             "overruns_with_clients": s2["counters"]["overruns"] - s1["counters"]["overruns"],

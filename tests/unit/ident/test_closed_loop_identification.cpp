@@ -78,7 +78,7 @@ excite::SteppedSinePlan quick_plan() {
   plan.extra_frequencies_hz = ident::refinement_frequencies(580.0, 0.06, 9);
   plan.settle_min_s = 0.02;
   plan.block_min_s = 0.01;
-  plan.max_measure_s = 0.1;
+  plan.max_measure_s = 0.4;
   return plan;
 }
 

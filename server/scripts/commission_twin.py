@@ -116,7 +116,14 @@ def main():
                 time.sleep(0.1)
             print("landed")
             if run_id is not None:
+                # The recorder closes the run when it sees the landed event: wait for that.
+                deadline = time.time() + 10
                 run = api.call("GET", f"/api/runs/{run_id}")
+                while run["status"] == "running" and time.time() < deadline:
+                    time.sleep(0.1)
+                    run = api.call("GET", f"/api/runs/{run_id}")
+                if run["status"] != "completed":
+                    raise ApiFailure(f"run {run_id} ended {run['status']}: {run.get('status_detail')}")
                 print(f"stored run {run_id}: kind {run['kind']}, status {run['status']}, "
                       f"{run['sample_count']} samples, metrics {json.dumps(run['metrics'])}")
         api.call("POST", "/api/control/release", {})

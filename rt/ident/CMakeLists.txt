@@ -2,3 +2,4 @@
 bc_add_library(rt_ident SOURCES
   frf.cpp flexible_model.cpp identification_run.cpp iso_zones.cpp mode_estimate.cpp retune.cpp parameter_fit.cpp
   DEPS rt_excite rt_loop rt_design rt_model Eigen3::Eigen)
+add_subdirectory(export)

@@ -14,12 +14,27 @@
 #include "rt/loop/rig_runtime.hpp"
 #include "tests/unit/loop/design_fixture.hpp"
 
-// ---- allocation counting: replaced global operator new for this test binary -------------------
+// ---- allocation counting ------------------------------------------------------------------------
+// Normal builds: a replaced global operator new counts every heap allocation of this binary.
+// ASan builds (__SANITIZE_ADDRESS__): ASan owns operator new/delete, so the count comes from its
+// malloc hook instead, which sees every allocation (operator new included).
 namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};
 }  // namespace
 
+#if defined(__SANITIZE_ADDRESS__)
+// declared by ASan's runtime (sanitizer/allocator_interface.h, not installed with gcc 12 here)
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
+                                                         void (*free_hook)(const volatile void*));
+namespace {
+void count_malloc(const volatile void*, std::size_t) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+void ignore_free(const volatile void*) {}
+const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(count_malloc, ignore_free);
+}  // namespace
+#else
 void* operator new(std::size_t n) {
   if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
@@ -41,6 +56,7 @@ void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+#endif
 
 using namespace rt;
 using control::RigState;
@@ -136,6 +152,15 @@ TEST(RigLoop, RefusesLiftWithoutGainsAndReportsTheReason) {
   ASSERT_NE(why, nullptr);
   EXPECT_NE(std::string(why).find("gain"), std::string::npos);
   EXPECT_EQ(rig.loop.state(), RigState::landed);
+}
+
+TEST(AllocationCounter, CountsAHeapAllocation) {
+  g_allocations.store(0);
+  g_counting.store(true);
+  auto* v = new std::vector<int>(100);
+  g_counting.store(false);
+  EXPECT_GE(g_allocations.load(), 2);  // the vector object and its buffer: the counter is live
+  delete v;
 }
 
 TEST(RigLoop, ZeroHeapAllocationsAcrossThousandsOfCycles) {

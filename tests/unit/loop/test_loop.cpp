@@ -35,6 +35,9 @@ void ignore_free(const volatile void*) {}
 const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(count_malloc, ignore_free);
 }  // namespace
 #else
+// The replacement operator new below *is* malloc, so free() in operator delete is the matching
+// release; gcc cannot see that across the replacement and warns where the two get inlined.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(std::size_t n) {
   if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
@@ -157,10 +160,14 @@ TEST(RigLoop, RefusesLiftWithoutGainsAndReportsTheReason) {
 TEST(AllocationCounter, CountsAHeapAllocation) {
   g_allocations.store(0);
   g_counting.store(true);
-  auto* v = new std::vector<int>(100);
+  {
+    std::vector<int> v(100);
+    v[50] = static_cast<int>(g_allocations.load());
+    volatile int sink = v[50];
+    (void)sink;
+  }
   g_counting.store(false);
-  EXPECT_GE(g_allocations.load(), 2);  // the vector object and its buffer: the counter is live
-  delete v;
+  EXPECT_GE(g_allocations.load(), 1);  // the vector's buffer: the counter is live
 }
 
 TEST(RigLoop, ZeroHeapAllocationsAcrossThousandsOfCycles) {

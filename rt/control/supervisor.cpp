@@ -18,7 +18,8 @@ TripCause Supervisor::check(const SupervisorInputs& in) {
   // Leaky bucket: each overrun adds one window; every cycle drains max_overruns units, so the bucket
   // exceeds max_overruns·window only if more than max_overruns overruns fall within ≈ one window.
   const std::int64_t window = config_.overrun_window_cycles;
-  if (in.overrun) overrun_bucket_ += window;
+  const bool controlling = currents_enabled(in.state);
+  if (in.overrun && controlling) overrun_bucket_ += window;
   overrun_bucket_ -= config_.max_overruns;
   if (overrun_bucket_ < 0) overrun_bucket_ = 0;
   consecutive_bus_errors_ = in.bus_status == bus::BusStatus::ok ? 0 : consecutive_bus_errors_ + 1;
@@ -34,6 +35,8 @@ TripCause Supervisor::check(const SupervisorInputs& in) {
   for (double i : in.current_magnitude_a)
     if (i > config_.overcurrent_a) return TripCause::overcurrent;
   if (overrun_bucket_ > static_cast<std::int64_t>(config_.max_overruns) * window) return TripCause::overruns;
+  if (controlling && in.missed_deadlines >= static_cast<std::uint32_t>(config_.max_missed_deadlines_in_a_row))
+    return TripCause::overruns;
   if (is_levitated(in.state)) {
     const double limit = config_.position_trip_fraction * config_.clearance_m;
     // the backup clearance is a circle: compare each end's radial displacement |(x, y)|

@@ -7,8 +7,10 @@
 ///   3. an enabled drive in fault (statusword or error code)  → drive_fault
 ///   4. sensor terminal status ≠ 0                            → sensor_fault
 ///   5. |i| of any drive (dq magnitude) > overcurrent_a       → overcurrent
-///   6. overrun budget exceeded (leaky bucket: more than `max_overruns` within about
-///      `overrun_window_cycles` cycles)                       → overruns
+///   6. while currents flow (lifting, levitated, landing): overrun budget exceeded (leaky bucket:
+///      more than `max_overruns` within about `overrun_window_cycles` cycles), or one stall of
+///      `max_missed_deadlines_in_a_row` missed deadlines      → overruns. A landed rotor carries no
+///      current, so late cycles there are counted (RigRuntime's counters) but cannot trip.
 ///   7. while levitated: an end's radial displacement |(x, y)| at its sensor > position_trip_fraction · clearance_m,
 ///      or |z| > position_trip_fraction · axial_clearance_m  → position_limit
 ///   8. |speed| > max_speed_rad_s                             → speed_limit
@@ -27,8 +29,15 @@ struct SupervisorConfig {
   double position_trip_fraction = 0.8;    ///< trip beyond this fraction of clearance while levitated
   double overcurrent_a = 12.0;            ///< measured-current trip threshold (per drive, dq magnitude), A
   int bus_errors_to_trip = 3;             ///< consecutive bad exchanges before a bus_fault trip
-  int max_overruns = 10;                  ///< overruns tolerated within the window
+  /// Overruns tolerated within the window while currents flow. One missed deadline delays one
+  /// control update by 50 µs, which a loop with a few-hundred-Hz crossover tolerates; what endangers
+  /// the rotor is a sustained loss of real time, so the default budget (2 % of cycles) trips on
+  /// that and not on the sporadic wake-up jitter of a non-RT kernel or a VM.
+  int max_overruns = 400;
   int overrun_window_cycles = 20000;      ///< window of the overrun budget (1 s at 20 kHz)
+  /// Deadlines missed in one go (a stall) that trip at once while currents flow: 20 = 1 ms without
+  /// a control update, long enough for the unstable rigid-body modes (≈ 2.9 ms time constant) to grow.
+  int max_missed_deadlines_in_a_row = 20;
   double max_speed_rad_s = 3300.0;        ///< overspeed trip, rad/s
 };
 
@@ -44,6 +53,7 @@ struct SupervisorInputs {
   std::array<std::uint16_t, bus::kDriveCount> error_code{};
   std::uint16_t sensor_status = 0;
   bool overrun = false;
+  std::uint32_t missed_deadlines = 0;     ///< deadlines skipped before this cycle (0 when on time)
   bool all_finite = true;
   double speed_rad_s = 0.0;
 };

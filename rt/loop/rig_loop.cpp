@@ -318,6 +318,7 @@ void RigLoop::cycle(const CycleTiming& timing) {
     }
     in.sensor_status = inputs_.sensors.status;
     in.overrun = timing.overruns > 0;
+    in.missed_deadlines = timing.overruns;
     in.all_finite = y_m_.allFinite() && std::isfinite(z_m_) && radial_.finite() && axial_.finite() &&
                     std::isfinite(speed_rad_s_);
     in.speed_rad_s = speed_rad_s_;

@@ -231,3 +231,28 @@ TEST(Supervisor, RepeatedOverrunsTripIsolatedOnesDoNot) {
   }
   EXPECT_EQ(c, TripCause::overruns);
 }
+
+TEST(Supervisor, OverrunsWhileLandedNeverTrip) {
+  SupervisorConfig cfg;
+  cfg.max_overruns = 3;
+  cfg.overrun_window_cycles = 100;
+  Supervisor s(cfg);
+  auto in = healthy(RigState::landed);
+  in.overrun = true;
+  in.missed_deadlines = 1000;
+  for (int k = 0; k < 500; ++k) ASSERT_EQ(s.check(in), TripCause::none) << k;
+  // the same stall with currents flowing trips at once
+  in.state = RigState::lifting;
+  EXPECT_EQ(s.check(in), TripCause::overruns);
+}
+
+TEST(Supervisor, OneLongStallTripsWhileLevitated) {
+  SupervisorConfig cfg;
+  Supervisor s(cfg);
+  auto in = healthy(RigState::levitating);
+  in.overrun = true;
+  in.missed_deadlines = static_cast<std::uint32_t>(cfg.max_missed_deadlines_in_a_row - 1);
+  EXPECT_EQ(s.check(in), TripCause::none);
+  in.missed_deadlines = static_cast<std::uint32_t>(cfg.max_missed_deadlines_in_a_row);
+  EXPECT_EQ(s.check(in), TripCause::overruns);
+}

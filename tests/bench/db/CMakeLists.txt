@@ -1,7 +1,3 @@
 # Store benchmarks (Google Benchmark): full-rate ingest as a multiple of real time; range queries.
-find_package(benchmark QUIET)
-if(NOT TARGET benchmark::benchmark)
-  return()
-endif()
 add_executable(bench_db bench_store.cpp)
 target_link_libraries(bench_db PRIVATE bc_project_options bc_db benchmark::benchmark)

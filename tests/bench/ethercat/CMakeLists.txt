@@ -1,7 +1,4 @@
 # Per-cycle CPU cost of the EtherCAT master (and, separately, of the emulated slaves).
-find_package(benchmark QUIET)
-if(benchmark_FOUND)
-  add_executable(ethercat_bench ethercat_bench.cpp ${CMAKE_CURRENT_SOURCE_DIR}/../../unit/ethercat/test_config.cpp)
-  target_include_directories(ethercat_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../unit/ethercat)
-  target_link_libraries(ethercat_bench PRIVATE bc_project_options rt_bus_ethercat benchmark::benchmark)
-endif()
+add_executable(ethercat_bench ethercat_bench.cpp ${CMAKE_CURRENT_SOURCE_DIR}/../../unit/ethercat/test_config.cpp)
+target_include_directories(ethercat_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../unit/ethercat)
+target_link_libraries(ethercat_bench PRIVATE bc_project_options rt_bus_ethercat benchmark::benchmark)

@@ -1,8 +1,5 @@
 # Speed of the full identification (issue 6): 1–750 Hz over the four radial inputs on the twin in
-# virtual time. The top-level CMakeLists does not look for Google Benchmark yet; do it here.
-if(NOT TARGET benchmark::benchmark)
-  find_package(benchmark REQUIRED)
-endif()
+# virtual time.
 add_executable(bench_ident bench_ident.cpp)
 target_link_libraries(bench_ident PRIVATE bc_project_options rt_ident rt_bus_sim rt_twin rt_loop rt_design
   benchmark::benchmark)

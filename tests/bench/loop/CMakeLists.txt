@@ -1,6 +1,3 @@
-if(NOT TARGET benchmark::benchmark)
-  find_package(benchmark REQUIRED)
-endif()
 add_executable(bench_loop bench_loop.cpp)
 target_link_libraries(bench_loop PRIVATE bc_project_options rt_loop rt_bus_sim rt_twin rt_bus_design_model rt_design
   rt_model benchmark::benchmark)

@@ -1,6 +1,3 @@
 # Benchmarks of the digital twin (Google Benchmark): one step free and in contact, one SimBus exchange.
-if(NOT TARGET benchmark::benchmark)
-  find_package(benchmark REQUIRED)
-endif()
 add_executable(bench_twin bench_twin.cpp)
 target_link_libraries(bench_twin PRIVATE bc_project_options rt_bus_sim rt_twin rt_bus benchmark::benchmark)

@@ -31,13 +31,15 @@ struct SupervisorConfig {
   int bus_errors_to_trip = 3;             ///< consecutive bad exchanges before a bus_fault trip
   /// Overruns tolerated within the window while currents flow. One missed deadline delays one
   /// control update by 50 µs, which a loop with a few-hundred-Hz crossover tolerates; what endangers
-  /// the rotor is a sustained loss of real time, so the default budget (2 % of cycles) trips on
-  /// that and not on the sporadic wake-up jitter of a non-RT kernel or a VM.
-  int max_overruns = 400;
+  /// the rotor is a sustained loss of real time, so the default budget (10 % of cycles) trips on
+  /// that and not on the wake-up jitter of a non-RT kernel or a VM (measured on the 2-vCPU
+  /// development VM: about 1.5 % of cycles late on average, in bursts). Tighten it on a PREEMPT_RT host.
+  int max_overruns = 2000;
   int overrun_window_cycles = 20000;      ///< window of the overrun budget (1 s at 20 kHz)
-  /// Deadlines missed in one go (a stall) that trip at once while currents flow: 20 = 1 ms without
-  /// a control update, long enough for the unstable rigid-body modes (≈ 2.9 ms time constant) to grow.
-  int max_missed_deadlines_in_a_row = 20;
+  /// Deadlines missed in one go (a stall) that trip at once while currents flow: 100 = 5 ms without
+  /// a control update, in which the unstable rigid-body modes (≈ 2.9 ms time constant) grow a
+  /// deviation about 5.5-fold. The development VM shows single stalls of up to ≈ 4 ms.
+  int max_missed_deadlines_in_a_row = 100;
   double max_speed_rad_s = 3300.0;        ///< overspeed trip, rad/s
 };
 

@@ -69,7 +69,11 @@ class SimRigService final : public RigService {
       : ctx_(ctx),
         machine_(machine),
         twin_source_(std::move(twin_source)),
-        bus_(twin, rt::bus::sim::StepMode::on_advance),
+        // One twin cycle per loop cycle: the twin's time is the loop's cycle count, paced by the wall
+        // clock. A late cycle delays the twin as well instead of letting the plant run on under a
+        // controller whose estimator assumes one T_s per cycle, so VM wake-up jitter (counted and
+        // reported as overruns) cannot corrupt the simulated physics.
+        bus_(twin, rt::bus::sim::StepMode::on_exchange),
         runtime_(loop_config_for(machine), bus_),
         recorder_(ctx) {
     const bool wall = ctx.config.rig_clock == "wall";

@@ -59,10 +59,10 @@ export async function startServer({ repo, bin, log }) {
         proc.kill('SIGTERM');
         const r = await Promise.race([exited, new Promise(res => setTimeout(() => res(null), 15000))]);
         if (!r) { proc.kill('SIGKILL'); await exited; throw new Error('bc-server did not stop within 15 s of SIGTERM'); }
-        rmSync(dir, { recursive: true, force: true });
+        if (!process.env.BC_KEEP_TMP) rmSync(dir, { recursive: true, force: true });
         return r;
       }
-      rmSync(dir, { recursive: true, force: true });
+      if (!process.env.BC_KEEP_TMP) rmSync(dir, { recursive: true, force: true });
       return { code: proc.exitCode, signal: proc.signalCode };
     },
   };

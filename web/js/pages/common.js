@@ -28,8 +28,12 @@ export async function apiHasPath(path) {
 /** Lift-up / land buttons (and reset, if the API has it), enabled by role, control and rig state. */
 export function rigControls({ gainsetId } = {}) {
   const state = () => session.rig && session.rig.state;
+  // Reference profile from the backup bearings: a step (as in the paper) or a ramp over ramp_s.
+  const profile = el('select#liftup-profile', el('option', { value: 'step' }, 'step'), el('option', { value: 'ramp' }, 'ramp'));
+  const rampS = el('input#liftup-ramp-s', { type: 'number', step: '0.05', min: '0.001', max: '10', value: '0.2', title: 'ramp duration, s' });
   const lift = opButton('Lift up', async () => {
-    const body = {};
+    const body = { profile: profile.value };
+    if (profile.value === 'ramp') body.ramp_s = Number(rampS.value);
     const g = gainsetId ? gainsetId() : null;
     if (g) body.gainset_id = g;
     await post('/api/rig/liftup', body);
@@ -39,7 +43,7 @@ export function rigControls({ gainsetId } = {}) {
   const land = opButton('Land', async () => { await post('/api/rig/land', {}); await refreshRig(); },
     { extra: () => LANDABLE.has(state()) ? null : `rig is ${state() || 'unknown'}, nothing to land` });
   land.querySelector('button').id = 'btn-land';
-  const row = el('div.row', lift, land);
+  const row = el('div.row', el('label', 'profile ', profile), el('label', 'ramp ', rampS, ' s'), lift, land);
   apiHasPath('/api/rig/reset').then((has) => {
     if (!has) {
       row.append(el('span.hint#no-reset', { title: 'the loop supports tripped → landed, the REST API does not expose it yet' }, 'no reset in this API: a tripped rig stays tripped until the server restarts'));
@@ -97,7 +101,10 @@ export async function gainsetPicker({ id, preferActive = true } = {}) {
   const sel = el('select', { id });
   const r = await get('/api/gainsets' + qs({ page_size: 100 }));
   const list = Array.isArray(r) ? r : (r.gainsets || r.items || []);
-  const active = session.rig && session.rig.active_gainset_id;
+  // Ask the rig rather than the last polled state: a gain set activated a moment ago must be the
+  // one preselected, never the newest design by accident.
+  let active = session.rig && session.rig.active_gainset_id;
+  try { active = (await get('/api/rig/state')).active_gainset_id; } catch { /* keep the polled value */ }
   for (const g of list) {
     sel.append(el('option', { value: String(g.id) }, `#${g.id} ${g.method || ''} ${g.stable === false ? '(unstable)' : ''}${g.id === active ? ' · active' : ''}`));
   }

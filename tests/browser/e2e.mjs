@@ -159,13 +159,8 @@ try {
   const b = await orbitState(op, '#orbit-d');
   log(`orbit D: ${a.points} pts last ${a.last} → ${b.points} pts last ${b.last}`);
   check(a.last !== b.last, 'orbit plot updates with live data');
-  // KNOWN ISSUE (issue 5 note): driven from the browser, the twin's lift-up with the LQR gain set
-  // often ends in lift_timeout (currents chattering at the limit), while the identical REST sequence
-  // of server/scripts/commission_twin.py levitates (server_process_test asserts it). Until that is
-  // understood the browser test reports the outcome instead of failing on it.
-  let levitated = false;
-  try { await waitRig(server, ['levitating'], 20000); levitated = true; } catch (e) { log(`KNOWN ISSUE: ${e.message}`); }
-  if (levitated) {
+  await waitRig(server, ['levitating'], 20000);
+  {
   await op.waitForFunction(() => document.querySelector('#rig-state').textContent === 'levitating');
   // The stream may lag the rig state by a moment on a loaded machine: wait for the drawn orbit to
   // reach the centre rather than judging one frame.
@@ -194,7 +189,9 @@ try {
   await go(op, '#/runs', '#runs-table tbody tr');
   await shot(op, '09-runs');
   const runs = (await api(server, 'viewer', 'GET', '/api/runs?page_size=50')).json.runs;
-  const stored = runs.find(r => r.kind === 'liftup') || runs.find(r => r.kind === 'trip') || runs[0];
+  // The trip's own capture run (pre-trigger ring around the trip): bounded in size, so its full CSV
+  // export stays quick; the open lift-up recording of a long levitation can be tens of MB.
+  const stored = runs.find(r => r.kind === 'trip') || runs.find(r => r.kind === 'liftup') || runs[0];
   check(stored, 'a stored run exists');
   await op.click(`#runs-table tbody tr[data-id="${stored.id}"]`);
   await op.waitForSelector('#run-figures .uplot', { timeout: 20000 });
@@ -204,7 +201,7 @@ try {
   check(inRange > 100, `stored run #${stored.id} has samples (${pointsNote})`);
   await shot(op, '10-run');
   step = 'export CSV';
-  const [download] = await Promise.all([op.waitForEvent('download'), op.click('#btn-export')]);
+  const [download] = await Promise.all([op.waitForEvent('download', { timeout: 90000 }), op.click('#btn-export')]);
   const csv = readFileSync(await download.path(), 'utf8');
   check(csv.split('\n').length > 10 && /x_d_m/.test(csv.split('\n')[0]), 'CSV export has a header with x_d_m and rows');
   await op.close();

@@ -87,7 +87,8 @@ export async function mount(main) {
   const of1 = numberField('observer ×', 'lqr-of', { placeholder: 'server default', field: 'observer_factor' });
   const lqrBtn = opButton('Design LQR', async () => {
     const body = { method: 'lqr' };
-    if (mn.input.value !== '') body.m_n = Number(mn.input.value) * 1e-6;
+    // µm → m by division: 25 / 1e6 is the double nearest 25e-6, while 25 * 1e-6 is one ulp below it.
+    if (mn.input.value !== '') body.m_n = Number(mn.input.value) / 1e6;
     if (umax.input.value !== '') body.u_max_a = Number(umax.input.value);
     if (wi.input.value !== '') body.integral_weight = Number(wi.input.value);
     if (of1.input.value !== '') body.observer_factor = Number(of1.input.value);

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <thread>
 
 namespace {
@@ -139,12 +140,28 @@ TEST(Writer, ReadersRunConcurrentlyWithTheWriter) {
       }
     }
   });
-  for (int i = 0; i < 200; ++i) store.append_chunk(run.id, chunk(i));
+  // Interleave for real: the reader must complete reads between the writer's batches, not only
+  // before or after them (on a loaded machine the writer can otherwise finish before the reader
+  // thread is scheduled at all). Waits are bounded.
+  const auto wait_for_reads_beyond = [&](int n) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (reads.load() <= n && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+  };
+  int reads_during_writes = 0;
+  for (int i = 0; i < 200; ++i) {
+    store.append_chunk(run.id, chunk(i));
+    if (i % 50 == 0) {
+      store.flush();
+      const int before = reads.load();
+      wait_for_reads_beyond(before);
+      reads_during_writes += reads.load() > before ? 1 : 0;
+    }
+  }
   store.flush();
   done = true;
   reader.join();
   EXPECT_EQ(errors, 0);
-  EXPECT_GT(reads, 0);
+  EXPECT_EQ(reads_during_writes, 4);
   EXPECT_EQ(store.get_run(run.id).sample_count, 200 * 100);
 }
 

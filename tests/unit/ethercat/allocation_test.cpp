@@ -16,6 +16,10 @@ namespace {
 std::atomic<std::uint64_t> g_allocations{0};
 }
 
+// The replacements below pair malloc with free on purpose. With optimisation GCC 12 inlines them into
+// gtest's `new TestClass` / `delete` and then warns of a new/free mismatch it created itself.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 void* operator new(std::size_t n) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n ? n : 1)) return p;

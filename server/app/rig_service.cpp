@@ -1,8 +1,7 @@
-// RigService over rt::loop::RigRuntime: the twin (SimBus, wall clock) for --rig sim.
+// RigService over rt::loop::RigRuntime, on whichever rig make_rig_bus chose (twin or EtherCAT).
 #include "server/app/rig_service.hpp"
 
 #include <atomic>
-#include <filesystem>
 #include <cmath>
 #include <iostream>
 #include <mutex>
@@ -10,10 +9,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include "config/loader/rig_sim_config.hpp"
 #include "db/errors.hpp"
 #include "db/store.hpp"
-#include "rt/bus/sim/sim_bus.hpp"
 #include "rt/loop/liftup.hpp"
 #include "rt/loop/rig_runtime.hpp"
 #include "server/api/gainset_service.hpp"
@@ -21,6 +18,7 @@
 #include "server/app/app_context.hpp"
 #include "server/app/loop_config.hpp"
 #include "server/app/recorder.hpp"
+#include "server/app/rig_bus.hpp"
 #include "server/http/problem.hpp"
 #include "server/stream/stream_hub.hpp"
 
@@ -62,19 +60,13 @@ json snapshot_json(const rt::loop::RuntimeSnapshot& s) {
   return out;
 }
 
-class SimRigService final : public RigService {
+class RuntimeRigService final : public RigService {
  public:
-  SimRigService(AppContext& ctx, const rt::model::MachineParameters& machine,
-                const rt::twin::RigSimParameters& twin, std::string twin_source)
+  RuntimeRigService(AppContext& ctx, const rt::model::MachineParameters& machine, std::unique_ptr<RigBus> rig_bus)
       : ctx_(ctx),
         machine_(machine),
-        twin_source_(std::move(twin_source)),
-        // One twin cycle per loop cycle: the twin's time is the loop's cycle count, paced by the wall
-        // clock. A late cycle delays the twin as well instead of letting the plant run on under a
-        // controller whose estimator assumes one T_s per cycle, so VM wake-up jitter (counted and
-        // reported as overruns) cannot corrupt the simulated physics.
-        bus_(twin, rt::bus::sim::StepMode::on_exchange),
-        runtime_(loop_config_for(machine), bus_),
+        rig_bus_(std::move(rig_bus)),
+        runtime_(loop_config_for(machine), rig_bus_->bus()),
         recorder_(ctx) {
     const bool wall = ctx.config.rig_clock == "wall";
     auto started = runtime_.start({.clock = wall ? rt::loop::ClockKind::wall : rt::loop::ClockKind::virtual_fast});
@@ -83,12 +75,12 @@ class SimRigService final : public RigService {
     pump_ = std::thread([this] { pump(); });
   }
 
-  ~SimRigService() override { shutdown(); }
+  ~RuntimeRigService() override { shutdown(); }
 
   json state_json() const override {
     json out = snapshot_json(runtime_.snapshot());
     out["rig"] = ctx_.config.rig;
-    out["rig_parameters"] = twin_source_;
+    out.update(rig_bus_->describe());
     out["rig_clock"] = ctx_.config.rig_clock;
     const auto rec = recorder_.recording_run_id();
     out["recording_run_id"] = rec ? json(*rec) : json(nullptr);
@@ -299,8 +291,7 @@ class SimRigService final : public RigService {
 
   AppContext& ctx_;
   rt::model::MachineParameters machine_;
-  std::string twin_source_;
-  rt::bus::sim::SimBus bus_;
+  std::unique_ptr<RigBus> rig_bus_;  // outlives runtime_, which exchanges with its bus
   rt::loop::RigRuntime runtime_;
   Recorder recorder_;
   std::mutex command_mutex_;
@@ -312,17 +303,7 @@ class SimRigService final : public RigService {
 }  // namespace
 
 std::unique_ptr<RigService> RigService::create(AppContext& ctx) {
-  if (ctx.config.rig != "sim")
-    throw std::runtime_error("rig '" + ctx.config.rig + "': the EtherCAT bus is not wired into bc-server yet; use --rig sim");
-  // The twin's "true" rig from config/rig-sim.json (errors name the key); the nominal Table 1
-  // values only when the file is absent, and the state says which.
-  const auto file = std::filesystem::path(ctx.config.config_dir) / "rig-sim.json";
-  if (std::filesystem::exists(file))
-    return std::make_unique<SimRigService>(ctx, current_model(ctx).parameters,
-                                           cfg::load_rig_sim_config(file.string()), file.string());
-  std::cerr << "bc-server: " << file.string() << " not found; the twin runs with its nominal parameters\n";
-  return std::make_unique<SimRigService>(ctx, current_model(ctx).parameters, rt::twin::RigSimParameters{},
-                                         "twin nominal parameters (paper Table 1): " + file.string() + " not found");
+  return std::make_unique<RuntimeRigService>(ctx, current_model(ctx).parameters, make_rig_bus(ctx));
 }
 
 }  // namespace server::app

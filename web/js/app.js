@@ -8,6 +8,8 @@ import * as model from './pages/model.js';
 import * as design from './pages/design.js';
 import * as simulate from './pages/simulate.js';
 import * as liftup from './pages/liftup.js';
+import * as ident from './pages/ident.js';
+import * as retune from './pages/retune.js';
 import * as gainsets from './pages/gainsets.js';
 import * as runs from './pages/runs.js';
 import * as run from './pages/run.js';
@@ -19,6 +21,8 @@ const routes = [
   [/^#\/step\/3$/, design, 'step2'],
   [/^#\/step\/4$/, simulate, 'step4'],
   [/^#\/step\/5$/, liftup, 'step5'],
+  [/^#\/step\/6$/, ident, 'step6'],
+  [/^#\/retune$/, retune, 'retune'],
   [/^#\/gainsets(?:\/(\d+))?$/, gainsets, 'gainsets'],
   [/^#\/runs$/, runs, 'runs'],
   [/^#\/runs\/(\d+)$/, run, 'runs'],

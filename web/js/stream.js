@@ -30,7 +30,8 @@ export function decodeTelemetry(buf) {
 
 /**
  * One stream connection. on('telemetry', fn({names, t0_s, period_s, m, columns})), on('state'),
- * on('event'), on('job'), on('dropped'), on('status', fn({connected, detail})).
+ * on('event'), on('job'), on('dropped'), on('status', fn({connected, detail})), and any other op by
+ * its name (on('ident_point'), on('ident_progress')).
  */
 export class Stream {
   constructor() {
@@ -89,7 +90,8 @@ export class Stream {
       case 'job': this.emit('job', msg.job || msg); break;
       case 'dropped': this.emit('dropped', msg); break;
       case 'error': console.warn('stream error:', msg.detail); this.emit('error', msg); break;
-      default: break;
+      // Any other op (ident_progress, ident_point, …) goes to whoever listens for it by name.
+      default: if (typeof msg.op === 'string') this.emit(msg.op, msg); break;
     }
   }
   /** Replaces the subscription (kept across reconnects). */

@@ -1,5 +1,5 @@
 // Pieces several pages share: rig controls, the rig/loop-health card, the event log, gain-set picker.
-import { get, post, qs } from '../api.js';
+import { get, post, qs, request } from '../api.js';
 import { el, opButton, showProblem, fmt } from '../ui.js';
 import { session, refreshRig } from '../session.js';
 import { stream } from '../stream.js';
@@ -110,4 +110,20 @@ export async function gainsetPicker({ id, preferActive = true } = {}) {
   }
   if (preferActive && active != null && list.some(g => g.id === active)) sel.value = String(active);
   return { sel, list };
+}
+
+/**
+ * A button that downloads an authenticated GET (the Bearer header cannot ride on a plain link): the
+ * answer becomes a blob URL clicked as a download named `filename`.
+ */
+export function downloadButton(label, path, filename, { id } = {}) {
+  return el('button', { type: 'button', id, onclick: async () => {
+    try {
+      const res = await request('GET', typeof path === 'function' ? path() : path, undefined, { raw: true });
+      const blob = await res.blob();
+      const a = el('a', { href: URL.createObjectURL(blob), download: typeof filename === 'function' ? filename() : filename });
+      document.body.append(a); a.click(); a.remove();
+      setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+    } catch (e) { showProblem(e); }
+  } }, label);
 }

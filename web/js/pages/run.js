@@ -1,9 +1,9 @@
 // One stored run: metadata, metrics, traces (server-side min/max decimation to about half the window
 // width in points; drag to zoom within them), orbit, CSV export.
-import { get, request, qs } from '../api.js';
+import { get, qs } from '../api.js';
 import { el, clear, fmt, showProblem } from '../ui.js';
 import { traceFigures, metricsTable, currentKeys } from '../traces.js';
-import { clearanceFromModel } from './common.js';
+import { clearanceFromModel, downloadButton } from './common.js';
 
 /**
  * GET /api/runs/{id}/samples answer → columns {t_s: [], <name>: []}. The server sends
@@ -38,15 +38,7 @@ export async function mount(main, params) {
   const wanted = ['x_d_m', 'y_d_m', 'x_nd_m', 'y_nd_m', ...cur.d, ...cur.nd].filter(n => chNames.length === 0 || chNames.includes(n));
   const figsHost = el('div#run-figures', el('span.hint', 'loading samples…'));
   let figs = null;
-  const exportBtn = el('button', { type: 'button', id: 'btn-export', onclick: async () => {
-    try {
-      const res = await request('GET', `/api/runs/${id}/export?format=csv`, undefined, { raw: true });
-      const blob = await res.blob();
-      const a = el('a', { href: URL.createObjectURL(blob), download: `run-${id}.csv` });
-      document.body.append(a); a.click(); a.remove();
-      setTimeout(() => URL.revokeObjectURL(a.href), 10000);
-    } catch (e) { showProblem(e); }
-  } }, 'Export CSV');
+  const exportBtn = downloadButton('Export CSV', `/api/runs/${id}/export?format=csv`, `run-${id}.csv`, { id: 'btn-export' });
   main.append(
     el('div.grid2',
       el('div.card', el('h2', `Run #${run.id}`, el('span.hint', `${run.kind} · ${run.status}`)),

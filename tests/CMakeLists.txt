@@ -1,5 +1,6 @@
 # Each test area registers its own binaries in its own folder; unit tests carry the "unit" label
 # (they also run under ASan + UBSan), integration tests "integration", browser tests "browser".
+add_subdirectory(support)  # shared test code (allocation counter)
 file(GLOB test_dirs LIST_DIRECTORIES true
   ${CMAKE_CURRENT_SOURCE_DIR}/unit/* ${CMAKE_CURRENT_SOURCE_DIR}/integration/*
   ${CMAKE_CURRENT_SOURCE_DIR}/browser ${CMAKE_CURRENT_SOURCE_DIR}/bench/*)

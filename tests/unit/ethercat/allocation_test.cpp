@@ -1,39 +1,13 @@
-// Proves the cyclic path allocates nothing: global operator new/delete are counted, and thousands
+// Proves the cyclic path allocates nothing: every heap allocation is counted, and thousands
 // of exchange cycles (healthy, lost frames, recovery from a slave error, trip) must not move the
 // counter. Covers the master and the emulated slaves behind the in-process link.
 #include <gtest/gtest.h>
-
-#include <atomic>
-#include <cstdlib>
-#include <new>
 
 #include "rt/bus/ethercat/bench_rig.hpp"
 #include "rt/bus/ethercat/ethercat_bus.hpp"
 #include "rt/bus/ethercat/in_process_link.hpp"
 #include "test_config.hpp"
-
-namespace {
-std::atomic<std::uint64_t> g_allocations{0};
-}
-
-// The replacements below pair malloc with free on purpose. With optimisation GCC 12 inlines them into
-// gtest's `new TestClass` / `delete` and then warns of a new/free mismatch it created itself.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "tests/support/allocation_counter.hpp"
 
 using namespace rt::bus;
 using namespace rt::bus::ethercat;
@@ -48,7 +22,7 @@ TEST(EthercatAllocation, CyclesIncludingFaultsAndRecoveryDoNotAllocate) {
   ASSERT_TRUE(bus.start().ok);
   ProcessOutputs out{};
   ProcessInputs in{};
-  const std::uint64_t before = g_allocations.load();
+  const test_support::AllocationCounter allocations;
   for (int i = 0; i < 20000; ++i) {
     if (i == 5000) link.drop_next(5);                                     // lost frames -> trip
     if (i == 8000) segment.slave(3).inject_error(AlState::safe_op, 0x1B);  // recovery datagrams
@@ -57,11 +31,10 @@ TEST(EthercatAllocation, CyclesIncludingFaultsAndRecoveryDoNotAllocate) {
     bus.exchange(out, in);
     bus.advance_virtual_time(50e-6);
   }
-  const std::uint64_t after = g_allocations.load();
-  EXPECT_EQ(after - before, 0u);
+  EXPECT_EQ(allocations.count(), 0u);
   const FaultSnapshot s = bus.snapshot();
   EXPECT_EQ(s.frames_lost, 5u);
   EXPECT_EQ(s.recoveries, 1u);
   EXPECT_EQ(s.trips, 2u);  // 5 lost frames, then >= 3 cycles of the slave out of OP
-  EXPECT_GT(g_allocations.load(), 0u);  // the counter does count (bring-up allocated)
+  EXPECT_GT(test_support::allocations_so_far(), 0u);  // the counter does count (bring-up allocated)
 }

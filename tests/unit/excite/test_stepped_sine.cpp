@@ -10,7 +10,7 @@
 
 #include "rt/excite/stepped_sine.hpp"
 
-#include "tests/unit/excite/allocation_counter.hpp"
+#include "tests/support/allocation_counter.hpp"
 
 using namespace rt::excite;
 
@@ -97,7 +97,7 @@ TEST(SteppedSine, AdaptsAmplitudeRampsAndPublishesEveryPointWithoutAllocating) {
   // Plant: 20 µm/A from the active input to every sensor channel; current demand otherwise 0.
   double last_u[5] = {0, 0, 0, 0, 0};
   double prev_d = 0.0, max_jump = 0.0;
-  const long alloc_before = test_support::allocation_count();
+  const test_support::AllocationCounter allocations;
   std::uint64_t n = 0;
   while (gen->status() != RunStatus::finished && n < 10'000'000) {
     CycleSignals sig;
@@ -109,8 +109,7 @@ TEST(SteppedSine, AdaptsAmplitudeRampsAndPublishesEveryPointWithoutAllocating) {
     for (int c = 0; c < 5; ++c) last_u[c] = sig.current_a[c];
     ++n;
   }
-  const long alloc_during = test_support::allocation_count() - alloc_before;
-  EXPECT_EQ(alloc_during, 0);
+  EXPECT_EQ(allocations.count(), 0u);
   ASSERT_EQ(gen->status(), RunStatus::finished);
   EXPECT_EQ(gen->abort_reason(), AbortReason::none);
   ASSERT_EQ(gen->records_published(), 12u);

@@ -12,54 +12,9 @@
 #include "rt/loop/frame_transform.hpp"
 #include "rt/loop/rig_loop.hpp"
 #include "rt/loop/rig_runtime.hpp"
+#include "tests/support/allocation_counter.hpp"
 #include "tests/unit/loop/design_fixture.hpp"
 
-// ---- allocation counting ------------------------------------------------------------------------
-// Normal builds: a replaced global operator new counts every heap allocation of this binary.
-// ASan builds (__SANITIZE_ADDRESS__): ASan owns operator new/delete, so the count comes from its
-// malloc hook instead, which sees every allocation (operator new included).
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-#if defined(__SANITIZE_ADDRESS__)
-// declared by ASan's runtime (sanitizer/allocator_interface.h, not installed with gcc 12 here)
-extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
-                                                         void (*free_hook)(const volatile void*));
-namespace {
-void count_malloc(const volatile void*, std::size_t) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-void ignore_free(const volatile void*) {}
-const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(count_malloc, ignore_free);
-}  // namespace
-#else
-// The replacement operator new below *is* malloc, so free() in operator delete is the matching
-// release; gcc cannot see that across the replacement and warns where the two get inlined.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void* operator new(std::size_t n, std::align_val_t al) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  const std::size_t a = static_cast<std::size_t>(al);
-  if (void* p = std::aligned_alloc(a, ((n + a - 1) / a) * a)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n, std::align_val_t al) { return operator new(n, al); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-#endif
 
 using namespace rt;
 using control::RigState;
@@ -158,16 +113,14 @@ TEST(RigLoop, RefusesLiftWithoutGainsAndReportsTheReason) {
 }
 
 TEST(AllocationCounter, CountsAHeapAllocation) {
-  g_allocations.store(0);
-  g_counting.store(true);
+  const test_support::AllocationCounter allocations;
   {
     std::vector<int> v(100);
-    v[50] = static_cast<int>(g_allocations.load());
+    v[50] = static_cast<int>(allocations.count());
     volatile int sink = v[50];
     (void)sink;
   }
-  g_counting.store(false);
-  EXPECT_GE(g_allocations.load(), 1);  // the vector's buffer: the counter is live
+  EXPECT_GE(allocations.count(), 1u);  // the vector's buffer: the counter is live
 }
 
 TEST(RigLoop, ZeroHeapAllocationsAcrossThousandsOfCycles) {
@@ -185,8 +138,7 @@ TEST(RigLoop, ZeroHeapAllocationsAcrossThousandsOfCycles) {
   telemetry::Sample s;
   loop::CommandResult r;
   loop::Event e;
-  g_allocations.store(0);
-  g_counting.store(true);
+  const test_support::AllocationCounter allocations;
   for (int k = 0; k < 6000; ++k) {  // 0.3 s: lift-up, levitation, gain swap, trip, touchdown capture
     if (k == 3000) rig.loop.commands().try_push(swap);
     if (k == 4000) {
@@ -202,8 +154,7 @@ TEST(RigLoop, ZeroHeapAllocationsAcrossThousandsOfCycles) {
     while (rig.loop.events().try_pop(e)) {
     }
   }
-  g_counting.store(false);
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(allocations.count(), 0u);
   const loop::RuntimeSnapshot snap = rig.loop.snapshot();
   EXPECT_EQ(snap.state, RigState::tripped);
   EXPECT_EQ(snap.last_trip_cause, control::TripCause::commanded);

@@ -1,8 +1,7 @@
-# Digital twin + SimBus unit tests (fast, fixed seeds). allocation_counter.cpp replaces the global
-# operator new of this binary to count allocations.
+# Digital twin + SimBus unit tests (fast, fixed seeds); the allocation counter proves the step allocates nothing.
 bc_add_gtest(test_twin
-  SOURCES test_twin_physics.cpp test_twin_drives.cpp test_twin_runtime.cpp allocation_counter.cpp
-  DEPS rt_bus_sim rt_twin rt_bus
+  SOURCES test_twin_physics.cpp test_twin_drives.cpp test_twin_runtime.cpp
+  DEPS test_allocation_counter rt_bus_sim rt_twin rt_bus
   LABELS unit)
 # The rig-sim.json loader is compiled in directly (it is also part of the cfg library) so this test
 # does not depend on the rest of cfg.

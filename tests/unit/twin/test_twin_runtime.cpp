@@ -7,7 +7,7 @@
 
 #include "rt/bus/sim/sim_bus.hpp"
 #include "rt/twin/digital_twin.hpp"
-#include "tests/unit/twin/allocation_counter.hpp"
+#include "tests/support/allocation_counter.hpp"
 #include "tests/unit/twin/twin_test_support.hpp"
 
 using rt::bus::DriveIndex;

@@ -99,6 +99,46 @@ try {
     check('samples: raw', raw.t_s.join() === '0,0.1' && raw.x_d_m.join() === '1,2' && raw.y_d_m.join() === '3,4', JSON.stringify(raw));
     const dec = samplesToColumns({ channels: [{ name: 'x_d_m', unit: 'm' }], decimated: true, t_s: [0, 1], bucket_s: 1, min: [[-1, -2]], max: [[1, 2]] });
     check('samples: decimated buckets → min and max points', dec.t_s.join() === '0,0.5,1,1.5' && dec.x_d_m.join() === '-1,1,-2,2', JSON.stringify(dec));
+
+    // ---- step VI: Bode helpers and the identification answers of docs/api.md ----
+    const { dbDeg, unwrapDeg, sortCurve, bodePlot } = await import('/js/bode.js');
+    const { liveCurve, frfCurves, progressText, duration } = await import('/js/ident_data.js');
+    const j = dbDeg([0, 1]), h = dbDeg({ re: -0.1, im: 0 });
+    check('bode: dB and degrees', Math.abs(j.db) < 1e-12 && Math.abs(j.deg - 90) < 1e-12 && Math.abs(h.db + 20) < 1e-12 && Math.abs(h.deg - 180) < 1e-12, JSON.stringify([j, h]));
+    // A 3 ms delay: phase −360·f·τ, wrapped into (−180, 180]; unwrapping must give back the straight line.
+    const fs = Array.from({ length: 60 }, (_, k) => 5 + 5 * k), tau = 3e-3;
+    const wrapped = fs.map(f => { const x = -360 * f * tau; return x - 360 * Math.round(x / 360); });
+    const un = unwrapDeg(wrapped);
+    check('bode: phase unwrap recovers a delay', un.every((v, k) => Math.abs(v - (-360 * fs[k] * tau)) < 1e-9), `${un.slice(0, 6).map(v => v.toFixed(1))} …`);
+    const sc = sortCurve({ f_hz: [30, 10, 20], mag_db: [3, 1, 2], phase_deg: [-30, -10, -20], coherence: [0.3, 0.1, 0.2] });
+    check('bode: curve sorted by frequency', sc.f_hz.join() === '10,20,30' && sc.mag_db.join() === '1,2,3' && sc.coherence.join() === '0.1,0.2,0.3', JSON.stringify(sc));
+    const pts = [
+      { input: 'x_D', frequency_hz: 10, responses: [{ output: 'x_D', magnitude_db: -90, phase_deg: -170, coherence: 0.99 }, { output: 'y_D', magnitude_db: -120, phase_deg: 10, coherence: 0.5 }] },
+      { input: 'y_D', frequency_hz: 10, responses: [{ output: 'x_D', magnitude_db: -121, phase_deg: 11, coherence: 0.4 }] },
+      { input: 'x_D', frequency_hz: 20, responses: [{ output: 'x_D', magnitude_db: -95, phase_deg: -175, coherence: 0.98 }] }];
+    const lc = liveCurve(pts, 'x_D', 'x_D'), lc2 = liveCurve(pts, 'x_D', 'y_D');
+    check('ident: live curve of one experiment and output', lc.f_hz.join() === '10,20' && lc.mag_db.join() === '-90,-95' && lc2.mag_db.join() === '-121', JSON.stringify([lc, lc2]));
+    // G[f][out][in]: element (out i, in j) holds 10·i + j, so a transposition shows.
+    const mat = (fn) => [0, 1].map(k => [0, 1, 2, 3].map(i => [0, 1, 2, 3].map(jj => fn(k, i, jj))));
+    const frf = { frequency_hz: [100, 200], G_magnitude_db: mat((k, i, jj) => 10 * i + jj + 100 * k), G_phase_deg: mat((k, i, jj) => -(10 * i + jj)),
+      coherence: mat(() => 0.9), G_model_magnitude_db: mat((k, i, jj) => 1000 + 10 * i + jj), G_model_phase_deg: mat(() => 0),
+      S_i: mat((k, i, jj) => (i === jj ? [0, 2] : [1, 0])), S_i_magnitude_db: mat((k, i, jj) => (i === jj ? 6.02 : 0)) };
+    const g = frfCurves(frf, 'y_ND', 'x_D', 'G');   // out 3, in 0
+    check('ident: G element is G[f][out][in]', g.measured.mag_db.join() === '30,130' && g.measured.phase_deg.join() === '-30,-30' && g.model.mag_db.join() === '1030,1030', JSON.stringify(g));
+    const si = frfCurves(frf, 'x_ND', 'x_ND', 'S_i');
+    check('ident: S_i magnitude from the API, phase from [re, im]', si.measured.mag_db.join() === '6.02,6.02' && si.measured.phase_deg.every(v => Math.abs(v - 90) < 1e-12) && si.model === null, JSON.stringify(si));
+    const pt = progressText({ run_id: 12, status: 'running', phase: 'sweep', fraction: 0.42, elapsed_s: 30.1, time_left_s: 75, rig_time_left_s: 41.4, records_published: 60, records_planned: 144, current: { input: 'y_D', frequency_hz: 88.1 } });
+    check('ident: progress text', pt.includes('42 %') && pt.includes('60/144') && pt.includes('time left 1 min 15 s') && pt.includes('y_D at 88.1 Hz') && duration(5.4) === '5 s', pt);
+    // The Bode charts are created once; updates go through setData (same uPlot instances afterwards).
+    const host = document.getElementById('main');
+    const bp = bodePlot({ idPrefix: 'ut', slots: [{ label: 'm', color: '#fff', points: true }, { label: 'model', color: '#f00', noCoherence: true }] });
+    host.append(bp.node);
+    const before = [...bp.node.querySelectorAll('.uplot')];
+    bp.setCurves([lc, null]);
+    bp.setCurves([{ f_hz: [100, 200], mag_db: [1, 2], phase_deg: [0, 1], coherence: [1, 1] }, { f_hz: [150], mag_db: [5], phase_deg: [0] }]);
+    const after = [...bp.node.querySelectorAll('.uplot')];
+    check('bode: three charts, reused across updates', before.length === 3 && after.length === 3 && after.every((n, k) => n === before[k]) && bp.node.dataset.points === '2', `${before.length} → ${after.length}, points ${bp.node.dataset.points}`);
+    bp.destroy();
     return out;
   }, frameBytes);
   for (const r of results) {

@@ -61,7 +61,7 @@ export function progressText(p) {
   if (!p) return '';
   const pct = Number.isFinite(p.fraction) ? `${(p.fraction * 100).toFixed(0)} %` : '';
   const pts = p.records_planned ? `${p.records_published ?? 0}/${p.records_planned} points` : '';
-  const cur = p.current ? `now ${p.current.input} at ${Number(p.current.frequency_hz).toPrecision(4)} Hz` : '';
+  const cur = p.current ? `now ${p.current.input} at ${+Number(p.current.frequency_hz).toPrecision(4)} Hz` : '';
   const running = p.status === 'running';
   const times = running
     ? `elapsed ${duration(p.elapsed_s)} · time left ${duration(p.time_left_s)}` + (Number.isFinite(p.rig_time_left_s) ? ` (rig time left ${duration(p.rig_time_left_s)})` : '')

@@ -5,11 +5,22 @@ import { el, fmt } from './ui.js';
 import { timePlot, orbitPlot } from './plots.js';
 import { orbitRings } from './live.js';
 
-/** Picks the dq current channels present: measured if recorded, else the reference. */
+/** Picks the current channels present per end: measured dq, else reference dq, else measured αβ
+ *  (rotation runs record the levitation currents turned into the stator frame). */
 export function currentKeys(keys) {
   const has = (k) => keys.includes(k);
-  const pick = (end) => ['d', 'q'].map(ax => [`i_meas_${ax}_${end}_a`, `i_ref_${ax}_${end}_a`].find(has)).filter(Boolean);
+  const pick = (end) => {
+    const dq = ['d', 'q'].map(ax => [`i_meas_${ax}_${end}_a`, `i_ref_${ax}_${end}_a`].find(has)).filter(Boolean);
+    return dq.length ? dq : ['alpha', 'beta'].map(ax => `i_${ax}_${end}_a`).filter(has);
+  };
   return { d: pick('d'), nd: pick('nd') };
+}
+
+/** "measured" / "reference" / "αβ" and the axis letter of a current channel name. */
+function currentLabel(k) {
+  const ab = k.match(/^i_(alpha|beta)_/);
+  if (ab) return { kind: 'measured, αβ', axis: ab[1] === 'alpha' ? 'α' : 'β' };
+  return { kind: k.startsWith('i_meas') ? 'measured' : 'reference', axis: (k.match(/^i_(?:meas|ref)_([dq])_/) || [])[1] || '?' };
 }
 
 /**
@@ -43,8 +54,9 @@ export function traceFigures(traces, { clearance_m, idPrefix = 'tr', onRange } =
     return p;
   };
   const curPanel = (end, label, ks) => {
-    const p = timePlot({ title: `${label}: dq current (${ks.map(k => k.startsWith('i_meas') ? 'measured' : 'reference')[0] || 'none'})`, unit: 'A', height: 200, onZoom,
-      series: ks.map((k, i) => ({ label: `i_${(k.match(/^i_(?:meas|ref)_([dq])_/) || [])[1] || '?'} ${label}`, color: i ? '#f778ba' : '#7ee787', digits: 3 })) });
+    const kind = ks.length ? currentLabel(ks[0]).kind : 'none';
+    const p = timePlot({ title: `${label}: ${kind.includes('αβ') ? '' : 'dq '}current (${kind})`, unit: 'A', height: 200, onZoom,
+      series: ks.map((k, i) => ({ label: `i_${currentLabel(k).axis} ${label}`, color: i ? '#f778ba' : '#7ee787', digits: 3 })) });
     p.fill = () => [t, ...ks.map(k => col(k))];
     p.setData(p.fill());
     p.node.id = `${idPrefix}-cur-${end}`;

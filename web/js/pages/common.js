@@ -17,12 +17,19 @@ const LANDABLE = new Set(['lifting', 'levitating', 'identifying', 'rotating']);
 
 // The API's own description decides which rig commands exist (a reset from `tripped` appears only
 // when the server offers POST /api/rig/reset).
-let openapiPaths = null;
+let openapi = null;
+async function openapiDoc() {
+  if (!openapi) { try { openapi = await get('/api/openapi.json'); } catch { openapi = { paths: {} }; } }
+  return openapi;
+}
 export async function apiHasPath(path) {
-  if (!openapiPaths) {
-    try { openapiPaths = Object.keys((await get('/api/openapi.json')).paths || {}); } catch { openapiPaths = []; }
-  }
-  return openapiPaths.includes(path);
+  return Object.keys((await openapiDoc()).paths || {}).includes(path);
+}
+/** The request example the API publishes for a route (OpenAPI requestBody example), or null. */
+export async function apiRequestExample(path, method = 'post') {
+  const op = ((await openapiDoc()).paths || {})[path];
+  const ex = op && op[method] && op[method].requestBody && op[method].requestBody.content && op[method].requestBody.content['application/json'];
+  return ex && ex.example && typeof ex.example === 'object' ? ex.example : null;
 }
 
 /** Lift-up / land buttons (and reset, if the API has it), enabled by role, control and rig state. */

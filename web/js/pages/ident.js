@@ -10,7 +10,7 @@ import { session } from '../session.js';
 import { stream } from '../stream.js';
 import { bodePlot } from '../bode.js';
 import { RADIAL, INPUTS, liveCurve, frfCurves, progressText } from '../ident_data.js';
-import { downloadButton } from './common.js';
+import { downloadButton, apiRequestExample } from './common.js';
 
 const FINISHED = new Set(['finished', 'completed', 'aborted', 'failed']);
 
@@ -66,6 +66,13 @@ export async function mount(main, _params, query) {
     el('div.row', el('label', 'target |y| ', target, ' µm'), el('label', 'current amplitude cap ', curCap, ' A')),
     el('div.row', el('label', 'extra frequencies ', extra, ' Hz'), el('label', refine, ' refine around the mode (second pass)')));
   guardInputs(form, [...inputBoxes, fMin, fMax, points, target, curCap, extra, refine]);
+  // Defaults shown as placeholders come from the request example the API publishes (OpenAPI).
+  apiRequestExample('/api/identifications').then((ex) => {
+    if (!ex) return;
+    const ph = (input, v, scale = 1) => { if (Number.isFinite(v)) input.placeholder = String(+(v * scale).toPrecision(6)); };
+    ph(fMin, ex.f_min_hz); ph(fMax, ex.f_max_hz); ph(points, ex.points); ph(target, ex.target_displacement_m, 1e6); ph(curCap, ex.current_amplitude_limit_a);
+    if (Array.isArray(ex.inputs)) for (const b of inputBoxes) b.checked = ex.inputs.includes(b.value);
+  });
   const planBody = () => {
     const body = { inputs: inputBoxes.filter(b => b.checked).map(b => b.value) };
     if (fMin.value !== '') body.f_min_hz = Number(fMin.value);
@@ -245,7 +252,7 @@ export async function mount(main, _params, query) {
   main.append(
     el('div.grid2',
       el('div.card', el('h2', 'Step VI · Identification in levitation'),
-        el('p.hint', 'Adaptive stepped sine on one input at a time, superposed on the control current; the plant G is estimated by the indirect closed-loop method (G = Y·U⁻¹ over the four radial experiments). Leaving the displacement or current envelope stops the excitation and keeps the rotor levitating. Empty fields take the server defaults.'),
+        el('p.hint', 'Adaptive stepped sine on one input at a time, superposed on the control current; the plant G is estimated by the indirect closed-loop method (G = Y·U⁻¹ over the four radial experiments). Leaving the displacement or current envelope stops the excitation and keeps the rotor levitating. Empty fields take the server defaults; placeholders show the request example the API publishes (OpenAPI).'),
         form, el('div.row', start, abort), bar.node),
       el('div.card', el('h2', 'Result'), el('div.row', el('label', 'run A ', runSel), el('label', 'compare with run B ', cmpSel)), results, exports)),
     el('div.card', el('h2', 'Bode plot'),

@@ -1,11 +1,12 @@
-// Step V: lift-up on the rig, live: gain set selection (activate), lift-up / land, live orbits and
-// traces, and the latest lift-up run's metrics once stored.
+// Step V: lift-up on the rig, live: gain set selection (activate), lift-up / land, rotation tests,
+// live orbits and traces, and the latest lift-up run's metrics once stored.
 import { get, post, qs } from '../api.js';
-import { el, opButton, guardInputs, showProblem, clear } from '../ui.js';
+import { el, opButton, showProblem, clear } from '../ui.js';
 import { session, refreshRig } from '../session.js';
 import { liveView } from '../live.js';
 import { metricsTable } from '../traces.js';
 import { rigControls, rigCard, gainsetPicker, clearanceFromModel } from './common.js';
+import { rotationPanel } from './rotation.js';
 
 export async function mount(main) {
   const clearance = await clearanceFromModel();
@@ -17,13 +18,7 @@ export async function mount(main) {
   activate.querySelector('button').id = 'btn-activate-liftup';
   sel.addEventListener('change', () => session.changed());
   // Rotation (after the lift-up, as in the paper's section 5.2 at 150 and 300 r/min).
-  const rpm = el('input', { type: 'number', step: 'any', id: 'rotate-rpm', value: '150', dataset: { field: 'speed_rpm' } });
-  const spinning = () => ['levitating', 'rotating'].includes(session.rig && session.rig.state) ? null : `rig is ${session.rig ? session.rig.state : 'unknown'}, rotation needs levitation`;
-  const rotate = opButton('Rotate', async () => { await post('/api/rig/rotate', { speed_rpm: Number(rpm.value) }); await refreshRig(); }, { extra: spinning });
-  const stop = opButton('Stop rotation', async () => { await post('/api/rig/rotate', { speed_rpm: 0 }); await refreshRig(); },
-    { extra: () => session.rig && session.rig.state === 'rotating' ? null : 'not rotating' });
-  const rotateRow = el('div.row', el('label', 'speed ', rpm, ' r/min'), rotate, stop);
-  guardInputs(rotateRow, [rpm]);
+  const rotation = rotationPanel({ clearance });
   const rig = rigCard();
   const live = liveView({ clearance });
   const lastRun = el('div#liftup-last-run', el('span.hint', 'loading…'));
@@ -48,9 +43,9 @@ export async function mount(main) {
       el('div.card', el('h2', 'Step V · Lift-up on the rig'),
         el('p.hint', 'Activate the gain set that passed step IV, then lift up. TRIP (top right) drops the rotor onto the backup bearings at once.'),
         el('div.row', el('label', 'gain set ', sel), activate), rigControls({ gainsetId: () => Number(sel.value) || null }),
-        el('h3', 'Rotation'), rotateRow),
+        el('h3', 'Rotation (paper section 5.2)'), rotation.node),
       el('div.card', el('h2', 'Rig and loop health'), rig.node),
       el('div.card', el('h2', 'Latest lift-up run'), lastRun)),
     live.node);
-  return () => { off(); rig.destroy(); live.destroy(); };
+  return () => { off(); rig.destroy(); live.destroy(); rotation.destroy(); };
 }

@@ -4,6 +4,7 @@ import { get, qs } from '../api.js';
 import { el, clear, fmt, showProblem } from '../ui.js';
 import { traceFigures, metricsTable, currentKeys } from '../traces.js';
 import { clearanceFromModel, downloadButton } from './common.js';
+import { rotationMetricsView } from './rotation.js';
 
 /**
  * GET /api/runs/{id}/samples answer → columns {t_s: [], <name>: []}. The server sends
@@ -27,6 +28,13 @@ export function samplesToColumns(ans) {
     names.forEach((n, c) => { cols[n] = (ans.values[c] || []).slice(); });
   }
   return cols;
+}
+
+/** Where a run of this kind is viewed in full (identification → step VI, retune → retune page). */
+function kindLinks(run) {
+  if (run.kind === 'identification') return el('p', el('a#run-open-frf', { href: `#/step/6?run=${run.id}` }, 'Open its FRF (Bode plot, zones, exports) in step VI →'));
+  if (run.kind === 'retune') return el('p', el('a', { href: '#/retune' }, 'Retune page (stored retunes) →'));
+  return null;
 }
 
 export async function mount(main, params) {
@@ -54,7 +62,9 @@ export async function mount(main, params) {
           el('dt', 'software'), el('dd', run.software_version || '—'),
           el('dt', 'channels'), el('dd', chNames.join(', ') || '—')),
         el('div.row', exportBtn)),
-      el('div.card', el('h2', 'Metrics'), run.metrics && Object.keys(run.metrics).length ? metricsTable(run.metrics, run.passed) : el('span.hint', 'no metrics for this run'))),
+      el('div.card', el('h2', 'Metrics'), kindLinks(run),
+        run.kind === 'rotation' && run.metrics && run.metrics.sync_amplitude_m ? rotationMetricsView(run.metrics) : null,
+        run.metrics && Object.keys(run.metrics).length ? metricsTable(run.metrics, run.passed) : el('span.hint', 'no metrics for this run'))),
     figsHost);
   try {
     const maxPoints = Math.max(400, Math.floor(window.innerWidth / 2));

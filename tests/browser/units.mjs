@@ -139,6 +139,18 @@ try {
     const after = [...bp.node.querySelectorAll('.uplot')];
     check('bode: three charts, reused across updates', before.length === 3 && after.length === 3 && after.every((n, k) => n === before[k]) && bp.node.dataset.points === '2', `${before.length} → ${after.length}, points ${bp.node.dataset.points}`);
     bp.destroy();
+
+    // Lift-up metrics with metrics.requirements (shape of server/api/liftup_requirements.hpp): the
+    // limit column and the verdict per row come from the server, each figure once.
+    const { metricsTable } = await import('/js/traces.js');
+    const tbl = metricsTable({ ends: [{ overshoot_m: 24e-6, final_error_m: 1e-6 }, { overshoot_m: 120e-6, final_error_m: 1e-6 }], pass: false, failures: ['ND overshoot_m 120 µm > 100 µm'],
+      requirements: { overshoot_m: { limit: 1e-4, unit: 'm', comparison: '<=', source: 'rt default', ends: [{ end: 'D', value: 24e-6, pass: true }, { end: 'ND', value: 120e-6, pass: false }], pass: false },
+        levitation: { limit: 'state levitating reached', source: 'sequencer', value: true, pass: true } } });
+    const rowsOf = [...tbl.querySelectorAll('#metrics tbody tr')].map(r => [...r.children].map(c => c.textContent));
+    const row = (name) => rowsOf.filter(r => r[0] === name);
+    check('metrics: requirement rows carry limit and verdict', row('D · overshoot_m').length === 1 && row('D · overshoot_m')[0][2] === '≤ 100.00 µm' && row('D · overshoot_m')[0][3] === 'PASS'
+      && row('ND · overshoot_m')[0][3] === 'FAIL' && row('levitation')[0][2] === 'state levitating reached' && row('D · overshoot_m')[0][4] === 'rt default', JSON.stringify(rowsOf));
+    check('metrics: figures without a requirement listed once, no limit', row('D · final_error_m').length === 1 && row('D · final_error_m')[0][2] === '—', JSON.stringify(rowsOf));
     return out;
   }, frameBytes);
   for (const r of results) {

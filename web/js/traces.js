@@ -102,16 +102,34 @@ function endLabel(seg) {
 }
 
 /**
+ * Rows of `metrics.requirements` (docs/api.md): {"<metric>": {limit, unit, comparison, source, note,
+ * ends: [{end, value, pass}], pass}, "levitation": {limit: "text", value, pass, source}, ...} → one row
+ * per metric and end, with the server's limit, comparison, verdict and the limit's source.
+ */
+export function requirementRows(req) {
+  const rows = [];
+  for (const [name, r] of Object.entries(req || {})) {
+    if (!r || typeof r !== 'object') continue;
+    const common = { leaf: name, limit: r.limit, comparison: r.comparison, source: r.source, note: r.note, fromRequirements: true };
+    if (Array.isArray(r.ends)) for (const e of r.ends) rows.push({ ...common, path: [e.end, name], value: e.value, passed: e.pass });
+    else rows.push({ ...common, path: [name], value: r.value, passed: r.pass });
+  }
+  return rows;
+}
+
+/**
  * Metrics with pass/fail as the server reports them. Accepts flat {name: number}, rows
- * {name: {value, limit, passed}}, or nested per end ({drive_end: {overshoot_m, ...}, ...}) with
- * optional `requirements` ({max_<name>: limit}), `pass`/`passed` and `failures` (["D overshoot_m …"]).
- * A row fails when the server's failures name it; the UI never re-judges a value.
+ * {name: {value, limit, passed}}, or nested per end ({drive_end: {overshoot_m, ...}, ...}). When the
+ * server sends `requirements` (limit, verdict and source per metric and end) those rows come first and
+ * carry the verdict; the remaining figures are listed without a limit. Without requirements a row
+ * fails when the server's `failures` list names it. The UI never re-judges a value.
  */
 export function metricsTable(metrics, passed) {
   const M = metrics || {};
   const overall = passed ?? M.passed ?? M.pass;
   const failures = Array.isArray(M.failures) ? M.failures.map(String) : [];
-  const req = M.requirements || {};
+  const reqRows = requirementRows(M.requirements);
+  const covered = new Set(reqRows.map(r => r.path.join('|')));
   const rows = [];
   const walk = (o, path) => {
     for (const [k, v] of Object.entries(o)) {
@@ -126,20 +144,30 @@ export function metricsTable(metrics, passed) {
   };
   if (Array.isArray(metrics)) metrics.forEach(m => rows.push({ path: [m.name], leaf: m.name, ...m })); else walk(M, []);
   const passCell = (p) => p === true ? el('span.pass', 'PASS') : p === false ? el('span.fail', 'FAIL') : el('span.hint', '—');
+  const rest = rows.filter((m) => {
+    const end = m.path.map(endLabel).find(Boolean);
+    return !covered.has([end, m.leaf].filter(Boolean).join('|'));
+  });
+  const limitText = (m) => {
+    if (m.limit === undefined || m.limit === null) return '—';
+    const v = typeof m.limit === 'number' ? metricValue(m.leaf, m.limit) : String(m.limit);
+    return m.comparison && typeof m.limit === 'number' ? `${m.comparison.replace('<=', '≤').replace('>=', '≥')} ${v}` : v;
+  };
   return el('div',
     overall !== undefined ? el('p', 'Overall: ', el('span#metrics-overall', passCell(overall))) : null,
     failures.length ? el('ul.fail-list', failures.map(f => el('li.fail', f))) : null,
-    el('table#metrics', el('thead', el('tr', el('th', 'metric'), el('th.num', 'value'), el('th.num', 'limit'), el('th', 'result'))),
-      el('tbody', rows.map((m) => {
-        const end = m.path.map(endLabel).find(Boolean);
-        const lim = m.limit ?? m.max ?? m.requirement ?? req[`max_${m.leaf}`];
-        const named = failures.some(f => f.includes(m.leaf) && (!end || f.startsWith(end + ' ')));
-        // Per-end figures are judged by the server (its failures list names each failed one).
-        const judged = lim !== undefined || !!end;
-        const p = m.passed ?? m.pass ?? (named ? false : judged && typeof overall === 'boolean' ? true : undefined);
-        return el('tr', { dataset: { metric: m.path.join('.') } }, el('td.mono', m.path.join(' · ')), el('td.num', metricValue(m.leaf, m.value)),
-          el('td.num', lim !== undefined ? metricValue(m.leaf, lim) : '—'), el('td', passCell(p)));
-      }))),
-    Object.keys(req).length ? el('details', el('summary', 'requirements (server)'),
-      el('dl.meta', Object.entries(req).flatMap(([k, v]) => [el('dt', k), el('dd', metricValue(k.replace(/^max_/, ''), v))]))) : null);
+    el('table#metrics', el('thead', el('tr', el('th', 'metric'), el('th.num', 'value'), el('th.num', 'limit'), el('th', 'result'), el('th', 'limit source'))),
+      el('tbody',
+        reqRows.map(m => el('tr', { dataset: { metric: m.path.join('.'), requirement: 'yes' }, title: m.note || '' },
+          el('td.mono', m.path.join(' · ')), el('td.num', metricValue(m.leaf, m.value)), el('td.num', limitText(m)), el('td', passCell(m.passed)),
+          el('td.hint', m.source || '—'))),
+        rest.map((m) => {
+          const end = m.path.map(endLabel).find(Boolean);
+          const named = failures.some(f => f.includes(m.leaf) && (!end || f.startsWith(end + ' ')));
+          // Without requirements, per-end figures are judged by the server (its failures list names each failed one).
+          const judged = !reqRows.length && (m.limit !== undefined || !!end);
+          const p = m.passed ?? m.pass ?? (named ? false : judged && typeof overall === 'boolean' ? true : undefined);
+          return el('tr', { dataset: { metric: m.path.join('.') } }, el('td.mono', m.path.join(' · ')), el('td.num', metricValue(m.leaf, m.value)),
+            el('td.num', limitText(m)), el('td', passCell(p)), el('td.hint', ''));
+        }))));
 }

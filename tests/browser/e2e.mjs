@@ -1,7 +1,9 @@
 // End-to-end test of the browser UI in headless Debian Chromium (playwright-core, no downloaded
 // browser) against a real bc-server process on the digital twin:
 //   operator: sign in → take control → step I → design LQR → simulated lift-up → activate →
-//             lift up the twin and see the orbit update with live data → TRIP → open the stored run
+//             lift up the twin and see the orbit update with live data → step VI: a short
+//             identification (live Bode, progress), its FRF exports and stored run, retune →
+//             rotation at 150 r/min → TRIP → open the stored run
 //   viewer:   sign in → every control disabled, with the reason shown.
 // Fails on any browser console error or page error. Screenshots go to tests/browser/artifacts/.
 // Exit 77 (CTest SKIP) when the server binary does not exist yet.
@@ -178,6 +180,76 @@ try {
   await shot(op, '07-dashboard-levitating');
   }
 
+  // ---------------- step VI: a short identification, its FRF, retune, rotation ----------------
+  step = 'step VI identification';
+  await go(op, '#/step/6', '#btn-ident-start');
+  await op.waitForFunction(() => !document.querySelector('#btn-ident-start').disabled);
+  // Short plan: the four radial inputs (G needs all four), 4 log points over 100–750 Hz plus three at
+  // the bending mode, so the run takes seconds and the retune has the mode in band.
+  await op.fill('#ident-fmin', '100');
+  await op.fill('#ident-fmax', '750');
+  await op.fill('#ident-points', '4');
+  await op.fill('#ident-extra', '590, 600, 610');
+  await op.click('#btn-ident-start');
+  await op.waitForFunction(() => document.querySelector('#ident-progress').dataset.status === 'running', null, { timeout: 10000 });
+  const identRun = Number((await op.textContent('#ident-progress-text')).match(/#(\d+)/)[1]);
+  // Live: the Bode plot gets points from ident_point messages and the progress bar moves.
+  await op.waitForFunction(() => Number(document.querySelector('.bode').dataset.points || 0) >= 2, null, { timeout: 30000 });
+  const live = await op.$eval('#ident-progress', (n) => ({ f: Number(n.dataset.fraction), text: n.textContent }));
+  log(`identification #${identRun} live: ${live.text}`);
+  await shot(op, '13-step6-live');
+  const done = await op.waitForFunction(() => {
+    const s = document.querySelector('#ident-progress').dataset.status;
+    return ['finished', 'completed', 'aborted', 'failed'].includes(s) && document.querySelector('#iso3-zone') ? s : false;
+  }, null, { timeout: 120000 }).then(h => h.jsonValue());
+  const finalFraction = Number(await op.$eval('#ident-progress', (n) => n.dataset.fraction));
+  check(done === 'finished' || done === 'completed', `identification finished (status ${done}: ${await op.textContent('#ident-progress-text')})`);
+  check(live.f > 0 || finalFraction > live.f, `progress bar moved (live ${live.f}, final ${finalFraction})`);
+  const iso3 = (await op.textContent('#iso3-zone')).trim();
+  log(`identification: ${await op.textContent('#ident-progress-text')}; mode ${await op.textContent('#ident-mode')}; ISO 14839-3 zone ${iso3}`);
+  check(/^[ABCD]$/.test(iso3), `ISO 14839-3 zone shown (got "${iso3}")`);
+  await shot(op, '14-step6-result');
+  step = 'FRF export';
+  {
+    const [csvDl] = await Promise.all([op.waitForEvent('download', { timeout: 30000 }), op.click('#btn-frf-csv')]);
+    const head = readFileSync(await csvDl.path(), 'utf8').split('\n');
+    check(/frequency_hz/.test(head[0]) && /G_re/.test(head[0]) && head.length > 16, `FRF CSV has its header and rows (${head[0]}, ${head.length} lines)`);
+    const [matDl] = await Promise.all([op.waitForEvent('download', { timeout: 30000 }), op.click('#btn-frf-mat')]);
+    const mat = readFileSync(await matDl.path());
+    check(mat.subarray(0, 10).toString('latin1') === 'MATLAB 5.0', `.mat export is a MATLAB 5 file (starts "${mat.subarray(0, 10).toString('latin1')}")`);
+  }
+  step = 'stored identification run';
+  await go(op, `#/runs/${identRun}`, '#run-open-frf');
+  await op.click('#run-open-frf');
+  await op.waitForFunction((id) => document.querySelector('#ident-run') && document.querySelector('#ident-run').value === String(id)
+    && document.querySelector('#bode-quantity').value === 'G' && Number(document.querySelector('.bode').dataset.points || 0) > 0, identRun);
+  await op.selectOption('#bode-output', 'y_ND');
+  await op.selectOption('#bode-input', 'y_ND');
+  await op.waitForTimeout(200);
+  await shot(op, '15-step6-stored-frf');
+
+  step = 'retune';
+  await go(op, `#/retune?run=${identRun}`, '#btn-retune');
+  check(await op.inputValue('#retune-run') === String(identRun), 'retune preselects the identification run');
+  await op.click('#btn-retune');
+  await op.waitForSelector('#retune-zone', { timeout: 120000 });
+  const zone = (await op.textContent('#retune-zone')).trim();
+  const stable = (await op.textContent('#retune-stable')).trim();
+  const newGainset = await op.textContent('#btn-retune-activate');
+  log(`retune: ${newGainset.trim()}, stable ${stable}, predicted ISO 14839-3 zone ${zone}, residual ${await op.textContent('#retune-residual')}`);
+  check(/^[ABCD]$/.test(zone) && /#\d+/.test(newGainset), `retune shows a new gain set with its predicted zone (${newGainset}, zone "${zone}")`);
+  await shot(op, '16-retune');
+
+  step = 'rotation';
+  await go(op, '#/step/5', '#btn-rotate-150');
+  await op.fill('#rotate-revs', '2');
+  await op.waitForFunction(() => !document.querySelector('#btn-rotate-150').disabled);
+  await op.click('#btn-rotate-150');
+  await op.waitForSelector('#rotation-metrics', { timeout: 30000 });
+  await op.waitForSelector('#rotation-orbit-d', { timeout: 10000 });
+  log(`rotation: ${(await op.textContent('#rotation-result')).slice(0, 160)}`);
+  await shot(op, '17-step5-rotation');
+
   step = 'trip';
   await op.click('#trip');
   await waitRig(server, ['tripped'], 5000);
@@ -217,7 +289,8 @@ try {
   await vw.waitForSelector('#btn-liftup');
   check(await vw.isDisabled('#btn-liftup') && await vw.isDisabled('#btn-land'), 'lift-up and land disabled');
   await shot(vw, '11-viewer-dashboard');
-  for (const [hash, sel] of [['#/step/1', '#btn-store-model'], ['#/step/2', '#btn-design-lqr'], ['#/step/4', '#btn-simulate'], [`#/gainsets/${gainsetId}`, '#btn-activate']]) {
+  for (const [hash, sel] of [['#/step/1', '#btn-store-model'], ['#/step/2', '#btn-design-lqr'], ['#/step/4', '#btn-simulate'], [`#/gainsets/${gainsetId}`, '#btn-activate'],
+    ['#/step/6', '#btn-ident-start'], ['#/retune', '#btn-retune']]) {
     step = `viewer ${hash}`;
     await go(vw, hash, sel);
     check(await vw.isDisabled(sel), `${sel} disabled`);
@@ -226,7 +299,7 @@ try {
     const inputs = await vw.$$eval('main input:not([type=checkbox]), main textarea', (xs) => xs.filter(x => !x.disabled).length);
     check(inputs === 0, `${hash}: ${inputs} editable inputs for a viewer`);
   }
-  await shot(vw, '12-viewer-step2');
+  await shot(vw, '12-viewer-retune');
   await vw.close();
 
   step = 'console';

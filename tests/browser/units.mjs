@@ -101,7 +101,7 @@ try {
     check('samples: decimated buckets → min and max points', dec.t_s.join() === '0,0.5,1,1.5' && dec.x_d_m.join() === '-1,1,-2,2', JSON.stringify(dec));
 
     // ---- step VI: Bode helpers and the identification answers of docs/api.md ----
-    const { dbDeg, unwrapDeg, sortCurve, bodePlot } = await import('/js/bode.js');
+    const { dbDeg, unwrapDeg, sortCurve, bodePlot, alignPhases } = await import('/js/bode.js');
     const { liveCurve, frfCurves, progressText, duration } = await import('/js/ident_data.js');
     const j = dbDeg([0, 1]), h = dbDeg({ re: -0.1, im: 0 });
     check('bode: dB and degrees', Math.abs(j.db) < 1e-12 && Math.abs(j.deg - 90) < 1e-12 && Math.abs(h.db + 20) < 1e-12 && Math.abs(h.deg - 180) < 1e-12, JSON.stringify([j, h]));
@@ -110,6 +110,9 @@ try {
     const wrapped = fs.map(f => { const x = -360 * f * tau; return x - 360 * Math.round(x / 360); });
     const un = unwrapDeg(wrapped);
     check('bode: phase unwrap recovers a delay', un.every((v, k) => Math.abs(v - (-360 * fs[k] * tau)) < 1e-9), `${un.slice(0, 6).map(v => v.toFixed(1))} …`);
+    const curvesAligned = [{ f_hz: [10, 20], phase_deg: [-179, -181] }, { f_hz: [10, 20], phase_deg: [179, 178] }];
+    alignPhases(curvesAligned);
+    check('bode: curves a turn apart are aligned', curvesAligned[1].phase_deg.join() === '-181,-182' && curvesAligned[0].phase_deg.join() === '-179,-181', JSON.stringify(curvesAligned));
     const sc = sortCurve({ f_hz: [30, 10, 20], mag_db: [3, 1, 2], phase_deg: [-30, -10, -20], coherence: [0.3, 0.1, 0.2] });
     check('bode: curve sorted by frequency', sc.f_hz.join() === '10,20,30' && sc.mag_db.join() === '1,2,3' && sc.coherence.join() === '0.1,0.2,0.3', JSON.stringify(sc));
     const pts = [

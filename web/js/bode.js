@@ -45,6 +45,28 @@ export function sortCurve(c) {
   return { f_hz: order.map(i => c.f_hz[i]), mag_db: pick(c.mag_db), phase_deg: phase ? unwrapDeg(phase) : null, coherence: pick(c.coherence) };
 }
 
+/**
+ * Each curve is unwrapped on its own, so two curves of the same element may start a turn apart (a
+ * phase near ±180° lands on either side). Shift every curve by whole turns so that its first point is
+ * within 180° of the first curve with a phase at the nearest frequency.
+ */
+export function alignPhases(curves) {
+  const ref = curves.find(c => c && c.phase_deg && c.phase_deg.some(Number.isFinite));
+  if (!ref) return;
+  const refAt = (f) => {
+    let best = null, dist = Infinity;
+    ref.f_hz.forEach((x, k) => { const d = Math.abs(Math.log(x / f)); if (Number.isFinite(ref.phase_deg[k]) && d < dist) { dist = d; best = ref.phase_deg[k]; } });
+    return best;
+  };
+  for (const c of curves) {
+    if (!c || c === ref || !c.phase_deg) continue;
+    const k = c.phase_deg.findIndex(Number.isFinite);
+    if (k < 0) continue;
+    const turns = Math.round((refAt(c.f_hz[k]) - c.phase_deg[k]) / 360);
+    if (turns) c.phase_deg = c.phase_deg.map(v => (v === null ? null : v + 360 * turns));
+  }
+}
+
 const AXIS = { stroke: '#9aa8b5', grid: { stroke: '#263039' }, ticks: { stroke: '#33404b' } };
 
 /**
@@ -58,23 +80,24 @@ export function bodePlot({ slots, idPrefix = 'bode', height = 190 }) {
       label: s.label, stroke: s.color, width: 1, dash: s.dash, spanGaps: true,
       paths: s.points ? () => null : undefined,
       points: s.points ? { show: true, size: 6, fill: s.color, stroke: s.color } : { show: false },
-      show: withCoherence || !s.noCoherence,
+      // Model curves have no coherence: hidden (and out of the legend's toggles) on that chart only.
+      show: !(withCoherence && s.noCoherence),
       value: (u, v) => (v == null ? '—' : v.toFixed(withCoherence ? 3 : 1)),
     }))];
-  const make = (title, unit, range, withCoherence = false) => {
+  const make = (title, unit, range, withCoherence = false, legend = false) => {
     const host = el('div.plot-wrap');
     const opts = {
       title, width: 600, height,
       scales: { x: { time: false, distr: 3, log: 10 }, y: range ? { range } : {} },
       cursor: { sync: { key }, drag: { x: true, y: false, setScale: true } },
-      legend: { live: true },
-      axes: [{ ...AXIS, label: 'f (Hz)' }, { ...AXIS, label: unit, size: 60 }],
+      legend: { show: legend, live: true },   // one legend (on the magnitude chart) serves all three: same slots, shared cursor
+      axes: [{ ...AXIS, label: withCoherence ? 'f (Hz)' : undefined }, { ...AXIS, label: unit, size: 60 }],
       series: series(withCoherence),
     };
     const plot = new uPlot(opts, [[], ...slots.map(() => [])], host);
     return { host, plot };
   };
-  const mag = make('magnitude', 'dB');
+  const mag = make('magnitude', 'dB', null, false, true);
   const phase = make('phase', 'deg');
   const coh = make('coherence γ²', 'γ²', [0, 1.05], true);
   mag.host.id = `${idPrefix}-mag`; phase.host.id = `${idPrefix}-phase`; coh.host.id = `${idPrefix}-coh`;
@@ -89,6 +112,7 @@ export function bodePlot({ slots, idPrefix = 'bode', height = 190 }) {
   /** Joins the slots' curves on the union of their frequencies (uPlot.join, gaps as null). */
   function setCurves(curves) {
     const sorted = slots.map((_, k) => (curves[k] && curves[k].f_hz && curves[k].f_hz.length ? sortCurve(curves[k]) : null));
+    alignPhases(sorted);
     const tables = (field) => sorted.map(c => (c && c[field] ? [c.f_hz, c[field]] : [[], []]));
     const fill = (field) => {
       const ts = tables(field);

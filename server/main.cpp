@@ -26,7 +26,11 @@ void usage(std::ostream& out) {
   out << "usage: bc-server [--config DIR] [--server-config FILE] [--bind ADDR] [--port N]\n"
          "                 [--db FILE] [--web DIR] [--rig sim|ethercat:<ifname>] [--rig-clock wall|virtual]\n"
          "                 [--io-threads N]\n"
-         "  --config DIR          configuration directory (machine.json, rig-sim.json, server.json); default config\n"
+         "  --config DIR          configuration directory (machine.json, rig-sim.json, ethercat.json, server.json);\n"
+         "                        default config\n"
+         "  --rig sim             the digital twin on the simulated bus (default)\n"
+         "  --rig ethercat:IF     the EtherCAT master on interface IF (raw socket: needs CAP_NET_RAW), slaves from\n"
+         "                        DIR/ethercat.json brought to OP at start; faults and link state in GET /api/rig/state\n"
          "  --server-config FILE  server settings file; default DIR/server.json\n"
          "Command-line values override the file.\n";
 }

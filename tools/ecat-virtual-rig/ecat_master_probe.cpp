@@ -19,6 +19,7 @@
 #include "rt/bus/ethercat/ethercat_bus.hpp"
 #include "rt/bus/ethercat/in_process_link.hpp"
 #include "rt/bus/ethercat/raw_socket_link.hpp"
+#include "command_line.hpp"
 #include "rt_setup.hpp"
 #ifdef ECAT_HAVE_TWIN
 #include "rt/bus/sim/sim_bus.hpp"
@@ -40,39 +41,23 @@ struct Options {
   std::size_t compare_cycles = 100000;
 };
 
-[[noreturn]] void usage(const std::string& problem) {
-  std::fprintf(stderr,
-               "ecat-master-probe: %s\n"
-               "usage: ecat-master-probe --interface IF [--config config/ethercat.json] [--cycle-us 50]\n"
-               "       [--duration-s 5] [--fifo PRIO] [--busy-poll] [--spin-us 20] [--compare-cycles 100000]\n",
-               problem.c_str());
-  std::exit(2);
-}
-
 Options parse(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usage(a + " needs a value");
-      return argv[++i];
-    };
-    try {
-      if (a == "--interface") o.interface_name = value();
-      else if (a == "--config") o.config_path = value();
-      else if (a == "--cycle-us") o.cycle_us = static_cast<std::uint32_t>(std::stoul(value()));
-      else if (a == "--duration-s") o.duration_s = std::stod(value());
-      else if (a == "--fifo") o.fifo = std::stoi(value());
-      else if (a == "--busy-poll") o.busy_poll = true;
-      else if (a == "--spin-us") o.spin_us = std::stol(value());
-      else if (a == "--compare-cycles") o.compare_cycles = std::stoul(value());
-      else usage("unknown argument " + a);
-    } catch (const std::logic_error&) {
-      usage("bad value for " + a);
-    }
-  }
-  if (o.interface_name.empty()) usage("--interface is required");
-  if (o.duration_s <= 0) usage("--duration-s must be positive");
+  ecat_tools::CommandLine cli(
+      "ecat-master-probe",
+      "usage: ecat-master-probe --interface IF [--config config/ethercat.json] [--cycle-us 50]\n"
+      "       [--duration-s 5] [--fifo PRIO] [--busy-poll] [--spin-us 20] [--compare-cycles 100000]");
+  cli.option("--interface", o.interface_name);
+  cli.option("--config", o.config_path);
+  cli.option("--cycle-us", o.cycle_us);
+  cli.option("--duration-s", o.duration_s);
+  cli.option("--fifo", o.fifo);
+  cli.flag("--busy-poll", o.busy_poll);
+  cli.option("--spin-us", o.spin_us);
+  cli.option("--compare-cycles", o.compare_cycles);
+  cli.parse(argc, argv);
+  if (o.interface_name.empty()) cli.fail("--interface is required");
+  if (o.duration_s <= 0) cli.fail("--duration-s must be positive");
   return o;
 }
 

@@ -23,8 +23,10 @@
 #include "rt/bus/ethercat/bench_rig.hpp"
 #include "rt/bus/ethercat/raw_socket_link.hpp"
 #include "rt/bus/ethercat/slave_segment.hpp"
+#include "command_line.hpp"
 #include "rt_setup.hpp"
 #ifdef ECAT_HAVE_TWIN
+#include "config/loader/rig_sim_config.hpp"
 #include "rt/bus/sim/sim_bus.hpp"
 #endif
 
@@ -36,6 +38,7 @@ struct Options {
   std::string interface_name;
   std::string config_path = "config/ethercat.json";
   std::string backend;
+  std::string rig_sim_path;  // empty: the twin's nominal (paper Table 1) parameters
   bool busy_poll = false;
   int fifo = 0;
   double duration_s = 0.0;
@@ -45,50 +48,36 @@ struct Options {
   int drive_fault_drive = 3;
 };
 
-[[noreturn]] void usage(const std::string& problem) {
-  std::fprintf(stderr,
-               "ecat-virtual-rig: %s\n"
-               "usage: ecat-virtual-rig --interface IF [--config config/ethercat.json] [--backend twin|bench]\n"
-               "       [--busy-poll] [--fifo PRIO] [--duration-s S] [--slave-error-at-s T [--slave-error-position P]]\n"
-               "       [--drive-fault-at-s T [--drive-fault-drive K]]\n",
-               problem.c_str());
-  std::exit(2);
-}
-
 Options parse(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usage(a + " needs a value");
-      return argv[++i];
-    };
-    try {
-      if (a == "--interface") o.interface_name = value();
-      else if (a == "--config") o.config_path = value();
-      else if (a == "--backend") o.backend = value();
-      else if (a == "--busy-poll") o.busy_poll = true;
-      else if (a == "--fifo") o.fifo = std::stoi(value());
-      else if (a == "--duration-s") o.duration_s = std::stod(value());
-      else if (a == "--slave-error-at-s") o.slave_error_at_s = std::stod(value());
-      else if (a == "--slave-error-position") o.slave_error_position = std::stoi(value());
-      else if (a == "--drive-fault-at-s") o.drive_fault_at_s = std::stod(value());
-      else if (a == "--drive-fault-drive") o.drive_fault_drive = std::stoi(value());
-      else usage("unknown argument " + a);
-    } catch (const std::logic_error&) {
-      usage("bad value for " + a);
-    }
-  }
-  if (o.interface_name.empty()) usage("--interface is required");
-  if (o.slave_error_position < 0 || o.slave_error_position > 5) usage("--slave-error-position must be 0..5");
-  if (o.drive_fault_drive < 0 || o.drive_fault_drive > 4) usage("--drive-fault-drive must be 0..4");
+  ecat_tools::CommandLine cli(
+      "ecat-virtual-rig",
+      "usage: ecat-virtual-rig --interface IF [--config config/ethercat.json] [--backend twin|bench]\n"
+      "       [--rig-sim config/rig-sim.json] [--busy-poll] [--fifo PRIO] [--duration-s S]\n"
+      "       [--slave-error-at-s T [--slave-error-position P]] [--drive-fault-at-s T [--drive-fault-drive K]]");
+  cli.option("--interface", o.interface_name);
+  cli.option("--config", o.config_path);
+  cli.option("--backend", o.backend);
+  cli.option("--rig-sim", o.rig_sim_path);
+  cli.flag("--busy-poll", o.busy_poll);
+  cli.option("--fifo", o.fifo);
+  cli.option("--duration-s", o.duration_s);
+  cli.option("--slave-error-at-s", o.slave_error_at_s);
+  cli.option("--slave-error-position", o.slave_error_position);
+  cli.option("--drive-fault-at-s", o.drive_fault_at_s);
+  cli.option("--drive-fault-drive", o.drive_fault_drive);
+  cli.parse(argc, argv);
+  if (o.interface_name.empty()) cli.fail("--interface is required");
+  if (o.slave_error_position < 0 || o.slave_error_position > 5) cli.fail("--slave-error-position must be 0..5");
+  if (o.drive_fault_drive < 0 || o.drive_fault_drive > 4) cli.fail("--drive-fault-drive must be 0..4");
 #ifdef ECAT_HAVE_TWIN
   if (o.backend.empty()) o.backend = "twin";
 #else
   if (o.backend.empty()) o.backend = "bench";
-  if (o.backend == "twin") usage("built without rt/bus/sim: --backend twin is not available");
+  if (o.backend == "twin") cli.fail("built without rt/bus/sim: --backend twin is not available");
 #endif
-  if (o.backend != "twin" && o.backend != "bench") usage("--backend must be twin or bench");
+  if (o.backend != "twin" && o.backend != "bench") cli.fail("--backend must be twin or bench");
+  if (!o.rig_sim_path.empty() && o.backend != "twin") cli.fail("--rig-sim needs --backend twin");
   return o;
 }
 }  // namespace
@@ -115,7 +104,16 @@ int main(int argc, char** argv) {
 #ifdef ECAT_HAVE_TWIN
   std::unique_ptr<sim::SimBus> twin_bus;
   if (o.backend == "twin") {
-    rt::twin::RigSimParameters parameters;  // Table 1 nominal values (rt/twin/rig_sim_parameters.hpp)
+    // The twin's true rig: the same file the server's --rig sim uses, or the nominal Table 1 values.
+    rt::twin::RigSimParameters parameters;
+    if (!o.rig_sim_path.empty()) {
+      try {
+        parameters = cfg::load_rig_sim_config(o.rig_sim_path);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "ecat-virtual-rig: %s\n", e.what());
+        return 2;
+      }
+    }
     twin_bus = std::make_unique<sim::SimBus>(parameters, sim::StepMode::on_exchange, 0);
     backend = twin_bus.get();
     drive_fault = [&](DriveIndex d, std::uint16_t code) { twin_bus->inject_drive_fault(d, code); };
@@ -170,6 +168,7 @@ int main(int argc, char** argv) {
       {"tool", "ecat-virtual-rig"},
       {"interface", o.interface_name},
       {"backend", o.backend},
+      {"rig_parameters", o.rig_sim_path.empty() ? std::string("nominal") : o.rig_sim_path},
       {"scheduling", rt_granted},
       {"frames_processed", segment.frames_processed()},
       {"frames_rejected", segment.frames_rejected()},

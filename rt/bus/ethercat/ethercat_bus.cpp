@@ -52,6 +52,8 @@ FaultSnapshot EthercatBus::snapshot() const {
   s.consecutive_failures = counters_.consecutive_failures.load(relaxed);
   s.tripped = counters_.tripped.load(relaxed);
   s.last_lrw_wkc = counters_.last_lrw_wkc.load(relaxed);
+  s.segment_al_state = counters_.segment_al_state.load(relaxed);
+  s.last_round_trip_ns = counters_.last_round_trip_ns.load(relaxed);
   for (std::size_t p = 0; p < kMaxSlaves; ++p) {
     s.al_status[p] = counters_.al_status[p].load(relaxed);
     s.al_status_code[p] = counters_.al_status_code[p].load(relaxed);
@@ -77,7 +79,7 @@ EthercatBus::ReplyStatus EthercatBus::receive_reply() {
       continue;
     }
     const std::int64_t stamped = link_.last_receive_timestamp_ns();
-    last_rtt_ns_ = (stamped > 0 ? stamped : monotonic_ns()) - in_flight_sent_ns_;
+    counters_.last_round_trip_ns.store((stamped > 0 ? stamped : monotonic_ns()) - in_flight_sent_ns_, relaxed);
     return ReplyStatus::ok;
   }
 }
@@ -121,6 +123,7 @@ BusStatus EthercatBus::evaluate_reply(ProcessInputs& inputs, bool& any_drive_fau
   if (status_datagrams_ > 0) recovery_states_known_ = true;
 
   const std::uint16_t ored_state = get_u16(brd.data);
+  counters_.segment_al_state.store(ored_state, relaxed);
   const bool all_present = brd.wkc() == slave_count_;
   const bool all_op = all_present && (ored_state & 0x1F) == static_cast<std::uint16_t>(AlState::op);
   if (all_present && !all_op) {

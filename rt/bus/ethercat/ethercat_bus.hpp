@@ -56,6 +56,8 @@ struct FaultCounters {
   std::atomic<std::uint32_t> consecutive_failures{0};
   std::atomic<bool> tripped{false};
   std::atomic<std::uint16_t> last_lrw_wkc{0};
+  std::atomic<std::uint16_t> segment_al_state{0};  ///< ORed AL state of the last reply's BRD (0x08 = all OP)
+  std::atomic<std::int64_t> last_round_trip_ns{0}; ///< send → arrival of the last matched reply
   std::array<std::atomic<std::uint16_t>, kMaxSlaves> al_status{};       ///< last seen per slave (recovery)
   std::array<std::atomic<std::uint16_t>, kMaxSlaves> al_status_code{};  ///< last non-zero code per slave
 };
@@ -67,6 +69,8 @@ struct FaultSnapshot {
   std::uint32_t consecutive_failures;
   bool tripped;
   std::uint16_t last_lrw_wkc;
+  std::uint16_t segment_al_state;
+  std::int64_t last_round_trip_ns;
   std::array<std::uint16_t, kMaxSlaves> al_status, al_status_code;
 };
 
@@ -90,7 +94,7 @@ class EthercatBus final : public Bus {
   std::uint16_t expected_lrw_wkc() const { return expected_lrw_wkc_; }
   /// Round-trip time of the last matched reply, ns: from sending frame k to its arrival (kernel
   /// receive timestamp where the link has one, else the time `exchange` read it).
-  std::int64_t last_round_trip_ns() const { return last_rtt_ns_; }
+  std::int64_t last_round_trip_ns() const { return counters_.last_round_trip_ns.load(std::memory_order_relaxed); }
 
  private:
   enum class ReplyStatus : std::uint8_t { ok, lost, link_down };
@@ -115,7 +119,6 @@ class EthercatBus final : public Bus {
   std::uint8_t in_flight_index_ = 0;
   std::uint32_t in_flight_sequence_ = 0;
   std::int64_t in_flight_sent_ns_ = 0;
-  std::int64_t last_rtt_ns_ = 0;
   bool recovering_ = false;
   bool recovery_states_known_ = false;
   std::size_t recovery_action_datagrams_ = 0;  // recovery writes in the frame in flight

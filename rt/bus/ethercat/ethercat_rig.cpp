@@ -10,6 +10,7 @@ std::unique_ptr<EthercatRig> EthercatRig::open(const std::string& interface_name
     throw std::runtime_error("ethercat config: " + problem);
   }
   std::unique_ptr<EthercatRig> rig(new EthercatRig());
+  rig->config_ = config;
   rig->link_ = std::make_unique<RawSocketLink>(interface_name, busy_poll);
   rig->bus_ = std::make_unique<EthercatBus>(*rig->link_, config);
   rig->bring_up_ = rig->bus_->start();

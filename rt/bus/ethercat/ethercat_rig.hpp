@@ -28,12 +28,16 @@ class EthercatRig {
   EthercatBus& bus() { return *bus_; }
   const BringUpResult& bring_up() const { return bring_up_; }
   const std::string& interface_name() const { return link_->interface_name(); }
+  const EthercatConfig& config() const { return config_; }
+  /// Whether the interface is up and running (one ioctl; any thread, never from the cycle).
+  bool link_up() const { return link_->is_up(); }
 
  private:
   EthercatRig() = default;
   std::unique_ptr<RawSocketLink> link_;
   std::unique_ptr<EthercatBus> bus_;
   BringUpResult bring_up_;
+  EthercatConfig config_;
 };
 
 }  // namespace rt::bus::ethercat

@@ -6,8 +6,24 @@
 #include <numeric>
 
 #include "rt/design/design_error.hpp"
+#include "rt/design/riccati.hpp"
 
 namespace rt::design {
+
+const char* to_string(ObserverMethod method) {
+  return method == ObserverMethod::kalman ? "kalman" : "pole_placement";
+}
+
+bool parse_observer_method(std::string_view text, ObserverMethod& method) {
+  if (text == "kalman") {
+    method = ObserverMethod::kalman;
+  } else if (text == "pole_placement") {
+    method = ObserverMethod::pole_placement;
+  } else {
+    return false;
+  }
+  return true;
+}
 
 std::vector<std::complex<double>> faster_observer_poles(const Eigen::VectorXcd& closed_loop_poles, double factor,
                                                         int n_states) {
@@ -92,6 +108,50 @@ ObserverDesign design_observer(const Eigen::MatrixXd& phi, const Eigen::MatrixXd
   design.method_used = dual.method_used;
   design.eigenvector_condition = dual.eigenvector_condition;
   design.max_pole_error = dual.max_pole_error;
+  return design;
+}
+
+}  // namespace rt::design
+
+namespace rt::design {
+
+KalmanObserverDesign design_kalman_observer(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& gamma,
+                                            const Eigen::MatrixXd& c, double process_noise_a, double sensor_noise_m,
+                                            const Eigen::VectorXd& state_scale, const Eigen::VectorXd& output_scale) {
+  if (!std::isfinite(process_noise_a) || process_noise_a <= 0.0) {
+    throw DesignError(DesignErrorCode::invalid_input, "observer_process_noise_a",
+                      "= " + std::to_string(process_noise_a) + ": must be finite and > 0");
+  }
+  if (!std::isfinite(sensor_noise_m) || sensor_noise_m <= 0.0) {
+    throw DesignError(DesignErrorCode::invalid_input, "observer_sensor_noise_m",
+                      "= " + std::to_string(sensor_noise_m) + ": must be finite and > 0");
+  }
+  if (gamma.rows() != phi.rows() || c.cols() != phi.rows()) {
+    throw DesignError(DesignErrorCode::dimension_mismatch, "observer", "gamma rows and c columns must equal phi's size");
+  }
+  const Eigen::MatrixXd w = process_noise_a * process_noise_a * gamma * gamma.transpose();
+  const Eigen::MatrixXd v = sensor_noise_m * sensor_noise_m * Eigen::MatrixXd::Identity(c.rows(), c.rows());
+  // Duality: the filter DARE is the control DARE of (Φᵀ, Cᵀ, W, V). A primal scaling x = D_x x̃,
+  // y = D_y ỹ becomes the dual scaling D_x⁻¹ (states) and D_y⁻¹ (dual inputs).
+  const Eigen::VectorXd dual_state_scale = state_scale.size() ? Eigen::VectorXd(state_scale.cwiseInverse()) : state_scale;
+  const Eigen::VectorXd dual_input_scale =
+      output_scale.size() ? Eigen::VectorXd(output_scale.cwiseInverse()) : output_scale;
+  DareSolution dual;
+  try {
+    dual = solve_dare(phi.transpose(), c.transpose(), w, v, dual_state_scale, dual_input_scale);
+  } catch (const DesignError& error) {
+    // Stabilisability of the dual is detectability of (Φ, C); detectability of the dual is
+    // "every unstable mode is driven by the process noise".
+    const DesignErrorCode code =
+        error.code() == DesignErrorCode::not_stabilisable ? DesignErrorCode::not_detectable : error.code();
+    throw DesignError(code, "observer", std::string("Kalman observer (dual DARE): ") + error.what());
+  }
+  KalmanObserverDesign design;
+  design.l = dual.k.transpose();
+  design.error_covariance = dual.p;
+  design.achieved_poles = (phi - design.l * c).eigenvalues();
+  design.dare_relative_residual = dual.relative_residual;
+  design.dare_reciprocal_condition = dual.reciprocal_condition;
   return design;
 }
 

@@ -7,8 +7,18 @@
 /// s = ln(z)/T_s → factor·s, i.e. z_o = z^factor (principal branch). From n_c closed-loop poles the
 /// n estimator poles are the n fastest (smallest |z|), taken whole-pair so the set stays
 /// self-conjugate (the slowest ones usually belong to the integral action, which needs no observer).
+///
+/// Default (ObserverMethod::kalman): the steady-state Kalman predictor from the dual DARE
+///   P = Φ P Φᵀ − Φ P Cᵀ (V + C P Cᵀ)⁻¹ C P Φᵀ + W,   L = Φ P Cᵀ (V + C P Cᵀ)⁻¹,
+///   W = σ_w² Γ Γᵀ (an input disturbance of σ_w A rms per sample on every current reference),
+///   V = σ_y² I (sensor noise σ_y m rms per sample).
+/// P is the unique stabilising solution, so L is a continuous function of the model: a 1-ulp change
+/// of a design input moves L by rounding only. Pole placement (KNV) chooses eigenvectors by a local
+/// optimisation and can jump between solutions when an input changes by an ulp; it stays available
+/// as ObserverMethod::pole_placement with the paper's speed factor.
 
 #include <complex>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -16,6 +26,16 @@
 #include "rt/design/pole_placement.hpp"
 
 namespace rt::design {
+
+/// How the estimator gain L is chosen.
+enum class ObserverMethod {
+  kalman,          ///< steady-state Kalman predictor (dual DARE), noise levels in the request
+  pole_placement,  ///< poles `observer_factor` times faster than the closed loop (paper, Step III)
+};
+
+const char* to_string(ObserverMethod method);
+/// "kalman" | "pole_placement"; false (and `method` unchanged) for anything else.
+bool parse_observer_method(std::string_view text, ObserverMethod& method);
 
 struct ObserverDesign {
   Eigen::MatrixXd l;                               ///< n × p estimator gain
@@ -36,5 +56,23 @@ std::vector<std::complex<double>> faster_observer_poles(const Eigen::VectorXcd& 
 ObserverDesign design_observer(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& c,
                                const std::vector<std::complex<double>>& poles,
                                PlacementMethod method = PlacementMethod::automatic);
+
+struct KalmanObserverDesign {
+  Eigen::MatrixXd l;                  ///< n × p predictor gain L = Φ P Cᵀ (V + C P Cᵀ)⁻¹
+  Eigen::MatrixXd error_covariance;   ///< P: steady-state covariance of the one-step prediction error
+  Eigen::VectorXcd achieved_poles;    ///< eig(Φ − L C)
+  double dare_relative_residual = 0.0;  ///< of the dual DARE, scaled coordinates (see riccati.hpp)
+  double dare_reciprocal_condition = 0.0;
+};
+
+/// Kalman predictor for x(k+1) = Φx + Γ(u + w), y = Cx + v, E[wwᵀ] = σ_w² I, E[vvᵀ] = σ_y² I.
+/// `state_scale` / `output_scale` (diagonals, physical units of one scaled unit, empty = ones) only
+/// condition the SB02OD call. Throws DesignError: invalid_input (σ ≤ 0 or non-finite, field
+/// "observer_process_noise_a" / "observer_sensor_noise_m"), dimension_mismatch, not_detectable
+/// (an unstable mode of Φ that C cannot see, field "observer"), riccati_failed.
+KalmanObserverDesign design_kalman_observer(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& gamma,
+                                            const Eigen::MatrixXd& c, double process_noise_a, double sensor_noise_m,
+                                            const Eigen::VectorXd& state_scale = {},
+                                            const Eigen::VectorXd& output_scale = {});
 
 }  // namespace rt::design

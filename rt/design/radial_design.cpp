@@ -28,6 +28,12 @@ void validate_request(const RadialDesignRequest& request) {
   require_positive("integral_weight", request.integral_weight);
   require_positive("integrator_gain_s", request.integrator_gain_s);
   require_positive("observer_factor", request.observer_factor);
+  require_positive("observer_process_noise_a", request.observer_process_noise_a);
+  require_positive("observer_sensor_noise_m", request.observer_sensor_noise_m);
+  if (request.observer_method == ObserverMethod::kalman && !request.requested_observer_poles.empty()) {
+    throw DesignError(DesignErrorCode::invalid_input, "observer_poles",
+                      "explicit observer poles need observer_method \"pole_placement\" (the Kalman observer has none to request)");
+  }
   if (request.observer_factor < 1.0 || request.observer_factor > 100.0) {
     throw DesignError(DesignErrorCode::invalid_input, "observer_factor",
                       "= " + std::to_string(request.observer_factor) + ": must lie in [1, 100]");
@@ -69,6 +75,34 @@ Eigen::VectorXd state_scaling(const rt::model::MachineParameters& parameters, co
   scale.segment(8, 4).setConstant(request.max_output_deviation_m * omega0);
   if (with_integrators) scale.segment(12, 4).setConstant(request.max_output_deviation_m * request.integrator_gain_s);
   return scale;
+}
+
+/// The paper's Step III observer: poles `observer_factor` times faster (or as requested), placed
+/// by duality in the scaled coordinates.
+void place_factor_observer(RadialDesign& design, RadialDesignRequest& request, const Eigen::VectorXd& dxo,
+                           const Eigen::VectorXd& dy) {
+  const int n = static_cast<int>(design.discrete.phi.rows());
+  if (request.requested_observer_poles.empty()) {
+    // Pole placement: speed up the poles the designer asked for (a repeated pole stays exactly
+    // repeated instead of inheriting its numerical splitting); LQR: the optimal closed-loop poles.
+    Eigen::VectorXcd base = design.closed_loop_poles;
+    if (request.method == DesignMethod::pole_placement) {
+      base = Eigen::Map<const Eigen::VectorXcd>(request.requested_poles.data(),
+                                                static_cast<Eigen::Index>(request.requested_poles.size()));
+    }
+    design.requested_observer_poles = faster_observer_poles(base, request.observer_factor, n);
+  } else {
+    design.requested_observer_poles = request.requested_observer_poles;
+  }
+  validate_poles(design.requested_observer_poles, static_cast<std::size_t>(n), "observer_poles");
+  const Eigen::MatrixXd phi_o = dxo.cwiseInverse().asDiagonal() * design.discrete.phi * dxo.asDiagonal();
+  const Eigen::MatrixXd c_o = dy.cwiseInverse().asDiagonal() * design.discrete.c * dxo.asDiagonal();
+  const ObserverDesign observer =
+      design_observer(phi_o, c_o, design.requested_observer_poles, request.observer_placement_method);
+  design.l = dxo.asDiagonal() * observer.l * dy.cwiseInverse().asDiagonal();
+  design.observer_method_used = observer.method_used;
+  design.observer_eigenvector_condition = observer.eigenvector_condition;
+  design.observer_max_pole_error = observer.max_pole_error;
 }
 
 }  // namespace
@@ -155,31 +189,22 @@ RadialDesign design_radial(const rt::model::MachineParameters& parameters, const
   }
 
   // Step III: observer on (Φ, C), scaled the same way (outputs in units of m_n).
-  if (request.requested_observer_poles.empty()) {
-    // Pole placement: speed up the poles the designer asked for (a repeated pole stays exactly
-    // repeated instead of inheriting its numerical splitting); LQR: the optimal closed-loop poles.
-    Eigen::VectorXcd base = design.closed_loop_poles;
-    if (request.method == DesignMethod::pole_placement) {
-      base = Eigen::Map<const Eigen::VectorXcd>(request.requested_poles.data(),
-                                                static_cast<Eigen::Index>(request.requested_poles.size()));
-    }
-    design.requested_observer_poles = faster_observer_poles(base, request.observer_factor, n);
-  } else {
-    design.requested_observer_poles = request.requested_observer_poles;
-  }
-  validate_poles(design.requested_observer_poles, static_cast<std::size_t>(n), "observer_poles");
   const Eigen::VectorXd dxo = dx.head(n);
   const Eigen::VectorXd dy = Eigen::VectorXd::Constant(kOutputs, request.max_output_deviation_m);
-  const Eigen::MatrixXd phi_o = dxo.cwiseInverse().asDiagonal() * design.discrete.phi * dxo.asDiagonal();
-  const Eigen::MatrixXd c_o = dy.cwiseInverse().asDiagonal() * design.discrete.c * dxo.asDiagonal();
-  const ObserverDesign observer =
-      design_observer(phi_o, c_o, design.requested_observer_poles, request.observer_placement_method);
-  design.l = dxo.asDiagonal() * observer.l * dy.cwiseInverse().asDiagonal();
+  design.observer_method = request.observer_method;
+  if (request.observer_method == ObserverMethod::kalman) {
+    const KalmanObserverDesign kalman =
+        design_kalman_observer(design.discrete.phi, design.discrete.gamma, design.discrete.c,
+                               request.observer_process_noise_a, request.observer_sensor_noise_m, dxo, dy);
+    design.l = kalman.l;
+    design.observer_error_covariance = kalman.error_covariance;
+    design.observer_dare_relative_residual = kalman.dare_relative_residual;
+    design.observer_dare_reciprocal_condition = kalman.dare_reciprocal_condition;
+  } else {
+    place_factor_observer(design, request, dxo, dy);
+  }
   design.observer_poles = (design.discrete.phi - design.l * design.discrete.c).eigenvalues();
   design.observer_spectral_radius = design.observer_poles.cwiseAbs().maxCoeff();
-  design.observer_method_used = observer.method_used;
-  design.observer_eigenvector_condition = observer.eigenvector_condition;
-  design.observer_max_pole_error = observer.max_pole_error;
   if (!(design.observer_spectral_radius < 1.0)) {
     throw DesignError(DesignErrorCode::unstable_result, "observer_poles",
                       "spectral radius " + std::to_string(design.observer_spectral_radius) + " >= 1");

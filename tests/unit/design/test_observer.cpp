@@ -6,6 +6,8 @@
 
 #include "rt/design/design_error.hpp"
 #include "rt/design/observer.hpp"
+#include "rt/design/radial_design.hpp"
+#include "rt/design/riccati.hpp"
 #include "rt/model/discretisation.hpp"
 #include "rt/model/radial_model.hpp"
 
@@ -74,6 +76,102 @@ TEST(Observer, UnobservableModeIsReported) {
   }
   EXPECT_THROW((void)rt::design::design_observer(phi, Eigen::MatrixXd::Identity(2, 2), {{1.1, 0}, {0.2, 0}}),
                rt::design::DesignError);
+}
+
+// Scalar plant x(k+1) = a x + (u + w), y = x + v: the filter DARE P = a²P − a²P²/(V + P) + W is the
+// quadratic P² + (V(1 − a²) − W) P − W V = 0, whose positive root is the stabilising solution;
+// L = aP/(V + P) and the error pole a − L = aV/(V + P).
+TEST(KalmanObserver, ScalarCaseMatchesTheClosedForm) {
+  for (const double a : {0.5, 0.99, 1.2}) {  // stable, slow and unstable plants
+    const double sigma_w = 0.3, sigma_v = 0.02;
+    const double w = sigma_w * sigma_w, v = sigma_v * sigma_v;
+    const double b = v * (1.0 - a * a) - w;
+    const double p = (-b + std::sqrt(b * b + 4.0 * w * v)) / 2.0;
+    const Eigen::MatrixXd phi = Eigen::MatrixXd::Constant(1, 1, a);
+    const Eigen::MatrixXd one = Eigen::MatrixXd::Constant(1, 1, 1.0);
+    const auto k = rt::design::design_kalman_observer(phi, one, one, sigma_w, sigma_v);
+    EXPECT_NEAR(k.error_covariance(0, 0), p, 1e-12 * p) << "a = " << a;
+    EXPECT_NEAR(k.l(0, 0), a * p / (v + p), 1e-12) << "a = " << a;
+    EXPECT_NEAR(k.achieved_poles(0).real(), a * v / (v + p), 1e-12) << "a = " << a;
+  }
+}
+
+// Table 1 model, default noise levels: the returned P must be the limit of the Riccati difference
+// equation (the time-varying Kalman filter run to steady state — an independent computation), L
+// must be Φ P Cᵀ (V + C P Cᵀ)⁻¹, and the error dynamics Φ − LC stable.
+TEST(KalmanObserver, TableOneGainIsTheSteadyStateOfTheRiccatiRecursion) {
+  const rt::model::MachineParameters machine;
+  const rt::design::RadialDesign design =
+      rt::design::design_radial(machine, rt::design::default_request(machine, rt::design::DesignMethod::lqr));
+  ASSERT_EQ(design.observer_method, rt::design::ObserverMethod::kalman);
+  const Eigen::MatrixXd& phi = design.discrete.phi;
+  const Eigen::MatrixXd& gamma = design.discrete.gamma;
+  const Eigen::MatrixXd& c = design.discrete.c;
+  const double sigma_w = design.request.observer_process_noise_a, sigma_v = design.request.observer_sensor_noise_m;
+  const Eigen::MatrixXd w = sigma_w * sigma_w * gamma * gamma.transpose();
+  const Eigen::MatrixXd v = sigma_v * sigma_v * Eigen::MatrixXd::Identity(4, 4);
+  Eigen::MatrixXd p = w;
+  for (int k = 0; k < 20000; ++k) {
+    const Eigen::MatrixXd gain = phi * p * c.transpose() * (v + c * p * c.transpose()).inverse();
+    p = phi * p * phi.transpose() + w - gain * c * p * phi.transpose();
+    p = 0.5 * (p + p.transpose()).eval();
+  }
+  const Eigen::MatrixXd& p_dare = design.observer_error_covariance;
+  EXPECT_LT((p - p_dare).norm() / p_dare.norm(), 1e-8);
+  const Eigen::MatrixXd l_formula = phi * p_dare * c.transpose() * (v + c * p_dare * c.transpose()).inverse();
+  EXPECT_LT((design.l - l_formula).norm() / l_formula.norm(), 1e-9);
+  EXPECT_LT(rt::design::dare_relative_residual(phi.transpose(), c.transpose(), w, v, p_dare), 1e-9);
+  EXPECT_LT(design.observer_dare_relative_residual, 1e-10);
+  EXPECT_LT(design.observer_spectral_radius, 1.0);
+  // Faster than the state-feedback loop's slowest pole, like the paper's observer, but much slower
+  // than the 10x pole-placement observer (which the twin's bending mode does not tolerate).
+  EXPECT_LT(design.observer_spectral_radius, design.spectral_radius);
+  EXPECT_GT(design.observer_spectral_radius, 0.9);
+}
+
+// The reason for the Kalman default: L is a continuous function of the design inputs. m_n enters
+// only the controller weights and the numerical scaling, so a few-ulp change must move L by rounding
+// only (KNV placement once returned a different L for m_n one ulp off 25 µm).
+TEST(KalmanObserver, GainDoesNotJumpWhenMnChangesByAnUlp) {
+  const rt::model::MachineParameters machine;
+  auto request = rt::design::default_request(machine, rt::design::DesignMethod::lqr);
+  request.max_output_deviation_m = 2.5e-05;
+  const Eigen::MatrixXd l0 = rt::design::design_radial(machine, request).l;
+  double m_n = 2.5e-05;
+  for (int ulps = 1; ulps <= 4; ++ulps) {
+    m_n = std::nextafter(m_n, 0.0);
+    request.max_output_deviation_m = m_n;
+    const Eigen::MatrixXd l = rt::design::design_radial(machine, request).l;
+    EXPECT_LT((l - l0).norm() / l0.norm(), 1e-9) << ulps << " ulps";
+  }
+}
+
+TEST(KalmanObserver, InvalidNoiseAndUndetectableModesAreReported) {
+  const Eigen::MatrixXd phi = (Eigen::MatrixXd(2, 2) << 1.1, 0.0, 0.0, 0.5).finished();
+  const Eigen::MatrixXd gamma = Eigen::MatrixXd::Identity(2, 2);
+  const Eigen::MatrixXd c = (Eigen::MatrixXd(1, 2) << 0.0, 1.0).finished();  // cannot see the unstable mode
+  try {
+    (void)rt::design::design_kalman_observer(phi, gamma, c, 1.0, 1.0);
+    FAIL();
+  } catch (const rt::design::DesignError& error) {
+    EXPECT_EQ(error.code(), rt::design::DesignErrorCode::not_detectable) << error.what();
+    EXPECT_EQ(error.field(), "observer");
+  }
+  const Eigen::MatrixXd c_ok = (Eigen::MatrixXd(1, 2) << 1.0, 1.0).finished();
+  for (const double bad : {0.0, -1.0, std::nan("")}) {
+    try {
+      (void)rt::design::design_kalman_observer(phi, gamma, c_ok, bad, 1.0);
+      FAIL();
+    } catch (const rt::design::DesignError& error) {
+      EXPECT_EQ(error.field(), "observer_process_noise_a");
+    }
+    try {
+      (void)rt::design::design_kalman_observer(phi, gamma, c_ok, 1.0, bad);
+      FAIL();
+    } catch (const rt::design::DesignError& error) {
+      EXPECT_EQ(error.field(), "observer_sensor_noise_m");
+    }
+  }
 }
 
 }  // namespace

@@ -21,6 +21,7 @@ TEST(RadialDesign, LqrReproducesTheOctaveReference) {
   auto request = rt::design::default_request(p, DesignMethod::lqr);
   request.integral_weight = 1e6;
   request.integrator_gain_s = 1.0;
+  request.observer_method = rt::design::ObserverMethod::pole_placement;  // the paper's factor observer
   const auto design = rt::design::design_radial(p, request);
   const auto ref = test_support::reference_case("lqr_bryson_table1");
   const Eigen::MatrixXd k_ref = test_support::matrix(ref["expected"]["K_full"]);
@@ -40,7 +41,9 @@ TEST(RadialDesign, LqrReproducesTheOctaveReference) {
 
 TEST(RadialDesign, PaperInitialPolePlacement) {
   const MachineParameters p;
-  const auto design = rt::design::design_radial(p, rt::design::default_request(p, DesignMethod::pole_placement));
+  auto request = rt::design::default_request(p, DesignMethod::pole_placement);
+  request.observer_method = rt::design::ObserverMethod::pole_placement;  // the paper's factor observer
+  const auto design = rt::design::design_radial(p, request);
   const double pole = std::exp(-std::sqrt(p.position_stiffness_n_per_m / p.mass_kg) * p.sample_time_s);
   EXPECT_NEAR(pole, 0.98806, 1e-5);
   ASSERT_EQ(design.request.requested_poles.size(), 16u);
@@ -139,8 +142,17 @@ TEST(RadialDesign, BadRequestsNameTheField) {
   r.requested_poles[0] = {0.9, 0.1};
   expect_field(r, "requested_poles", DesignErrorCode::invalid_input);
   r = base;
+  r.requested_observer_poles = std::vector<std::complex<double>>(12, {0.5, 0.0});
+  expect_field(r, "observer_poles", DesignErrorCode::invalid_input);  // Kalman has no poles to request
+  r.observer_method = rt::design::ObserverMethod::pole_placement;
   r.requested_observer_poles = std::vector<std::complex<double>>(12, {-1.5, 0.0});
   expect_field(r, "observer_poles[0]", DesignErrorCode::invalid_input);
+  r = base;
+  r.observer_process_noise_a = 0.0;
+  expect_field(r, "observer_process_noise_a", DesignErrorCode::invalid_input);
+  r = base;
+  r.observer_sensor_noise_m = std::nan("");
+  expect_field(r, "observer_sensor_noise_m", DesignErrorCode::invalid_input);
   MachineParameters broken;
   broken.current_stiffness_n_per_a = 0.0;
   EXPECT_THROW((void)rt::design::design_radial(broken, base), std::invalid_argument);

@@ -28,18 +28,34 @@ twin::RigSimParameters twin_params() {
 }
 
 // The twin has a 600 Hz first bending mode, non-collocated (sensor and bearing mode shapes of opposite
-// sign). The rigid-model LQR with the paper's 10x-faster observer destabilises it on the twin (the
-// currents chatter at the limit and the rotor never settles); with a 4x observer (the lower end of the
-// paper's 4-10x guideline) the same Bryson design lifts and holds the twin. Tests on the twin use 4x.
-constexpr double kTwinObserverFactor = 4.0;
-control::RadialGainSet twin_lqr() { return rt_test::radial_gains(kMachine, DesignMethod::lqr, kTwinObserverFactor); }
+// sign). The design default observer is the steady-state Kalman predictor (rt/design/observer.hpp),
+// which lifts and holds the twin. The paper's factor-faster pole-placement observer stays selectable:
+// 4x lifts the twin, 10x destabilises the bending mode (the GainSwitch test switches 4x -> 3x).
+control::RadialGainSet twin_lqr() { return rt_test::radial_gains(kMachine, DesignMethod::lqr); }
 
 double gravity_current_a() { return kMachine.mass_kg * kMachine.gravity_m_per_s2 / (2.0 * kMachine.current_stiffness_n_per_a); }
 
-loop::LiftupResult liftup_on_twin(DesignMethod method, loop::LiftupOptions options = {}) {
+loop::LiftupResult liftup_on_twin(const control::RadialGainSet& gains, loop::LiftupOptions options = {}) {
   bus::sim::SimBus bus(twin_params());
-  return loop::run_liftup(bus, rt_test::loop_config(kMachine), rt_test::radial_gains(kMachine, method, kTwinObserverFactor),
-                          rt_test::axial_gains(kMachine), options);
+  return loop::run_liftup(bus, rt_test::loop_config(kMachine), gains, rt_test::axial_gains(kMachine), options);
+}
+
+loop::LiftupResult liftup_on_twin(DesignMethod method, loop::LiftupOptions options = {}) {
+  return liftup_on_twin(rt_test::radial_gains(kMachine, method), options);
+}
+
+control::RadialGainSet gains_for(const design::RadialDesignRequest& request) {
+  return design::to_radial_gain_set(design::design_radial(kMachine, request));
+}
+
+/// Lifted from the backup bearing, held within a few µm of the centre with the gravity current.
+void expect_lifts_and_holds(const loop::LiftupResult& r, const char* what) {
+  EXPECT_TRUE(r.reached_levitation) << what;
+  EXPECT_EQ(r.trip_cause, TripCause::none) << what;
+  for (int e = 0; e < 2; ++e) {
+    EXPECT_LT(r.ends[e].final_error_m, 3e-6) << what << ": within a few µm of the centre";
+    EXPECT_NEAR(r.ends[e].steady_rms_current_a, gravity_current_a(), 0.06) << what;
+  }
 }
 
 void print(const char* name, const loop::LiftupResult& r) {
@@ -74,31 +90,95 @@ TEST(StepV, LqrLiftsTheTwinToTheCentreWithGravityCurrent) {
   const loop::LiftupResult lqr = liftup_on_twin(DesignMethod::lqr);
   print("twin LQR", lqr);
   EXPECT_TRUE(lqr.pass);
-  EXPECT_TRUE(lqr.reached_levitation);
-  EXPECT_EQ(lqr.trip_cause, TripCause::none);
-  for (int e = 0; e < 2; ++e) {
-    EXPECT_LT(lqr.ends[e].final_error_m, 3e-6) << "within a few µm of the centre";
-    // m·g/(2K_i) = 1.97 A (the twin's default truth is Table 1); current noise 5 mA per axis
-    EXPECT_NEAR(lqr.ends[e].steady_rms_current_a, gravity_current_a(), 0.06);
+  // m·g/(2K_i) = 1.97 A (the twin's default truth is Table 1); current noise 5 mA per axis
+  expect_lifts_and_holds(lqr, "LQR, Kalman observer");
+}
+
+// Issue 3 (f): the observer must not hang on an ulp. With the KNV-placed observer, m_n = 25 µm as
+// 2.4999999999999998e-05 instead of 2.5e-05 once gave an L that could not lift the twin. The Kalman
+// predictor's L does not depend on m_n at all (only K does), so every one of these designs lifts.
+TEST(StepV, LqrDesignsWithMnPerturbedByUlpsAndOnePercentAllLiftAndHoldTheTwin) {
+  const double m_n = 2.5e-05;
+  std::vector<double> values = {m_n, m_n * 0.99, m_n * 1.01};
+  double below = m_n, above = m_n;
+  for (int ulps = 1; ulps <= 3; ++ulps) {
+    below = std::nextafter(below, 0.0);
+    above = std::nextafter(above, 1.0);
+    values.push_back(below);
+    values.push_back(above);
+  }
+  for (const double value : values) {
+    auto request = design::default_request(kMachine, DesignMethod::lqr);
+    request.max_output_deviation_m = value;
+    const loop::LiftupResult r = liftup_on_twin(gains_for(request));
+    char label[64];
+    std::snprintf(label, sizeof label, "m_n = %.17g", value);
+    print(label, r);
+    expect_lifts_and_holds(r, label);
+    EXPECT_TRUE(r.pass) << label;
   }
 }
 
-// DISABLED (open, reported to "core"): the pole-placement design of rt/design with the paper's
-// 16-fold pole z = 0.98806 gives a position gain of ≈ 6.8 kA/m per bearing, below the negative
-// stiffness K_x/K_i = 23 kA/m; the loop relies on the integrator, and from the backup bearing
-// (300 µm) the output saturates downward and the rotor never lifts — on the design model (step IV)
-// as well as on the twin, with step or ramp reference. Enable once the design lifts.
-TEST(StepV, DISABLED_PolePlacementLiftsTheTwinAndOvershootsMoreThanLqr) {
-  const loop::LiftupResult lqr = liftup_on_twin(DesignMethod::lqr);
-  const loop::LiftupResult pp = liftup_on_twin(DesignMethod::pole_placement);
-  print("twin PP ", pp);
-  EXPECT_TRUE(pp.reached_levitation);
-  for (int e = 0; e < 2; ++e) {
-    EXPECT_LT(pp.ends[e].final_error_m, 3e-6);
-    EXPECT_NEAR(pp.ends[e].steady_rms_current_a, gravity_current_a(), 0.06);
-    // the paper's Fig. 9: pole placement overshoots more than LQR
-    EXPECT_GT(pp.ends[e].overshoot_m, lqr.ends[e].overshoot_m);
+// Issue 3 (a). The paper's initial choice, all 16 poles at z = exp(−√(K_x/m)·T_s) = 0.98806, did
+// not lift while the observer was the factor-faster placement: its 12-fold observer pole z^4 (SB01BD,
+// a defective eigenvalue) left the output saturated downward on the design model and on the twin.
+// With the default Kalman observer the same controller K lifts and holds both. Its 16 coincident real
+// poles give an aperiodic lift (overshoot ≈ 1 µm, LQR ≈ 20 µm), so Fig. 9's "pole placement
+// overshoots more" needs a damped set: 8 pairs at the paper's natural frequency √(K_x/m) with
+// ζ = 0.5…0.6 (ω_n 1…1.35·√(K_x/m)), which overshoots more than LQR and still meets the step IV
+// requirements.
+std::vector<std::complex<double>> damped_paper_frequency_poles() {
+  const double omega0 = std::sqrt(kMachine.position_stiffness_n_per_m / kMachine.mass_kg);
+  std::vector<std::complex<double>> poles;
+  for (int i = 0; i < 8; ++i) {
+    const double zeta = 0.5 * (1.0 + 0.03 * i), omega_n = omega0 * (1.0 + 0.05 * i);
+    const std::complex<double> s(-zeta * omega_n, omega_n * std::sqrt(1.0 - zeta * zeta));
+    const std::complex<double> z = std::exp(s * kMachine.sample_time_s);
+    poles.push_back(z);
+    poles.push_back(std::conj(z));
   }
+  return poles;
+}
+
+TEST(StepV, PolePlacementLiftsTheTwinAndOvershootsMoreThanLqr) {
+  const loop::LiftupResult lqr = liftup_on_twin(DesignMethod::lqr);
+  const loop::LiftupResult paper = liftup_on_twin(DesignMethod::pole_placement);
+  print("twin PP 16-fold", paper);
+  expect_lifts_and_holds(paper, "paper's 16-fold pole, Kalman observer");
+  EXPECT_TRUE(paper.pass);
+
+  auto request = design::default_request(kMachine, DesignMethod::pole_placement);
+  request.requested_poles = damped_paper_frequency_poles();
+  const loop::LiftupResult damped = liftup_on_twin(gains_for(request));
+  print("twin PP damped", damped);
+  expect_lifts_and_holds(damped, "damped poles at the paper's frequency");
+  EXPECT_TRUE(damped.pass);
+  for (int e = 0; e < 2; ++e) {
+    // the paper's Fig. 9: pole placement overshoots more than LQR
+    EXPECT_GT(damped.ends[e].overshoot_m, 1.5 * lqr.ends[e].overshoot_m);
+  }
+}
+
+// The cause of the old failure, kept as a regression fact: the same 16-fold K with the paper's
+// factor-faster observer (4x, a 12-fold observer pole) does not lift, even on the noise-free design
+// model; with the Kalman observer it does.
+TEST(StepIV, PaperPolePlacementLiftsWithTheKalmanObserverButNotWithTheTwelveFoldObserver) {
+  auto request = design::default_request(kMachine, DesignMethod::pole_placement);
+  bus::DesignModelBus kalman_bus(bus::DesignModelBusConfig{});
+  const loop::LiftupResult kalman = loop::run_liftup(kalman_bus, rt_test::loop_config(kMachine), gains_for(request),
+                                                     rt_test::axial_gains(kMachine));
+  print("step IV PP 16-fold, Kalman", kalman);
+  EXPECT_TRUE(kalman.pass);
+  request.observer_method = design::ObserverMethod::pole_placement;
+  request.observer_factor = 4.0;
+  const design::RadialDesign placed = design::design_radial(kMachine, request);
+  std::printf("12-fold observer: eigenvector condition %.3g, max |L| %.3g\n", placed.observer_eigenvector_condition,
+              placed.l.cwiseAbs().maxCoeff());
+  bus::DesignModelBus placed_bus(bus::DesignModelBusConfig{});
+  const loop::LiftupResult stuck = loop::run_liftup(placed_bus, rt_test::loop_config(kMachine),
+                                                    design::to_radial_gain_set(placed), rt_test::axial_gains(kMachine));
+  print("step IV PP 16-fold, 12-fold observer", stuck);
+  EXPECT_FALSE(stuck.reached_levitation);
 }
 
 TEST(Supervisor, UnstableGainSetWhileLevitatedTripsWithCauseAndFreezesTheTouchdown) {
@@ -193,7 +273,7 @@ TEST(GainSwitch, BetweenTwoLqrDesignsWhileLevitatedStaysWithinTenMicrometres) {
   ASSERT_TRUE(run.run_until(RigState::levitating, 1.0));
   run.run_s(0.2);
   loop::Command swap = rt_test::command(loop::CommandType::load_gains);
-  swap.radial = rt_test::radial_gains(kMachine, DesignMethod::lqr, 3.0);
+  swap.radial = rt_test::radial_gains(kMachine, DesignMethod::lqr, 3.0);  // Kalman -> factor-3 observer
   swap.gain_set_id = 2;
   run.keep = true;
   ASSERT_TRUE(run.send(swap));
@@ -205,7 +285,7 @@ TEST(GainSwitch, BetweenTwoLqrDesignsWhileLevitatedStaysWithinTenMicrometres) {
       for (int a = 0; a < 2; ++a)
         max_di = std::max(max_di, std::abs(run.samples[k].current_ref_dq_a[e][a] - run.samples[k - 1].current_ref_dq_a[e][a]));
   }
-  std::printf("gain switch LQR observer 4x -> 3x: max |position| %.2f um, max current step %.3f A\n", max_dev * 1e6, max_di);
+  std::printf("gain switch LQR Kalman observer -> 3x observer: max |position| %.2f um, max current step %.3f A\n", max_dev * 1e6, max_di);
   EXPECT_LT(max_dev, 10e-6);
   EXPECT_LT(max_di, 0.5) << "no current step at the switch beyond the noise-driven cycle-to-cycle change";
   EXPECT_EQ(loop.state(), RigState::levitating);

@@ -119,7 +119,7 @@ class Store {
   /// with their data (bit-exact as appended).
   std::vector<ChunkRecord> read_chunks(std::int64_t run_id, std::int64_t first_sample = 0,
                                        std::int64_t count = INT64_MAX) const;
-  /// Streams the run's samples as CSV to `out`, one chunk at a time: header
+  /// Streams the run's samples as CSV to `out`, one chunk at a time (db::CsvExport): header
   /// `sample,t_ns,<name> [<unit>],...`, then one row per sample; floats in shortest
   /// round-trip form. `channels` empty: all. Returns the number of rows written.
   std::int64_t export_csv(std::int64_t run_id, std::ostream& out,
@@ -151,6 +151,7 @@ class Store {
   void delete_token(const std::string& name);
 
  private:
+  friend class CsvExport;  // reads chunks through the read pool, one per call
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::vector<std::int64_t> recovered_run_ids_;

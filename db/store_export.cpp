@@ -1,4 +1,6 @@
-// CSV export, streamed chunk by chunk so a long run never becomes one huge string.
+// CSV export as a pull cursor over the stored chunks (db/csv_export.hpp), and the ostream form.
+#include "db/csv_export.hpp"
+
 #include "db/sample_codec.hpp"
 #include "db/store_impl.hpp"
 #include "db/validate.hpp"
@@ -18,14 +20,15 @@ void append_number(std::string& s, auto value) {
 
 }  // namespace
 
-std::int64_t Store::export_csv(std::int64_t run_id, std::ostream& out,
-                               const std::vector<std::string>& channels) const {
-  auto lease = impl_->reads->acquire();
-  ReadSnapshot snapshot(*lease);
-  const RunRecord run = detail::load_run(*lease, run_id);
-  std::vector<std::size_t> chans;
+CsvExport::CsvExport(const Store& store, std::int64_t run_id, const std::vector<std::string>& channels)
+    : store_(store), run_id_(run_id) {
+  RunRecord run;
+  {
+    auto lease = store_.impl_->reads->acquire();
+    run = detail::load_run(*lease, run_id);
+  }
   if (channels.empty()) {
-    for (std::size_t i = 0; i < run.channels.size(); ++i) chans.push_back(i);
+    for (std::size_t i = 0; i < run.channels.size(); ++i) columns_.push_back(i);
   } else {
     for (const auto& n : channels) {
       auto it = std::find_if(run.channels.begin(), run.channels.end(),
@@ -34,54 +37,78 @@ std::int64_t Store::export_csv(std::int64_t run_id, std::ostream& out,
         throw InvalidArgument("channel " + validate::quote(n) + " is not a channel of run " +
                               std::to_string(run_id));
       }
-      chans.push_back(static_cast<std::size_t>(it - run.channels.begin()));
+      columns_.push_back(static_cast<std::size_t>(it - run.channels.begin()));
     }
   }
-  std::string text = "sample,t_ns";
-  for (std::size_t c : chans) {
-    text += ',';
-    text += run.channels[c].name;
-    if (!run.channels[c].unit.empty()) text += " [" + run.channels[c].unit + "]";
+  stored_channels_ = run.channels.size();
+  period_ns_ = run.sample_rate_hz > 0 ? 1e9 / run.sample_rate_hz : 0.0;
+  header_ = "sample,t_ns";
+  for (std::size_t c : columns_) {
+    header_ += ',';
+    header_ += run.channels[c].name;
+    if (!run.channels[c].unit.empty()) header_ += " [" + run.channels[c].unit + "]";
   }
-  text += '\n';
-  out.write(text.data(), static_cast<std::streamsize>(text.size()));
+  header_ += '\n';
+}
 
-  const std::size_t nch = run.channels.size();
-  const double period = run.sample_rate_hz > 0 ? 1e9 / run.sample_rate_hz : 0.0;
-  std::int64_t rows = 0;
-  std::vector<float> data;
-  auto st = lease->prepare(
-      "SELECT first_sample, sample_count, t0_ns, data FROM sample_chunks WHERE run_id = ? "
-      "ORDER BY first_sample");
-  st->bind(1, run_id);
-  while (st->step()) {
-    const std::int64_t first = st->column_int(0);
-    const std::int64_t count = st->column_int(1);
-    const std::int64_t t0 = st->column_int(2);
+bool CsvExport::next(std::string& out) {
+  out.clear();
+  if (!header_sent_) {
+    header_sent_ = true;
+    out = header_;
+    return true;
+  }
+  if (done_) return false;
+  std::int64_t first = 0, count = 0, t0 = 0;
+  {
+    auto lease = store_.impl_->reads->acquire();
+    auto st = lease->prepare(
+        "SELECT first_sample, sample_count, t0_ns, data FROM sample_chunks "
+        "WHERE run_id = ? AND first_sample >= ? ORDER BY first_sample LIMIT 1");
+    st->bind(1, run_id_);
+    st->bind(2, next_first_sample_);
+    if (!st->step()) {
+      done_ = true;
+      return false;
+    }
+    first = st->column_int(0);
+    count = st->column_int(1);
+    t0 = st->column_int(2);
     const auto blob = st->column_blob(3);
-    if (blob.size() != static_cast<std::size_t>(count) * nch * sizeof(float)) {
-      throw StorageError("chunk at sample " + std::to_string(first) + " of run " +
-                         std::to_string(run_id) + " has a BLOB of the wrong size");
+    if (count <= 0 || blob.size() != static_cast<std::size_t>(count) * stored_channels_ * sizeof(float)) {
+      throw StorageError("chunk at sample " + std::to_string(first) + " of run " + std::to_string(run_id_) +
+                         " has a BLOB of the wrong size");
     }
-    data.resize(blob.size() / sizeof(float));
-    codec::decode(blob, data);
-    text.clear();
-    for (std::int64_t k = 0; k < count; ++k) {
-      append_number(text, first + k);
-      text += ',';
-      append_number(text, codec::sample_time_ns(t0, k, period));
-      for (std::size_t c : chans) {
-        text += ',';
-        append_number(text, data[c * static_cast<std::size_t>(count) + static_cast<std::size_t>(k)]);
-      }
-      text += '\n';
+    data_.resize(blob.size() / sizeof(float));
+    codec::decode(blob, data_);
+  }
+  const auto n = static_cast<std::size_t>(count);
+  out.reserve(n * (24 + 14 * columns_.size()));
+  for (std::size_t k = 0; k < n; ++k) {
+    append_number(out, first + static_cast<std::int64_t>(k));
+    out += ',';
+    append_number(out, codec::sample_time_ns(t0, static_cast<std::int64_t>(k), period_ns_));
+    for (std::size_t c : columns_) {
+      out += ',';
+      append_number(out, data_[c * n + k]);
     }
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    out += '\n';
+  }
+  next_first_sample_ = first + count;
+  rows_ += count;
+  return true;
+}
+
+std::int64_t Store::export_csv(std::int64_t run_id, std::ostream& out,
+                               const std::vector<std::string>& channels) const {
+  CsvExport cursor(*this, run_id, channels);
+  std::string piece;
+  while (cursor.next(piece)) {
+    out.write(piece.data(), static_cast<std::streamsize>(piece.size()));
     if (!out) throw StorageError("CSV export of run " + std::to_string(run_id) + ": write failed");
-    rows += count;
   }
   out.flush();
-  return rows;
+  return cursor.rows_written();
 }
 
 }  // namespace db

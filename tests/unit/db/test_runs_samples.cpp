@@ -1,3 +1,4 @@
+#include "db/csv_export.hpp"
 #include "db/errors.hpp"
 #include "db/store.hpp"
 #include "temp_db.hpp"
@@ -411,6 +412,60 @@ TEST(Runs, CsvExportStreamsEverySampleExactly) {
   store.export_csv(id, one, {"ch1"});
   EXPECT_EQ(one.str().substr(0, one.str().find('\n')), "sample,t_ns,ch1 [A]");
   EXPECT_THROW(store.export_csv(id, one, {"ch9"}), db::InvalidArgument);
+}
+
+// The cursor behind the streamed HTTP export: header first, then exactly one stored chunk per
+// piece (so memory is bounded by a chunk), the same text as export_csv, and a run still recording
+// exports the chunks that are stored when the cursor reaches them.
+TEST(Runs, CsvExportCursorYieldsOneChunkPerPiece) {
+  db_test::TempDb tmp;
+  db::Store store(tmp.path());
+  const Signal s = make_signal(3, 4000, 9);
+  const auto run = store.begin_run(recording(3));
+  store.append_chunk(run.id, chunk_of(s, 0, 1000, kT0));
+  store.append_chunk(run.id, chunk_of(s, 1000, 1000, kT0 + 1000 * kPeriodNs));
+  store.flush();
+  db::CsvExport cursor(store, run.id);
+  std::string piece, all;
+  ASSERT_TRUE(cursor.next(piece));
+  EXPECT_EQ(piece, "sample,t_ns,ch0 [m],ch1 [A],ch2 [m]\n");
+  all += piece;
+  std::vector<std::size_t> rows_per_piece;
+  auto count_rows = [](const std::string& text) {
+    return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
+  };
+  ASSERT_TRUE(cursor.next(piece));
+  rows_per_piece.push_back(count_rows(piece));
+  all += piece;
+  // Appended while the export is under way: the cursor picks it up (chunks are append-only).
+  store.append_chunk(run.id, chunk_of(s, 2000, 2000, kT0 + 2000 * kPeriodNs));
+  store.flush();
+  while (cursor.next(piece)) {
+    rows_per_piece.push_back(count_rows(piece));
+    all += piece;
+  }
+  EXPECT_TRUE(piece.empty());
+  EXPECT_FALSE(cursor.next(piece));  // stays finished
+  EXPECT_EQ(rows_per_piece, (std::vector<std::size_t>{1000, 1000, 2000}));
+  EXPECT_EQ(cursor.rows_written(), 4000);
+  std::ostringstream whole;
+  EXPECT_EQ(store.export_csv(run.id, whole), 4000);
+  EXPECT_EQ(all, whole.str());
+  // Row 2500 comes from the chunk appended mid-export, value for value.
+  const auto row_start = all.find("\n2500,") + 1;
+  const std::string row = all.substr(row_start, all.find('\n', row_start) - row_start);
+  std::vector<std::string> f;
+  std::stringstream ls(row);
+  for (std::string cell; std::getline(ls, cell, ',');) f.push_back(cell);
+  ASSERT_EQ(f.size(), 5u);
+  EXPECT_EQ(std::stoll(f[1]), kT0 + 2500 * kPeriodNs);
+  for (std::size_t c = 0; c < 3; ++c) {
+    float v = 0;
+    std::from_chars(f[2 + c].data(), f[2 + c].data() + f[2 + c].size(), v);
+    EXPECT_EQ(v, s.values[c][2500]);
+  }
+  EXPECT_THROW(db::CsvExport(store, run.id, {"ch1", "nope"}), db::InvalidArgument);
+  EXPECT_THROW(db::CsvExport(store, 9999), db::NotFound);
 }
 
 TEST(Runs, CaptureIsItsOwnRunWithEventAndTouchdownCount) {

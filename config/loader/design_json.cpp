@@ -122,6 +122,9 @@ nlohmann::json radial_design_to_json(const rt::design::RadialDesign& d) {
                    {"max_input_a", r.max_input_a},
                    {"integral_weight", r.integral_weight},
                    {"integrator_gain_s", r.integrator_gain_s},
+                   {"observer_method", to_string(r.observer_method)},
+                   {"observer_process_noise_a", r.observer_process_noise_a},
+                   {"observer_sensor_noise_m", r.observer_sensor_noise_m},
                    {"observer_factor", r.observer_factor},
                    {"speed_rad_s", r.speed_rad_s},
                    {"requested_poles", requested},
@@ -157,9 +160,18 @@ nlohmann::json radial_design_to_json(const rt::design::RadialDesign& d) {
                         {"eigenvector_condition", d.controller_eigenvector_condition},
                         {"max_pole_error", d.controller_max_pole_error}};
   }
-  out["observer"] = {{"method_used", to_string(d.observer_method_used)},
-                     {"eigenvector_condition", d.observer_eigenvector_condition},
-                     {"max_pole_error", d.observer_max_pole_error}};
+  if (d.observer_method == rt::design::ObserverMethod::kalman) {
+    out["observer"] = {{"method", "kalman"},
+                       {"solver", "SLICOT SB02OD on the dual (Phi^T, C^T, W = s_w^2 Gamma Gamma^T, V = s_y^2 I)"},
+                       {"dare_relative_residual", d.observer_dare_relative_residual},
+                       {"reciprocal_condition", d.observer_dare_reciprocal_condition}};
+    out["observer_error_covariance"] = matrix_to_json(d.observer_error_covariance);
+  } else {
+    out["observer"] = {{"method", "pole_placement"},
+                       {"method_used", to_string(d.observer_method_used)},
+                       {"eigenvector_condition", d.observer_eigenvector_condition},
+                       {"max_pole_error", d.observer_max_pole_error}};
+  }
   return out;
 }
 
@@ -181,7 +193,8 @@ rt::design::RadialDesignRequest parse_radial_design_request(const nlohmann::json
   if (!body.is_object()) throw ConfigError("", "design request = " + shown(body) + ": must be an object");
   static const std::set<std::string> known = {"method", "max_output_deviation_m", "max_input_a", "integral_weight",
                                               "integrator_gain_s", "observer_factor", "speed_rad_s", "poles",
-                                              "observer_poles", "placement_method", "observer_placement_method"};
+                                              "observer_poles", "placement_method", "observer_placement_method",
+                                              "observer_method", "observer_process_noise_a", "observer_sensor_noise_m"};
   for (const auto& [key, value] : body.items()) {
     if (!known.count(key)) throw ConfigError(key, key + " = " + shown(value) + ": unknown key");
   }
@@ -215,6 +228,32 @@ rt::design::RadialDesignRequest parse_radial_design_request(const nlohmann::json
   }
   if (body.contains("observer_placement_method")) {
     request.observer_placement_method = parse_placement(body.at("observer_placement_method"), "observer_placement_method");
+  }
+  request.observer_process_noise_a = parse_number(body, "observer_process_noise_a", request.observer_process_noise_a);
+  request.observer_sensor_noise_m = parse_number(body, "observer_sensor_noise_m", request.observer_sensor_noise_m);
+  // Without "observer_method", a pole-placement observer input (factor, poles, placement method)
+  // means the paper's factor observer, as before the Kalman default; mixing the two is refused.
+  static const char* const placement_keys[] = {"observer_factor", "observer_poles", "observer_placement_method"};
+  static const char* const kalman_keys[] = {"observer_process_noise_a", "observer_sensor_noise_m"};
+  const char* placement_key = nullptr;
+  const char* kalman_key = nullptr;
+  for (const char* key : placement_keys) if (!placement_key && body.contains(key)) placement_key = key;
+  for (const char* key : kalman_keys) if (!kalman_key && body.contains(key)) kalman_key = key;
+  if (body.contains("observer_method")) {
+    const auto& value = body.at("observer_method");
+    if (!value.is_string() || !rt::design::parse_observer_method(value.get<std::string>(), request.observer_method)) {
+      throw ConfigError("observer_method",
+                        "observer_method = " + shown(value) + ": must be \"kalman\" or \"pole_placement\"");
+    }
+  } else if (placement_key) {
+    request.observer_method = rt::design::ObserverMethod::pole_placement;
+  }
+  const bool kalman = request.observer_method == rt::design::ObserverMethod::kalman;
+  if (kalman && placement_key) {
+    throw ConfigError(placement_key, std::string(placement_key) + ": only used with observer_method \"pole_placement\"");
+  }
+  if (!kalman && kalman_key) {
+    throw ConfigError(kalman_key, std::string(kalman_key) + ": only used with observer_method \"kalman\"");
   }
   return request;
 }

@@ -28,7 +28,11 @@ nlohmann::json axial_pid_to_json(const rt::design::AxialPidDesign& design);
 /// {"method": "lqr"|"pole_placement", "max_output_deviation_m", "max_input_a", "integral_weight",
 ///  "integrator_gain_s", "observer_factor", "speed_rad_s", "poles": [number | {"re","im"}],
 ///  "observer_poles": [...], "placement_method": "automatic"|"schur"|"robust",
-///  "observer_placement_method": ...}; every key optional, defaults from the machine's Bryson block.
+///  "observer_placement_method": ..., "observer_method": "kalman"|"pole_placement",
+///  "observer_process_noise_a", "observer_sensor_noise_m"}; every key optional, defaults from the
+///  machine's Bryson block and RadialDesignRequest. Without "observer_method" the observer is the
+///  Kalman predictor unless a pole-placement observer key (observer_factor, observer_poles,
+///  observer_placement_method) is present; a key of the other observer method is a ConfigError.
 rt::design::RadialDesignRequest parse_radial_design_request(const nlohmann::json& body,
                                                             const rt::model::MachineParameters& parameters);
 

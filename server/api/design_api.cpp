@@ -29,6 +29,36 @@ rt::design::PlacementMethod parse_placement(const std::optional<std::string>& te
   throw ApiError(422, std::string("field '") + field + "' must be automatic, schur or robust (got '" + *text + "')", field);
 }
 
+/// Kalman predictor by default; the paper's factor observer when "observer_method" says so or, without
+/// it, when a pole-placement observer field is given (requests written before the Kalman default).
+void parse_observer_method(const json& body, rt::design::RadialDesignRequest& req) {
+  const char* placement_field = nullptr;
+  for (const char* f : {"observer_factor", "observer_poles", "observer_placement_method"})
+    if (!placement_field && body.contains(f)) placement_field = f;
+  const char* kalman_field = nullptr;
+  for (const char* f : {"observer_process_noise_a", "observer_sensor_noise_m"})
+    if (!kalman_field && body.contains(f)) kalman_field = f;
+  if (auto text = http::optional_string(body, "observer_method")) {
+    if (!rt::design::parse_observer_method(*text, req.observer_method))
+      throw ApiError(422, "field 'observer_method' must be kalman or pole_placement (got '" + *text + "')", "observer_method");
+  } else if (placement_field) {
+    req.observer_method = rt::design::ObserverMethod::pole_placement;
+  }
+  const bool kalman = req.observer_method == rt::design::ObserverMethod::kalman;
+  if (kalman && placement_field)
+    throw ApiError(422, std::string("field '") + placement_field + "' applies only to observer_method pole_placement", placement_field);
+  if (!kalman && kalman_field)
+    throw ApiError(422, std::string("field '") + kalman_field + "' applies only to observer_method kalman", kalman_field);
+  if (auto v = http::optional_number(body, "observer_process_noise_a")) {
+    http::check_range("observer_process_noise_a", *v, 1e-6, 100.0);
+    req.observer_process_noise_a = *v;
+  }
+  if (auto v = http::optional_number(body, "observer_sensor_noise_m")) {
+    http::check_range("observer_sensor_noise_m", *v, 1e-12, 1e-3);
+    req.observer_sensor_noise_m = *v;
+  }
+}
+
 json complex_list_json(const std::vector<std::complex<double>>& v) {
   json out = json::array();
   for (auto z : v) out.push_back(complex_to_json(z));
@@ -39,7 +69,8 @@ ApiResponse post_design(AppContext& ctx, ApiRequest& r) {
   const json body = http::parse_json_object_body(r);
   http::reject_unknown_fields(body, {"method", "m_n", "u_max_a", "integral_weight", "integrator_gain_s",
                                      "observer_factor", "poles", "observer_poles", "placement_method",
-                                     "observer_placement_method", "name", "model_id"});
+                                     "observer_placement_method", "observer_method", "observer_process_noise_a",
+                                     "observer_sensor_noise_m", "name", "model_id"});
   const auto method_text = http::optional_string(body, "method");
   if (!method_text) throw ApiError(400, "field 'method' is required (lqr or pole_placement)", "method");
   rt::design::DesignMethod method;
@@ -86,6 +117,7 @@ ApiResponse post_design(AppContext& ctx, ApiRequest& r) {
   if (body.contains("observer_poles")) req.requested_observer_poles = complex_list_from_json(body["observer_poles"], "observer_poles");
   req.placement_method = parse_placement(http::optional_string(body, "placement_method"), "placement_method");
   req.observer_placement_method = parse_placement(http::optional_string(body, "observer_placement_method"), "observer_placement_method");
+  parse_observer_method(body, req);
   const std::string name = http::optional_string(body, "name").value_or(*method_text);
 
   // The design itself (DesignError → 422 naming the field).
@@ -102,8 +134,14 @@ ApiResponse post_design(AppContext& ctx, ApiRequest& r) {
                   {"u_max_a", design.request.max_input_a},
                   {"integral_weight", design.request.integral_weight},
                   {"integrator_gain_s", design.request.integrator_gain_s},
-                  {"observer_factor", design.request.observer_factor},
+                  {"observer_method", rt::design::to_string(design.request.observer_method)},
                   {"placement_method", rt::design::to_string(design.request.placement_method)}};
+  if (design.observer_method == rt::design::ObserverMethod::kalman) {
+    input.inputs["observer_process_noise_a"] = design.request.observer_process_noise_a;
+    input.inputs["observer_sensor_noise_m"] = design.request.observer_sensor_noise_m;
+  } else {
+    input.inputs["observer_factor"] = design.request.observer_factor;
+  }
   if (method == rt::design::DesignMethod::pole_placement)
     input.inputs["poles"] = complex_list_json(design.request.requested_poles);
   if (!design.request.requested_observer_poles.empty())
@@ -137,7 +175,9 @@ ApiResponse post_design(AppContext& ctx, ApiRequest& r) {
                    {"observer_eigenvector_condition", design.observer_eigenvector_condition},
                    {"observer_max_pole_error", design.observer_max_pole_error},
                    {"placement_method_used", rt::design::to_string(design.placement_method_used)},
+                   {"observer_method", rt::design::to_string(design.observer_method)},
                    {"observer_method_used", rt::design::to_string(design.observer_method_used)},
+                   {"observer_dare_relative_residual", design.observer_dare_relative_residual},
                    {"checked_on_model_id", model_record.id}};
   auto record = ctx.store->create_gain_set(input);
   ctx.log_event("gain_set", r.principal->name, {{"action", "designed"}, {"gain_set_id", record.id}, {"method", record.method}, {"stable", record.stable}});
@@ -150,7 +190,7 @@ void register_design_routes(http::Router& router, AppContext& ctx) {
   router.add({"POST", "/api/designs", http::Access::operator_control, http::Execution::job,
               [&ctx](ApiRequest& r) { return post_design(ctx, r); },
               {"Steps II-III: LQR (Bryson) or pole-placement design with observer on the current model → a stored gain set.",
-               R"({"method":"lqr","m_n":2.5e-5,"u_max_a":2.0,"integral_weight":1e6,"observer_factor":10})", {}, {404, 422, 503}}});
+               R"({"method":"lqr","m_n":2.5e-5,"u_max_a":2.0,"integral_weight":1e6,"observer_method":"kalman"})", {}, {404, 422, 503}}});
 
   router.add({"GET", "/api/gainsets", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {

@@ -60,6 +60,7 @@ RigLoop::RigLoop(const LoopConfig& config, bus::Bus& bus)
       bus_(bus),
       sequencer_(config.sequencer),
       supervisor_(config.supervisor),
+      speed_estimator_(2.0 * kPi / bus::kEncoderCountsPerRev, config.speed_filter_s, config.sample_time_s),
       commands_(config.command_capacity),
       results_(config.command_capacity * 4),
       events_(config.event_capacity),
@@ -106,11 +107,8 @@ void RigLoop::decode_inputs() {
   for (int i = 0; i < 4; ++i) y_m_(i) = bus::nanometres_to_metres(s.position_nm[i]);
   z_m_ = bus::nanometres_to_metres(s.position_nm[static_cast<int>(bus::PositionChannel::z)]);
   angle_rad_ = bus::encoder_counts_to_radians(s.encoder_counts);
-  const double dt = config_.sample_time_s;
   if (have_angle_) {
-    const double raw = wrap_pi(angle_rad_ - prev_angle_rad_) / dt;
-    const double alpha = dt / (config_.speed_filter_s + dt);
-    speed_rad_s_ += alpha * (raw - speed_rad_s_);
+    speed_rad_s_ = speed_estimator_.update(wrap_pi(angle_rad_ - prev_angle_rad_));
   }
   have_angle_ = true;
   for (std::size_t d = 0; d < bus::kDriveCount; ++d) {

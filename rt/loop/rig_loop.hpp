@@ -32,6 +32,7 @@
 #include "rt/loop/commands.hpp"
 #include "rt/loop/cycle_clock.hpp"
 #include "rt/loop/frame_transform.hpp"
+#include "rt/loop/speed_estimator.hpp"
 #include "rt/telemetry/pretrigger_recorder.hpp"
 #include "rt/telemetry/sample.hpp"
 #include "rt/telemetry/spsc_ring.hpp"
@@ -169,6 +170,7 @@ class RigLoop {
   double angle_rad_ = 0.0;
   double prev_angle_rad_ = 0.0;
   bool have_angle_ = false;
+  SpeedEstimator speed_estimator_;
   double speed_rad_s_ = 0.0;
   std::array<DqPair, 2> meas_dq_{};
   double axial_meas_a_ = 0.0;

@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <chrono>
 #include <cstdio>
+#include <thread>
 
 #include <Eigen/Dense>
 
@@ -399,4 +401,61 @@ TEST(StepV, LiftUpThroughTheThreadedRuntimeComputesMetricsFromStreamedTelemetry)
   if (runtime.snapshot().dropped_telemetry == 0) {
     EXPECT_TRUE(r.pass);
   }
+}
+
+// Step V on the wall clock (issue 3 (b)): the threaded RigRuntime at 50 µs real time on the twin,
+// LQR lift-up from the backup bearings, metrics from the streamed (measured) samples, then a
+// controlled landing. The twin steps once per exchange (StepMode::on_exchange, as the server's sim
+// rig), so a late wake-up on this shared 2-vCPU VM delays the rig rather than corrupting its
+// physics; the supervisor's overrun rules (meant to protect a real rotor from a loss of real time)
+// are widened here for the same reason, and the counts are printed rather than asserted.
+TEST(StepV, WallClockLiftUpOnTheTwinMeetsTheRequirementsAndLands) {
+  bus::sim::SimBus bus(twin_params(), bus::sim::StepMode::on_exchange);
+  loop::LoopConfig cfg = rt_test::loop_config(kMachine);
+  cfg.telemetry_capacity = 1 << 16;  // 3.3 s at 20 kHz: the whole run even if this thread stalls
+  cfg.supervisor.max_overruns = cfg.supervisor.overrun_window_cycles;
+  cfg.supervisor.max_missed_deadlines_in_a_row = 20000;
+  loop::RigRuntime runtime(cfg, bus);
+  ASSERT_TRUE(runtime.load_initial_gains(twin_lqr(), rt_test::axial_gains(kMachine), 4).ok);
+  loop::StartOptions o;
+  o.clock = loop::ClockKind::wall;
+  o.realtime.lock_memory = false;  // a test binary; SCHED_FIFO and timer slack where permitted
+  const loop::StartResult started = runtime.start(o);
+  ASSERT_TRUE(started.ok) << started.error;
+  if (!started.warnings.empty()) std::printf("realtime settings refused:\n%s", started.warnings.c_str());
+  loop::LiftupOptions lo;
+  lo.duration_s = 0.6;
+  lo.steady_window_s = 0.2;
+  const loop::LiftupResult r = loop::run_liftup_on_runtime(runtime, lo);
+  print("wall-clock LQR", r);
+  const loop::RuntimeSnapshot after_lift = runtime.snapshot();
+  std::printf("  loop: %llu cycles, %llu overruns, %llu late wake-ups, max wake latency %.1f us, dropped %llu\n",
+              static_cast<unsigned long long>(after_lift.cycles), static_cast<unsigned long long>(after_lift.overruns),
+              static_cast<unsigned long long>(after_lift.late_wakeups), after_lift.max_wake_latency_ns * 1e-3,
+              static_cast<unsigned long long>(after_lift.dropped_telemetry));
+  EXPECT_TRUE(r.reached_levitation);
+  EXPECT_EQ(r.trip_cause, TripCause::none);
+  EXPECT_GT(r.simulated_time_s, 0.5) << "metrics cover the measured run";
+  if (after_lift.dropped_telemetry == 0) {
+    EXPECT_TRUE(r.pass);
+  }
+  for (int e = 0; e < 2; ++e) {
+    EXPECT_LT(r.ends[e].final_error_m, 3e-6);
+    EXPECT_NEAR(r.ends[e].steady_rms_current_a, gravity_current_a(), 0.06);
+  }
+  loop::Command land;
+  land.type = loop::CommandType::land;
+  const loop::SendResult sent = runtime.send(land);
+  EXPECT_TRUE(sent.accepted) << sent.reason;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (runtime.snapshot().state != RigState::landed && std::chrono::steady_clock::now() < deadline) {
+    rt::telemetry::Sample s;
+    while (runtime.telemetry().try_pop(s)) {
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  const loop::RuntimeSnapshot landed = runtime.snapshot();
+  runtime.stop();
+  EXPECT_EQ(landed.state, RigState::landed);
+  EXPECT_EQ(landed.trips, 0u);
 }

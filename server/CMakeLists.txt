@@ -8,7 +8,7 @@ file(GLOB bc_server_sources CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/api/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/net/*.cpp)
-set(bc_server_rt_deps rt_loop rt_bus_ethercat rt_bus_sim rt_bus_design_model rt_control rt_design rt_model rt_telemetry rt_bus)
+set(bc_server_rt_deps rt_ident_export rt_ident rt_excite rt_loop rt_bus_ethercat rt_bus_sim rt_bus_design_model rt_control rt_design rt_model rt_telemetry rt_bus)
 bc_add_library(bc_server_core SOURCES ${bc_server_sources}
   DEPS cfg bc_db ${bc_server_rt_deps} Boost::headers OpenSSL::Crypto nlohmann_json::nlohmann_json
        Threads::Threads)

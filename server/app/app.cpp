@@ -26,6 +26,8 @@ App::App(AppContext& ctx) : ctx_(ctx), static_files_(choose_web_root(ctx.config.
   register_run_routes(router_, ctx_);
   register_rig_routes(router_, ctx_);
   register_simulation_routes(router_, ctx_);
+  register_identification_routes(router_, ctx_);
+  register_retune_routes(router_, ctx_);
   register_openapi_route(router_);
 }
 

@@ -58,6 +58,8 @@ void register_design_routes(http::Router& router, AppContext& ctx);
 void register_run_routes(http::Router& router, AppContext& ctx);
 void register_rig_routes(http::Router& router, AppContext& ctx);
 void register_simulation_routes(http::Router& router, AppContext& ctx);
+void register_identification_routes(http::Router& router, AppContext& ctx);
+void register_retune_routes(http::Router& router, AppContext& ctx);
 /// GET /api/openapi.json: registered last, describes every route in `router`.
 void register_openapi_route(http::Router& router);
 

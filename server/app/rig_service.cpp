@@ -16,6 +16,9 @@
 #include "server/api/gainset_service.hpp"
 #include "server/api/model_service.hpp"
 #include "server/app/app_context.hpp"
+#include "server/app/identification_rotation.hpp"
+#include "server/app/identification_sample_tap.hpp"
+#include "server/app/identification_service.hpp"
 #include "server/app/loop_config.hpp"
 #include "server/app/recorder.hpp"
 #include "server/app/rig_bus.hpp"
@@ -73,6 +76,13 @@ class RuntimeRigService final : public RigService {
     if (!started.ok) throw std::runtime_error("realtime loop did not start: " + started.error);
     if (!started.warnings.empty()) std::cerr << "bc-server: realtime settings refused:\n" << started.warnings;
     pump_ = std::thread([this] { pump(); });
+    IdentificationRig ident;
+    ident.runtime = &runtime_;
+    ident.machine = machine_;
+    ident.latency_cycles = rig_bus_->bus().latency_cycles();
+    ident.taps = &taps_;
+    ident.recording_run_id = [this] { return recorder_.recording_run_id(); };
+    identification_ = std::make_unique<IdentificationService>(ctx_, std::move(ident));
   }
 
   ~RuntimeRigService() override { shutdown(); }
@@ -138,12 +148,51 @@ class RuntimeRigService final : public RigService {
   }
 
   json rotate(double speed_rpm, const std::string& actor) override {
-    if (speed_rpm == 0.0) return simple(rt::loop::CommandType::stop_rotation, actor, {{"speed_rpm", 0}});
+    if (speed_rpm > max_speed_rpm())
+      throw ApiError(422, "field 'speed_rpm' = " + std::to_string(speed_rpm) + " is above the maximum speed " +
+                              std::to_string(max_speed_rpm()) + " r/min", "speed_rpm");
+    if (speed_rpm == 0.0) {
+      json out = simple(rt::loop::CommandType::stop_rotation, actor, {{"speed_rpm", 0}});
+      end_rotation_run("rotation stopped");
+      out["run_id"] = nullptr;
+      return out;
+    }
     rt::loop::Command c;
     c.type = rt::loop::CommandType::rotate;
     c.speed_rad_s = speed_rpm * 2 * std::numbers::pi / 60.0;
-    return send_logged(c, actor, {{"command", "rotate"}, {"speed_rpm", speed_rpm}});
+    json out = send_logged(c, actor, {{"command", "rotate"}, {"speed_rpm", speed_rpm}});
+    end_rotation_run("speed changed");
+    // The rotation run: its own channels (orbit, αβ currents), recorded by a tap on the pump.
+    db::RunStart start;
+    start.kind = "rotation";
+    const auto snap = runtime_.snapshot();
+    if (snap.gain_set_id) start.gain_set_id = snap.gain_set_id;
+    start.parent_run_id = recorder_.recording_run_id();
+    start.config = {{"rig", ctx_.config.rig}, {"speed_rpm", speed_rpm}, {"actor", actor}};
+    start.software_version = kSoftwareVersion;
+    start.channels = rotation_channel_specs();
+    start.sample_rate_hz = 1.0 / machine_.sample_time_s;
+    const auto run = ctx_.store->begin_run(start);
+    RotationRunSpec spec;
+    spec.run_id = run.id;
+    spec.run_started_ns = run.started_ns;
+    spec.speed_rpm = speed_rpm;
+    spec.min_clearance_m = machine_.backup_clearance_m;
+    spec.sample_rate_hz = start.sample_rate_hz;
+    spec.frame = runtime_.config().frame;
+    auto tap = std::make_shared<RotationRunTap>(ctx_, spec);
+    {
+      std::lock_guard lock(rotation_mutex_);
+      rotation_ = tap;
+    }
+    taps_.add(tap);
+    out["run_id"] = run.id;
+    return out;
   }
+
+  double max_speed_rpm() const override { return kDefaultMaxSpeedRpm; }
+
+  IdentificationService& identification() override { return *identification_; }
 
   void activate_gain_set(const db::GainSetRecord& gs, const std::string& actor) override {
     std::lock_guard lock(command_mutex_);
@@ -157,6 +206,8 @@ class RuntimeRigService final : public RigService {
 
   void shutdown() override {
     if (shut_down_.exchange(true)) return;
+    identification_->stop();  // ends the excitation cleanly before landing
+    end_rotation_run("server shutdown");
     // Land if levitated; trip if landing does not finish in time.
     using rt::control::RigState;
     auto state = runtime_.snapshot().state;
@@ -213,6 +264,17 @@ class RuntimeRigService final : public RigService {
     return {{"accepted", true}, {"cycle", r.cycle}};
   }
 
+  void end_rotation_run(const std::string& reason) {
+    std::shared_ptr<RotationRunTap> tap;
+    {
+      std::lock_guard lock(rotation_mutex_);
+      tap = std::move(rotation_);
+    }
+    if (!tap) return;
+    tap->abort(reason);
+    taps_.remove(tap.get());
+  }
+
   void load_gains_locked(const db::GainSetRecord& gs) {
     rt::loop::Command c;
     c.type = rt::loop::CommandType::load_gains;
@@ -245,6 +307,7 @@ class RuntimeRigService final : public RigService {
       if (n > 0) {
         ctx_.hub->publish(batch.data(), n);
         recorder_.add(batch.data(), n);
+        taps_.feed(batch.data(), n);
       }
       rt::loop::Event e;
       while (runtime_.poll_event(e)) handle_event(e);
@@ -298,6 +361,10 @@ class RuntimeRigService final : public RigService {
   std::thread pump_;
   std::atomic<bool> stop_pump_{false};
   std::atomic<bool> shut_down_{false};
+  SampleTaps taps_;
+  std::mutex rotation_mutex_;
+  std::shared_ptr<RotationRunTap> rotation_;
+  std::unique_ptr<IdentificationService> identification_;  // stopped first in shutdown()
 };
 
 }  // namespace

@@ -15,6 +15,11 @@
 namespace server::app {
 
 struct AppContext;
+class IdentificationService;
+
+/// Highest rotation speed `POST /api/rig/rotate` accepts (422 above). TODO(lead): from
+/// config/server.json `max_speed_rpm` once cfg::ServerConfig has it (snippet in the identsrv report).
+inline constexpr double kDefaultMaxSpeedRpm = 3000.0;
 
 struct LiftRequest {
   std::optional<std::int64_t> gain_set_id;
@@ -34,7 +39,12 @@ class RigService {
   /// tripped → landed (also resets faulted drives).
   virtual nlohmann::json reset(const std::string& actor) = 0;
   virtual nlohmann::json trip(const std::string& reason, const std::string& actor) = 0;
+  /// Rotates at speed_rpm (0 stops) and records a "rotation" run (identification_rotation.hpp);
+  /// 422 naming speed_rpm above the configured maximum. Answer: {accepted, cycle, run_id|null}.
   virtual nlohmann::json rotate(double speed_rpm, const std::string& actor) = 0;
+  virtual double max_speed_rpm() const = 0;
+  /// Step VI on this rig's runtime.
+  virtual IdentificationService& identification() = 0;
   virtual void activate_gain_set(const db::GainSetRecord& gain_set, const std::string& actor) = 0;
   /// Lands the rotor (trips it if landing does not finish in time), closes recordings, stops.
   virtual void shutdown() = 0;

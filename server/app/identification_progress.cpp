@@ -1,0 +1,69 @@
+#include "server/app/identification_progress.hpp"
+
+#include <algorithm>
+
+namespace server::app {
+
+IdentificationEta::IdentificationEta(const rt::excite::SteppedSineSchedule& s, double prior_ratio, double prior_weight_s)
+    : points_per_input_(std::max(1, s.point_count)), prior_ratio_(prior_ratio), prior_weight_s_(prior_weight_s) {
+  for (int input = 0; input < s.input_count; ++input)
+    for (int k = 0; k < s.point_count; ++k) {
+      const auto& p = s.points[k];
+      std::uint64_t samples = p.ramp_samples + p.settle_samples + static_cast<std::uint64_t>(s.blocks) * p.samples_per_block;
+      if (k == s.point_count - 1) samples += p.ramp_samples;  // ramp to zero before the next input
+      nominal_s_.push_back(static_cast<double>(samples) * s.sample_time_s);
+      nominal_total_s_ += nominal_s_.back();
+    }
+}
+
+void IdentificationEta::observe(std::uint32_t records_published, double rig_elapsed_s, double wall_elapsed_s) {
+  rig_elapsed_s_ = rig_elapsed_s;
+  wall_elapsed_s_ = wall_elapsed_s;
+  records_published = std::min<std::uint32_t>(records_published, static_cast<std::uint32_t>(nominal_s_.size()));
+  if (records_published <= published_) return;
+  // Share the time since the last publication among the new records in proportion to nominal.
+  double nominal_new = 0.0;
+  for (std::uint32_t i = published_; i < records_published; ++i) nominal_new += nominal_s_[i];
+  const double span = std::max(0.0, rig_elapsed_s - last_publish_rig_s_);
+  for (std::uint32_t i = published_; i < records_published; ++i)
+    measured_s_.push_back(nominal_new > 0 ? span * nominal_s_[i] / nominal_new : 0.0);
+  nominal_done_s_ += nominal_new;
+  published_ = records_published;
+  last_publish_rig_s_ = rig_elapsed_s;
+}
+
+double IdentificationEta::ratio() const {
+  return (last_publish_rig_s_ + prior_ratio_ * prior_weight_s_) / (nominal_done_s_ + prior_weight_s_);
+}
+
+double IdentificationEta::predicted_s(std::size_t record) const {
+  const std::size_t k = record % static_cast<std::size_t>(points_per_input_);
+  double sum = 0.0;
+  int n = 0;
+  for (std::size_t done = k; done < measured_s_.size(); done += points_per_input_) {
+    sum += measured_s_[done];
+    ++n;
+  }
+  return n > 0 ? sum / n : nominal_s_[record] * ratio();
+}
+
+double IdentificationEta::rig_time_left_s() const {
+  if (published_ >= nominal_s_.size()) return 0.0;
+  double after_current = 0.0;
+  for (std::size_t i = published_ + 1; i < nominal_s_.size(); ++i) after_current += predicted_s(i);
+  // The point in progress: its prediction minus the time already spent on it (not below zero).
+  const double current_left = std::max(0.0, predicted_s(published_) - (rig_elapsed_s_ - last_publish_rig_s_));
+  return after_current + current_left;
+}
+
+double IdentificationEta::wall_per_rig() const {
+  return rig_elapsed_s_ > 0.2 && wall_elapsed_s_ > 0.0 ? wall_elapsed_s_ / rig_elapsed_s_ : 1.0;
+}
+
+double IdentificationEta::fraction() const {
+  if (published_ >= nominal_s_.size()) return 1.0;
+  const double total = planned_rig_s();
+  return total > 0 ? std::clamp(rig_elapsed_s_ / total, 0.0, 1.0) : 0.0;
+}
+
+}  // namespace server::app

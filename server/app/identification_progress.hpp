@@ -1,0 +1,61 @@
+#pragma once
+/// @file
+/// Honest time left of a stepped-sine identification.
+///
+/// The schedule's nominal length (ramp + settle + `blocks` lock-in blocks per point) leaves out the
+/// amplitude adaptation repeats and the coherence-driven measurement extensions, so a real run
+/// takes ~1.6× its nominal length (docs/ident.md: 271.7 s against 166 s for the default plan). This
+/// estimator learns the real durations while the run goes:
+///   - point k of a later input is predicted to take the mean measured time of point k on the inputs
+///     already finished (the same frequency behaves alike on every input);
+///   - a point without such history is predicted as nominal_k × r, with the running ratio
+///     r = (t_done + r₀·W) / (n_done + W) (measured over nominal time of all finished points,
+///     r₀ = `prior_ratio` weighted by W = `prior_weight_s` nominal seconds until points finish);
+///   - rig time converts to wall time by the rate observed so far (twin in virtual time runs
+///     faster than real time; on the rig the rate is 1).
+/// Records are published in schedule order (input-major, frequency ascending); the duration of a
+/// polling interval in which several records were published is shared in proportion to nominal.
+
+#include <cstdint>
+#include <vector>
+
+#include "rt/excite/stepped_sine.hpp"
+
+namespace server::app {
+
+class IdentificationEta {
+ public:
+  explicit IdentificationEta(const rt::excite::SteppedSineSchedule& schedule, double prior_ratio = 1.6,
+                             double prior_weight_s = 5.0);
+
+  /// One progress poll: records published so far, rig time and wall time since the excitation began.
+  void observe(std::uint32_t records_published, double rig_elapsed_s, double wall_elapsed_s);
+
+  double rig_elapsed_s() const { return rig_elapsed_s_; }
+  double wall_elapsed_s() const { return wall_elapsed_s_; }
+  double rig_time_left_s() const;
+  double wall_time_left_s() const { return rig_time_left_s() * wall_per_rig(); }
+  /// Whole run, wall seconds (elapsed + left); before any observation the prior estimate.
+  double planned_wall_s() const { return wall_elapsed_s_ + wall_time_left_s(); }
+  double planned_rig_s() const { return rig_elapsed_s_ + rig_time_left_s(); }
+  double fraction() const;
+  double nominal_total_s() const { return nominal_total_s_; }
+  /// Measured / nominal over the finished points (the prior before any).
+  double ratio() const;
+
+ private:
+  double wall_per_rig() const;
+  double predicted_s(std::size_t record) const;
+
+  std::vector<double> nominal_s_;   // per record, schedule order
+  std::vector<double> measured_s_;  // per finished record
+  int points_per_input_ = 1;
+  double nominal_total_s_ = 0.0;
+  double prior_ratio_, prior_weight_s_;
+  std::uint32_t published_ = 0;
+  double last_publish_rig_s_ = 0.0;
+  double nominal_done_s_ = 0.0;
+  double rig_elapsed_s_ = 0.0, wall_elapsed_s_ = 0.0;
+};
+
+}  // namespace server::app

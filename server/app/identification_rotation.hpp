@@ -1,0 +1,79 @@
+#pragma once
+/// @file
+/// Rotation test runs (paper section 5.2, issue 6): after `POST /api/rig/rotate` the rig service
+/// opens a run of kind "rotation" and this tap records it from the telemetry pump.
+///
+/// Sequence: wait until the loop reports `rotating` and the measured speed is within 3 % of the
+/// command for `settle_s` (loop time), then record `revolutions` whole turns (rotor angle advanced
+/// by 2π·revolutions) of x/y per end, the measured levitation currents turned into the stationary
+/// αβ frame, i_α + j i_β = (i_d + j i_q)·e^{jθ_e}, θ_e = p·θ_m + θ_0 (rt/loop/frame_transform.hpp),
+/// and the rotor angle, at the loop's full rate in chunks of 2000 samples.
+/// Metrics: the synchronous (1×) component of each sensor by lock-in at the rotor angle over the
+/// recorded whole turns, X₁ = (2/N)·Σ (x_n − x̄)·e^{−jθ_n}; `sync_amplitude_m` per end = max(|X₁|,
+/// |Y₁|); the orbit's 0-peak about the reference, max |(x − x_ref, y − y_ref)|, with its ISO 14839-2
+/// zone. Fails (status `failed`) if the rig leaves `rotating` or never settles within `timeout_s`.
+
+#include <array>
+#include <complex>
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "db/records.hpp"
+#include "rt/loop/frame_transform.hpp"
+#include "server/app/identification_sample_tap.hpp"
+
+namespace server::app {
+
+struct AppContext;
+
+struct RotationRunSpec {
+  std::int64_t run_id = 0;
+  std::int64_t run_started_ns = 0;
+  double speed_rpm = 0.0;
+  int revolutions = 20;
+  double settle_s = 1.0;
+  double timeout_s = 30.0;     ///< loop time from the first sample to the end of settling
+  double min_clearance_m = 0.3e-3;
+  double sample_rate_hz = 20000.0;
+  rt::loop::LevitationFrame frame{};
+};
+
+/// Channels of a rotation run, in storage order.
+std::vector<db::ChannelSpec> rotation_channel_specs();
+
+class RotationRunTap final : public SampleTap {
+ public:
+  RotationRunTap(AppContext& ctx, RotationRunSpec spec);
+  bool on_samples(const rt::telemetry::Sample* samples, std::size_t count) override;
+  /// Ends the run early with status `aborted` (any thread; no-op once finished).
+  void abort(const std::string& reason);
+  bool finished() const;
+  std::int64_t run_id() const { return spec_.run_id; }
+
+ private:
+  enum class Phase { waiting, settling, recording, done };
+  void record_locked(const rt::telemetry::Sample& s);
+  void flush_chunk_locked();
+  void finish_locked(const std::string& status, const std::string& detail);
+
+  AppContext& ctx_;
+  RotationRunSpec spec_;
+  mutable std::mutex mutex_;
+  Phase phase_ = Phase::waiting;
+  double first_time_s_ = -1.0, settle_start_s_ = -1.0, record_start_s_ = -1.0;
+  double angle_advanced_rad_ = 0.0, last_angle_rad_ = 0.0;
+  double speed_sum_rad_s_ = 0.0;
+  std::int64_t recorded_ = 0;
+  std::array<std::complex<double>, 4> sync_sum_{};  // Σ x·e^{−jθ}
+  std::complex<double> phasor_sum_{};              // Σ e^{−jθ}
+  std::array<double, 4> position_sum_m_{};
+  std::array<double, 2> orbit_peak_m_{};
+  std::vector<float> chunk_;
+  std::size_t chunk_count_ = 0;
+  std::int64_t chunk_first_ = 0, chunk_t0_ns_ = 0;
+  std::uint64_t chunks_dropped_ = 0;
+};
+
+}  // namespace server::app

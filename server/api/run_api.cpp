@@ -1,6 +1,7 @@
 // Runs: list (filters, cursor pagination), get, samples (min/max decimation), CSV export.
 #include <sstream>
 
+#include "db/csv_export.hpp"
 #include "db/errors.hpp"
 #include "db/store.hpp"
 #include "server/app/app_context.hpp"
@@ -16,6 +17,8 @@ using http::ApiResponse;
 
 namespace {
 
+constexpr double kMaxRunOffsetS = 1e8;  // ~3 years: keeps started_ns + offset inside int64
+
 bool in_list(const std::string& v, const auto& list) {
   for (const char* item : list)
     if (v == item) return true;
@@ -30,6 +33,17 @@ std::vector<std::string> split_channels(const std::string& text) {
     if (!item.empty()) out.push_back(item);
   return out;
 }
+
+/// The HTTP body of an export: the store's CSV cursor, one stored chunk per piece.
+class CsvBody final : public http::BodySource {
+ public:
+  CsvBody(const db::Store& store, std::int64_t run_id, const std::vector<std::string>& channels)
+      : cursor_(store, run_id, channels) {}
+  bool next(std::string& out) override { return cursor_.next(out); }
+
+ private:
+  db::CsvExport cursor_;
+};
 
 }  // namespace
 
@@ -60,6 +74,7 @@ json run_json(const db::RunRecord& r) {
 void register_run_routes(http::Router& router, AppContext& ctx) {
   router.add({"GET", "/api/runs", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
+                http::reject_unknown_query(r, {"kind", "status", "page_size", "page_token"});
                 db::RunQuery q;
                 if (auto k = r.query_param("kind")) {
                   if (!in_list(*k, db::kRunKinds)) throw ApiError(422, "query parameter 'kind' = '" + *k + "' is not a run kind", "kind");
@@ -94,6 +109,7 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
 
   router.add({"GET", "/api/runs/{id}/samples", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
+                http::reject_unknown_query(r, {"channels", "from", "to", "max_points"});
                 const auto id = http::parse_path_id(r, "id");
                 const auto run = ctx.store->get_run(id);
                 db::SampleQuery q;
@@ -106,8 +122,17 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
                   }
                 }
                 // from/to in seconds relative to the run start.
-                if (auto f = r.query_param("from")) q.from_ns = run.started_ns + static_cast<std::int64_t>(http::parse_query_double("from", *f) * 1e9);
-                if (auto t = r.query_param("to")) q.to_ns = run.started_ns + static_cast<std::int64_t>(http::parse_query_double("to", *t) * 1e9);
+                // Bounded before the conversion to ns: a double outside int64 range is UB to cast.
+                auto seconds = [&r](const char* name) -> std::optional<std::int64_t> {
+                  auto text = r.query_param(name);
+                  if (!text) return std::nullopt;
+                  const double s = http::parse_query_double(name, *text);
+                  if (!(s >= -kMaxRunOffsetS && s <= kMaxRunOffsetS))
+                    throw ApiError(422, std::string("query parameter '") + name + "' must be within ±1e8 s of the run start (got " + *text + ")", name);
+                  return static_cast<std::int64_t>(s * 1e9);
+                };
+                if (auto f = seconds("from")) q.from_ns = run.started_ns + *f;
+                if (auto t = seconds("to")) q.to_ns = run.started_ns + *t;
                 if (q.from_ns && q.to_ns && *q.to_ns < *q.from_ns) throw ApiError(422, "query parameter 'to' must not be before 'from'", "to");
                 if (auto m = r.query_param("max_points")) q.max_points = static_cast<int>(http::parse_query_int("max_points", *m, 2, 100000));
                 const auto s = ctx.store->read_samples(id, q);
@@ -132,23 +157,29 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
               {"Samples of chosen channels in [from, to] (s since run start); min/max decimated to max_points per channel.",
                "", {"channels", "from", "to", "max_points"}, {400, 404, 422}}});
 
-  router.add({"GET", "/api/runs/{id}/export", http::Access::viewer, http::Execution::job,
+  // Runs on the I/O thread: it only checks the run and channels (404/422 before any byte is sent);
+  // the rows are read chunk by chunk off the I/O threads as the client takes them (chunked body).
+  router.add({"GET", "/api/runs/{id}/export", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
+                http::reject_unknown_query(r, {"format", "channels"});
                 const auto id = http::parse_path_id(r, "id");
                 const auto format = r.query_param("format").value_or("csv");
                 if (format != "csv") throw ApiError(422, "query parameter 'format' must be csv (got '" + format + "')", "format");
                 std::vector<std::string> channels;
                 if (auto c = r.query_param("channels")) channels = split_channels(*c);
-                std::ostringstream out;
-                ctx.store->export_csv(id, out, channels);
                 ApiResponse res;
                 res.status = 200;
                 res.content_type = "text/csv; charset=utf-8";
-                res.body = out.str();
+                try {
+                  res.stream = std::make_shared<CsvBody>(*ctx.store, id, channels);
+                } catch (const db::InvalidArgument& e) {
+                  throw ApiError(422, e.what(), "channels");
+                }
                 res.headers.emplace_back("Content-Disposition", "attachment; filename=\"run-" + std::to_string(id) + ".csv\"");
                 return res;
               },
-              {"CSV export of a run's samples (runs on the job pool).", "", {"format", "channels"}, {404, 422}}});
+              {"CSV export of a run's samples, streamed (chunked transfer encoding, one stored chunk at a time).", "",
+               {"format", "channels"}, {404, 422}}});
 }
 
 }  // namespace server::app

@@ -9,6 +9,7 @@
 #include "rt/bus/design_model/design_model_bus.hpp"
 #include "rt/loop/liftup.hpp"
 #include "server/api/gainset_service.hpp"
+#include "server/api/liftup_requirements.hpp"
 #include "server/api/model_service.hpp"
 #include "server/app/app_context.hpp"
 #include "server/app/loop_config.hpp"
@@ -48,7 +49,11 @@ ApiResponse post_liftup_simulation(AppContext& ctx, ApiRequest& r) {
   http::reject_unknown_fields(body, {"gainset_id", "duration_s", "profile", "ramp_s"});
   db::GainSetRecord gs;
   if (auto id = http::optional_id(body, "gainset_id")) {
-    gs = ctx.store->get_gain_set(*id);
+    try {
+      gs = ctx.store->get_gain_set(*id);
+    } catch (const db::NotFound& e) {
+      throw ApiError(404, e.what(), "gainset_id");
+    }
   } else {
     auto active = ctx.store->active_gain_set();
     if (!active) throw ApiError(400, "field 'gainset_id' is required (no gain set is active)", "gainset_id");
@@ -74,13 +79,16 @@ ApiResponse post_liftup_simulation(AppContext& ctx, ApiRequest& r) {
   rt::bus::DesignModelBusConfig bus_config;
   bus_config.machine = model.parameters;
   rt::bus::DesignModelBus bus(bus_config);
+  const auto requirements = liftup_requirements_for(model.parameters, model.record.id);
   if (ctx.jobs) ctx.jobs->report_progress(0.1);
-  const auto result = rt::loop::run_liftup(bus, loop_config_for(model.parameters), radial, axial, options);
+  const auto result =
+      rt::loop::run_liftup(bus, loop_config_for(model.parameters), radial, axial, options, requirements.limits);
   if (ctx.jobs) ctx.jobs->report_progress(0.7);
 
   json metrics = {{"ends", json::array({end_metrics_json(result.ends[0]), end_metrics_json(result.ends[1])})},
                   {"pass", result.pass},
                   {"failures", result.failures},
+                  {"requirements", requirements_json(requirements, result)},
                   {"reached_levitation", result.reached_levitation},
                   {"final_state", rt::control::to_string(result.final_state)},
                   {"trip_cause", rt::control::to_string(result.trip_cause)},

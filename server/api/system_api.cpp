@@ -105,7 +105,7 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
 
   router.add({"POST", "/api/control/take", Access::operator_role, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
-                http::parse_json_object_body(r);
+                http::reject_unknown_fields(http::parse_json_object_body(r), {});
                 const bool had = ctx.auth->holds_control(r.principal->name);
                 auto s = ctx.auth->take_control(r.principal->name);
                 if (!had) ctx.log_event("auth", r.principal->name, {{"action", "take_control"}});
@@ -115,7 +115,7 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
 
   router.add({"POST", "/api/control/release", Access::operator_role, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
-                http::parse_json_object_body(r);
+                http::reject_unknown_fields(http::parse_json_object_body(r), {});
                 const bool had = ctx.auth->holds_control(r.principal->name);
                 auto s = ctx.auth->release_control(r.principal->name);
                 if (had) ctx.log_event("auth", r.principal->name, {{"action", "release_control"}});
@@ -125,6 +125,7 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
 
   router.add({"GET", "/api/events", Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
+                http::reject_unknown_query(r, {"kind", "run_id", "page_size", "page_token"});
                 db::EventQuery q;
                 if (auto k = r.query_param("kind")) {
                   bool known = false;

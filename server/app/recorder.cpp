@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "db/errors.hpp"
+#include "config/loader/machine_config.hpp"
 #include "db/store.hpp"
 #include "server/app/app_context.hpp"
 #include "server/http/problem.hpp"
@@ -32,7 +33,17 @@ std::int64_t Recorder::begin(db::RunStart start) {
   start.channels = telemetry_channel_specs();
   start.sample_rate_hz = kSampleRateHz;
   start.started_ns = now_ns();
+  // The drive limit the lift-up is judged against is the run's model's (machine.json lineage).
+  SourcedRequirements requirements;
+  if (start.model_id) {
+    requirements = liftup_requirements_for(
+        cfg::parse_machine_parameters(ctx_.store->get_model(*start.model_id).parameters), start.model_id);
+  } else {
+    requirements = liftup_requirements_for(rt::model::MachineParameters{}, std::nullopt);
+    requirements.peak_current_source = "rt::model::MachineParameters default drive_current_limit_a (run has no model)";
+  }
   const auto run = ctx_.store->begin_run(start);
+  requirements_ = std::move(requirements);
   run_id_ = run.id;
   started_ns_ = run.started_ns;
   first_time_s_ = -1.0;
@@ -107,7 +118,7 @@ json Recorder::metrics_locked() {
   if (traces_.time_s.size() > 100) {
     rt::loop::LiftupResult result;
     result.reached_levitation = levitating_at_s_.has_value();
-    rt::loop::compute_liftup_metrics(traces_, kMetricOptions, {}, result);
+    rt::loop::compute_liftup_metrics(traces_, kMetricOptions, requirements_.limits, result);
     json ends = json::array();
     for (const auto& e : result.ends)
       ends.push_back({{"overshoot_m", e.overshoot_m},
@@ -116,6 +127,7 @@ json Recorder::metrics_locked() {
                       {"steady_rms_current_a", e.steady_rms_current_a},
                       {"final_error_m", e.final_error_m}});
     m["liftup"] = {{"ends", ends}, {"pass", result.pass}, {"failures", result.failures},
+                   {"requirements", requirements_json(requirements_, result)},
                    {"window_s", traces_.time_s.back()}};
   }
   return m;

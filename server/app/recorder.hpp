@@ -17,6 +17,7 @@
 
 #include "db/records.hpp"
 #include "rt/loop/liftup.hpp"
+#include "server/api/liftup_requirements.hpp"
 #include "rt/telemetry/pretrigger_recorder.hpp"
 #include "rt/telemetry/sample.hpp"
 
@@ -59,6 +60,7 @@ class Recorder {
   std::int64_t chunk_t0_ns_ = 0;
   std::uint64_t chunks_written_ = 0, chunks_dropped_ = 0;
   rt::loop::LiftupTraces traces_;
+  SourcedRequirements requirements_;  ///< limits of the run's model (drive limit) + defaults
   std::optional<double> levitating_at_s_;
 };
 

@@ -4,6 +4,7 @@
 /// which keeps Beast in two translation units and lets tests call handlers directly.
 
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -32,11 +33,24 @@ struct ApiRequest {
   std::optional<std::string> query_param(const std::string& name) const;
 };
 
+/// A response body produced piece by piece and sent with chunked transfer encoding, so its size
+/// is not bounded by memory (CSV export of a long run).
+class BodySource {
+ public:
+  virtual ~BodySource() = default;
+  /// Replaces `out` with the next piece; returns false when the body is complete. May block on
+  /// storage: the server calls it off the I/O threads, one call at a time, and asks for the next
+  /// piece only after the previous one was written to the socket (memory: about one piece).
+  /// Throwing aborts the response (the connection is closed mid-body, which the client sees).
+  virtual bool next(std::string& out) = 0;
+};
+
 struct ApiResponse {
   int status = 200;
   std::string content_type = "application/json";
-  std::string body;
+  std::string body;  ///< ignored when `stream` is set
   std::vector<std::pair<std::string, std::string>> headers;
+  std::shared_ptr<BodySource> stream;  ///< set: body sent chunked from this source
 
   static ApiResponse json(int status, const std::string& body);
 };

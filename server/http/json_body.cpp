@@ -87,6 +87,8 @@ std::optional<long long> optional_id(const json& object, const std::string& fiel
   if (!it->is_number_integer())
     throw ApiError(400, "field '" + field + "' must be an integer id (got " + shown(*it) + ")",
                    field);
+  if (it->is_number_unsigned() && it->get<unsigned long long>() > static_cast<unsigned long long>(INT64_MAX))
+    throw ApiError(422, "field '" + field + "' is out of range (got " + shown(*it) + ")", field);
   const long long v = it->get<long long>();
   if (v <= 0) throw ApiError(422, "field '" + field + "' must be > 0 (got " + std::to_string(v) + ")", field);
   return v;
@@ -108,6 +110,19 @@ void reject_unknown_fields(const json& object, std::initializer_list<const char*
       std::string list;
       for (const char* name : allowed) list += (list.empty() ? "" : ", ") + std::string(name);
       throw ApiError(400, "unknown field '" + it.key() + "' (allowed: " + list + ")", it.key());
+    }
+  }
+}
+
+void reject_unknown_query(const ApiRequest& request, std::initializer_list<const char*> allowed) {
+  for (const auto& [name, value] : request.query) {
+    bool ok = false;
+    for (const char* a : allowed) ok = ok || name == a;
+    if (!ok) {
+      std::string list;
+      for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+      throw ApiError(400, "unknown query parameter '" + name + "' (allowed: " + (list.empty() ? "none" : list) + ")",
+                     name);
     }
   }
 }

@@ -34,6 +34,10 @@ std::optional<std::string> optional_string(const nlohmann::json& object, const s
 /// Rejects members not in `allowed` (400 naming the member) so typos are not silently ignored.
 void reject_unknown_fields(const nlohmann::json& object, std::initializer_list<const char*> allowed);
 
+/// Rejects query parameters not in `allowed` (400 naming the parameter): a misspelt filter
+/// (`?knd=trip`) would otherwise silently return everything.
+void reject_unknown_query(const ApiRequest& request, std::initializer_list<const char*> allowed);
+
 /// Parses a positive integer id from a path parameter or query value (404 for a path id that is
 /// not a number, since no such resource can exist; 400 for a query value).
 long long parse_path_id(const ApiRequest& request, const std::string& param);

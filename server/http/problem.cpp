@@ -35,14 +35,23 @@ const char* status_title(int status) {
   }
 }
 
+namespace {
+// Details and fields echo client input; a 900 KB string in a body must not come back 900 KB long.
+constexpr std::size_t kMaxEchoBytes = 1000;
+std::string bounded(const std::string& text) {
+  if (text.size() <= kMaxEchoBytes) return text;
+  return text.substr(0, kMaxEchoBytes) + "... (" + std::to_string(text.size()) + " bytes)";
+}
+}  // namespace
+
 ApiResponse problem_response(int status, const std::string& detail, const std::string& field,
                              const std::string& instance) {
   nlohmann::json body = {{"type", "about:blank"},
                          {"status", status},
                          {"title", status_title(status)},
-                         {"detail", detail},
-                         {"instance", instance}};
-  if (!field.empty()) body["field"] = field;
+                         {"detail", bounded(detail)},
+                         {"instance", bounded(instance)}};
+  if (!field.empty()) body["field"] = bounded(field);
   ApiResponse r;
   r.status = status;
   r.content_type = "application/problem+json";

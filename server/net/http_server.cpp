@@ -1,7 +1,9 @@
 // The only translation unit that includes Beast (compile time: the team shares two cores).
 #include "server/net/http_server.hpp"
 
+#include <array>
 #include <atomic>
+#include <cstdio>
 #include <deque>
 #include <iostream>
 #include <stdexcept>
@@ -11,6 +13,8 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/strand.hpp>
+#include <boost/asio/thread_pool.hpp>
+#include <boost/asio/write.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
@@ -52,18 +56,40 @@ http::ApiRequest to_api_request(const bhttp::request<bhttp::string_body>& req) {
 }
 
 using Response = bhttp::response<bhttp::string_body>;
+using HeaderSerializer = bhttp::response_serializer<bhttp::string_body>;
 
-std::shared_ptr<Response> to_beast_response(const http::ApiResponse& api, unsigned version,
-                                            bool keep_alive, bool head) {
+/// One queued response: a complete one, or headers plus a body pulled piece by piece from
+/// `source` and sent with chunked transfer encoding (at most one piece in memory).
+struct Outgoing {
+  std::shared_ptr<Response> res;
+  std::shared_ptr<http::BodySource> source;
+  bool head = false;
+  bool chunked = false;  ///< streamed over HTTP/1.1; over HTTP/1.0 the body ends at connection close
+  std::unique_ptr<HeaderSerializer> header;  ///< streamed: serializes the header only
+  std::string chunk_head;                    ///< "<hex size>\r\n" of the piece being written
+  std::string piece;
+};
+
+Outgoing to_outgoing(const http::ApiResponse& api, unsigned version, bool keep_alive, bool head) {
   auto res = std::make_shared<Response>(static_cast<bhttp::status>(api.status), version);
   res->set(bhttp::field::server, "bc-server");
   res->set(bhttp::field::content_type, api.content_type);
   for (const auto& [name, value] : api.headers) res->set(name, value);
   res->keep_alive(keep_alive);
-  res->body() = api.body;
-  res->prepare_payload();
+  Outgoing out;
+  out.head = head;
+  if (api.stream) {
+    out.source = api.stream;
+    out.chunked = version >= 11;
+    if (out.chunked) res->chunked(true);
+    else res->keep_alive(false);  // HTTP/1.0 has no chunked encoding: the close ends the body
+  } else {
+    res->body() = api.body;
+    res->prepare_payload();
+  }
   if (head) res->body().clear();  // Content-Length stays that of the GET body
-  return res;
+  out.res = std::move(res);
+  return out;
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -182,8 +208,9 @@ class WsSession : public std::enable_shared_from_this<WsSession>, public stream:
 // HTTP session: reads requests in order, answers through a bounded queue, upgrades to WebSocket.
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket&& socket, const HttpServerOptions& options, Dispatcher& dispatcher)
-      : stream_(std::move(socket)), options_(options), dispatcher_(dispatcher) {}
+  HttpSession(tcp::socket&& socket, const HttpServerOptions& options, Dispatcher& dispatcher,
+              asio::thread_pool& body_pool)
+      : stream_(std::move(socket)), options_(options), dispatcher_(dispatcher), body_pool_(body_pool) {}
 
   void run() {
     asio::dispatch(stream_.get_executor(),
@@ -224,15 +251,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     try {
       api = to_api_request(req);
     } catch (...) {
-      return enqueue(to_beast_response(http::problem_from_exception(std::current_exception(), "/"), version, false, head));
+      return enqueue(to_outgoing(http::problem_from_exception(std::current_exception(), "/"), version, false, head));
     }
     awaiting_ = true;
     auto self = shared_from_this();
     dispatcher_.dispatch(std::move(api), [self, version, keep_alive, head](http::ApiResponse r) {
-      auto res = to_beast_response(r, version, keep_alive, head);
-      asio::post(self->stream_.get_executor(), [self, res] {
+      auto out = std::make_shared<Outgoing>(to_outgoing(r, version, keep_alive, head));
+      asio::post(self->stream_.get_executor(), [self, out] {
         self->awaiting_ = false;
-        self->enqueue(res);
+        self->enqueue(std::move(*out));
       });
     });
   }
@@ -245,7 +272,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       api = to_api_request(req);
       who = dispatcher_.authorize_stream(api, subprotocol);
     } catch (...) {
-      return enqueue(to_beast_response(http::problem_from_exception(std::current_exception(), api.path), req.version(), false, false));
+      return enqueue(to_outgoing(http::problem_from_exception(std::current_exception(), api.path), req.version(), false, false));
     }
     stream_.expires_never();
     auto ws = std::make_shared<WsSession>(stream_.release_socket(), options_, dispatcher_.stream_sink());
@@ -254,12 +281,12 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   void reply_and_close(int status, const std::string& detail) {
     closing_ = true;
-    enqueue(to_beast_response(http::problem_response(status, detail, "", ""), 11, false, false));
+    enqueue(to_outgoing(http::problem_response(status, detail, "", ""), 11, false, false));
   }
 
-  void enqueue(std::shared_ptr<Response> res) {
-    if (!res->keep_alive()) closing_ = true;
-    queue_.push_back(std::move(res));
+  void enqueue(Outgoing out) {
+    if (!out.res->keep_alive()) closing_ = true;
+    queue_.push_back(std::move(out));
     if (queue_.size() == 1) do_write();
     maybe_read();
   }
@@ -270,13 +297,82 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   void do_write() {
     // Write the front response; it stays queued until on_write pops it (issue #2739 fix)
-    bhttp::async_write(stream_, *queue_.front(),
-                       beast::bind_front_handler(&HttpSession::on_write, shared_from_this()));
+    auto& out = queue_.front();
+    if (!out.source) {
+      bhttp::async_write(stream_, *out.res, beast::bind_front_handler(&HttpSession::on_write, shared_from_this()));
+      return;
+    }
+    out.header = std::make_unique<HeaderSerializer>(*out.res);
+    stream_.expires_after(options_.request_timeout);
+    bhttp::async_write_header(stream_, *out.header, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) return fail(ec, "http write");
+      if (self->queue_.front().head) return self->on_write(ec, 0);
+      self->produce_next_piece();
+    });
+  }
+
+  // Streamed body: pull one piece on the body pool, write it as one chunk, then pull the next;
+  // so a long export holds one piece in memory and goes only as fast as the client reads.
+  void produce_next_piece() {
+    asio::post(body_pool_, [self = shared_from_this(), source = queue_.front().source] {
+      auto piece = std::make_shared<std::string>();
+      bool more = false, failed = false;
+      try {
+        more = source->next(*piece);
+      } catch (const std::exception& e) {
+        failed = true;
+        std::cerr << "bc-server: streamed response aborted: " << e.what() << "\n";
+      }
+      asio::post(self->stream_.get_executor(),
+                 [self, piece, more, failed] { self->on_piece(std::move(*piece), more, failed); });
+    });
+  }
+
+  void on_piece(std::string piece, bool more, bool failed) {
+    if (failed) {
+      // The status line is out: the only honest signal left is closing without the last chunk.
+      closing_ = true;
+      beast::error_code ec;
+      stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
+      stream_.socket().close(ec);
+      return;
+    }
+    if (piece.empty() && more) return produce_next_piece();
+    auto& out = queue_.front();
+    stream_.expires_after(options_.request_timeout);  // per piece: a stalled reader times out
+    if (!more && !out.chunked) return on_write({}, 0);  // need_eof: closes the connection
+    if (!out.chunked) {
+      out.piece = std::move(piece);
+      asio::async_write(stream_, asio::buffer(out.piece), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+        if (ec) return fail(ec, "http write");
+        self->queue_.front().piece.clear();
+        self->produce_next_piece();
+      });
+      return;
+    }
+    if (!more) {
+      static const char kLastChunk[] = "0\r\n\r\n";
+      asio::async_write(stream_, asio::buffer(kLastChunk, sizeof kLastChunk - 1),
+                        beast::bind_front_handler(&HttpSession::on_write, shared_from_this()));
+      return;
+    }
+    out.piece = std::move(piece);
+    char hex[24];
+    const int n = std::snprintf(hex, sizeof hex, "%zx\r\n", out.piece.size());
+    out.chunk_head.assign(hex, static_cast<std::size_t>(n));
+    static const char kCrlf[] = "\r\n";
+    const std::array<asio::const_buffer, 3> buffers{asio::buffer(out.chunk_head), asio::buffer(out.piece),
+                                                    asio::buffer(kCrlf, 2)};
+    asio::async_write(stream_, buffers, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) return fail(ec, "http write");
+      self->queue_.front().piece.clear();
+      self->produce_next_piece();
+    });
   }
 
   void on_write(beast::error_code ec, std::size_t) {
     if (ec) return fail(ec, "http write");
-    const bool close = queue_.front()->need_eof();
+    const bool close = queue_.front().res->need_eof();
     queue_.pop_front();
     if (close) return do_close();
     if (!queue_.empty()) do_write();
@@ -291,9 +387,10 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   beast::tcp_stream stream_;
   const HttpServerOptions& options_;
   Dispatcher& dispatcher_;
+  asio::thread_pool& body_pool_;
   beast::flat_buffer buffer_;
   std::optional<bhttp::request_parser<bhttp::string_body>> parser_;
-  std::deque<std::shared_ptr<Response>> queue_;
+  std::deque<Outgoing> queue_;
   bool reading_ = false;
   bool awaiting_ = false;
   bool closing_ = false;
@@ -313,7 +410,7 @@ struct HttpServer::Impl {
         if (ec != asio::error::operation_aborted) fail(ec, "accept");
         if (!acceptor.is_open()) return;
       } else {
-        std::make_shared<HttpSession>(std::move(socket), options, dispatcher)->run();
+        std::make_shared<HttpSession>(std::move(socket), options, dispatcher, body_pool)->run();
       }
       do_accept();
     });
@@ -323,6 +420,9 @@ struct HttpServer::Impl {
   Dispatcher& dispatcher;
   asio::io_context ioc;
   tcp::acceptor acceptor;
+  // Produces streamed response bodies (blocking storage reads) off the I/O threads. Declared after
+  // ioc: tasks still queued here hold sessions, which must be destroyed while ioc exists.
+  asio::thread_pool body_pool{1};
   std::vector<std::thread> threads;
   unsigned short bound_port = 0;
 };
@@ -361,6 +461,8 @@ void HttpServer::stop() {
   for (auto& t : im.threads)
     if (t.joinable()) t.join();
   im.threads.clear();
+  im.body_pool.stop();
+  im.body_pool.join();
   beast::error_code ec;
   im.acceptor.close(ec);
 }

@@ -6,3 +6,10 @@ if(TARGET bc-server)
             --server $<TARGET_FILE:bc-server> --repo ${PROJECT_SOURCE_DIR})
   set_tests_properties(server_process_test PROPERTIES LABELS integration TIMEOUT 300)
 endif()
+if(TARGET bc-server)
+  # Slow real-socket WebSocket client + streamed CSV export with bounded memory (server process).
+  add_test(NAME server_stream_test
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/server_stream_test.py
+            --server $<TARGET_FILE:bc-server> --repo ${PROJECT_SOURCE_DIR})
+  set_tests_properties(server_stream_test PROPERTIES LABELS integration TIMEOUT 300)
+endif()

@@ -302,6 +302,7 @@ def run_checks(args):
         check(min(smp["min"][0]) < -200e-6 and abs(smp["max"][0][-1]) < 20e-6, "simulated y_D rises from the backup bearing to the centre")
         st, _, ctype, text = request("GET", f"/api/runs/{sim['run_id']}/export?format=csv&channels=y_d_m", token=VIEW)
         check(st == 200 and ctype.startswith("text/csv") and text.count(b"\n") > 1000, "CSV export")
+        bad_input_sweep(gs["id"], sim["run_id"])
     # the README script, every step, on the twin
     steps = "model,design,simulate,liftup,land"
     r = subprocess.run([sys.executable, os.path.join(args.repo, "server/scripts/commission_twin.py"),
@@ -311,6 +312,94 @@ def run_checks(args):
     check(r.returncode == 0, f"commission_twin.py --steps {steps}")
     st, _, _, _ = request("POST", "/api/control/release", {}, token=OP)
     check(st == 200, "release control")
+
+
+def state_snapshot():
+    """What a refused request must not change."""
+    model = request("GET", "/api/model", token=VIEW)[1]
+    rig = request("GET", "/api/rig/state", token=VIEW)[1] or {}
+    return {"model": (model["id"], model["version"]),
+            "gainsets": [g["id"] for g in request("GET", "/api/gainsets?page_size=1000", token=VIEW)[1]["gainsets"]],
+            "runs": [r["id"] for r in request("GET", "/api/runs?page_size=1000", token=VIEW)[1]["runs"]],
+            "rig": (rig.get("state"), rig.get("active_gainset_id")),
+            "control": request("GET", "/api/control", token=VIEW)[1]["holder"]}
+
+
+def bad_input_sweep(gs_id, run_id):
+    """Every endpoint with wrong types, missing fields, out-of-range values, unknown fields and
+    parameters, hostile sizes: each answer is problem+json with the expected status, naming the
+    field where one is at fault, and nothing changes."""
+    big = "x" * 900_000
+    J = {"Content-Type": "application/json"}
+    cases = [
+        # (method, path, body (dict) or raw bytes, expected status, expected field or None)
+        ("POST", "/api/control/take", {"force": True}, 400, "force"),
+        ("POST", "/api/control/take", b"[]", 400, None),
+        ("POST", "/api/control/release", {"who": "op2"}, 400, "who"),
+        ("PUT", "/api/model", b"[1,2]", 400, None),
+        ("PUT", "/api/model", {}, 400, None),
+        ("PUT", "/api/model", {"mass_kg": "heavy"}, 422, "mass_kg"),
+        ("POST", "/api/designs", {"method": 5}, 400, "method"),
+        ("POST", "/api/designs", {"method": "magic"}, 422, "method"),
+        ("POST", "/api/designs", {"method": "lqr", "observer_factor": -4}, 422, "observer_factor"),
+        ("POST", "/api/designs", {"method": "lqr", "m_n": 1e400}, 400, None),  # 1e400 is not a JSON double
+        ("POST", "/api/designs", {"method": "lqr", "bogus": 1}, 400, "bogus"),
+        ("POST", f"/api/gainsets/{gs_id}/activate", b"{\"x\":", 400, None),
+        ("POST", "/api/gainsets/99999/activate", {}, 404, None),
+        ("POST", "/api/simulations/liftup", {"gainset_id": "1"}, 400, "gainset_id"),
+        ("POST", "/api/simulations/liftup", {"gainset_id": 1.5}, 400, "gainset_id"),
+        ("POST", "/api/simulations/liftup", {"gainset_id": -3}, 422, "gainset_id"),
+        ("POST", "/api/simulations/liftup", {"gainset_id": 18446744073709551615}, 422, "gainset_id"),
+        ("POST", "/api/simulations/liftup", {"gainset_id": 99999}, 404, "gainset_id"),
+        ("POST", "/api/simulations/liftup", {"gainset_id": gs_id, "duration_s": "long"}, 400, "duration_s"),
+        ("POST", "/api/simulations/liftup", {"gainset_id": gs_id, "duration_s": 0.01}, 422, "duration_s"),
+        ("POST", "/api/simulations/liftup", {"gainset_id": gs_id, "profile": 3}, 400, "profile"),
+        ("POST", "/api/simulations/liftup", {"gainset_id": gs_id, "profile": big}, 422, "profile"),
+        ("POST", "/api/simulations/liftup", {"gainset_id": gs_id, "ramp_s": 0}, 422, "ramp_s"),
+        ("POST", "/api/simulations/liftup", {"gainset_id": gs_id, "extra": {"a": [1]}}, 400, "extra"),
+        ("POST", "/api/simulations/liftup", b"{" + b'"a":' * 40 + b"1" + b"}" * 40, 400, None),
+        ("POST", "/api/rig/liftup", {"gainset_id": "x"}, 400, "gainset_id"),
+        ("POST", "/api/rig/liftup", {"profile": "zigzag"}, 422, "profile"),
+        ("POST", "/api/rig/land", {"now": True}, 400, "now"),
+        ("POST", "/api/rig/rotate", {"speed_rpm": "fast"}, 400, "speed_rpm"),
+        ("POST", "/api/rig/rotate", {}, 400, "speed_rpm"),
+        ("POST", "/api/rig/trip", {"reason": 7}, 400, "reason"),
+        ("GET", "/api/runs?kind=liftup&knd=trip", None, 400, "knd"),
+        ("GET", "/api/runs?status=sleeping", None, 422, "status"),
+        ("GET", "/api/runs?page_size=abc", None, 400, "page_size"),
+        ("GET", "/api/runs?page_size=100000", None, 422, "page_size"),
+        ("GET", "/api/runs?page_token=%00garbage", None, 400, "page_token"),
+        ("GET", "/api/runs/0", None, 404, None),
+        ("GET", "/api/runs/99999999999999999999", None, 404, None),
+        ("GET", f"/api/runs/{run_id}/samples?channels=nope", None, 422, "channels"),
+        ("GET", f"/api/runs/{run_id}/samples?from=abc", None, 400, "from"),
+        ("GET", f"/api/runs/{run_id}/samples?from=1e300", None, 422, "from"),
+        ("GET", f"/api/runs/{run_id}/samples?to=nan", None, 400, "to"),
+        ("GET", f"/api/runs/{run_id}/samples?from=0.5&to=0.1", None, 422, "to"),
+        ("GET", f"/api/runs/{run_id}/samples?max_points=1", None, 422, "max_points"),
+        ("GET", f"/api/runs/{run_id}/samples?maxpoints=10", None, 400, "maxpoints"),
+        ("GET", f"/api/runs/{run_id}/export?format=xml", None, 422, "format"),
+        ("GET", f"/api/runs/{run_id}/export?format=csv&channels=y_d_m,nope", None, 422, "channels"),
+        ("GET", "/api/runs/99999/export?format=csv", None, 404, None),
+        ("GET", "/api/events?kind=party", None, 422, "kind"),
+        ("GET", "/api/events?run_id=0", None, 422, "run_id"),
+        ("GET", "/api/events?run_id=abc", None, 400, "run_id"),
+        ("GET", "/api/events?page_token=zzz", None, 400, "page_token"),
+        ("GET", "/api/jobs/abc", None, 404, None),
+        ("GET", "/api/models/0", None, 404, None),
+    ]
+    before = state_snapshot()
+    for method, path, body, want, field in cases:
+        raw = body if isinstance(body, bytes) else None
+        st, p, ctype, text = request(method, path, body if isinstance(body, dict) else None, token=OP,
+                                     raw=raw, headers=J if raw is not None else None)
+        ok = st == want and ctype.startswith("application/problem+json") and p is not None and p.get("status") == st
+        if field is not None:
+            ok = ok and p.get("field") == field
+        ok = ok and len(text) < 4000  # client input is not echoed back at length
+        check(ok, f"{method} {path[:70]} → {want}{' field ' + field if field else ''} "
+                  f"(got {st} {(p or {}).get('field')} {(p or {}).get('detail', '')[:90]!r})")
+    check(state_snapshot() == before, "the refused requests changed nothing (model, gain sets, runs, rig, control)")
 
 
 def liftup_for_crash():

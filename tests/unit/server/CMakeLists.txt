@@ -10,7 +10,8 @@ else()
     ${PROJECT_SOURCE_DIR}/server/http/static_files.cpp ${PROJECT_SOURCE_DIR}/server/auth/token_hash.cpp
     ${PROJECT_SOURCE_DIR}/server/auth/authenticator.cpp ${PROJECT_SOURCE_DIR}/server/stream/frame_codec.cpp
     ${PROJECT_SOURCE_DIR}/server/stream/stream_hub.cpp ${PROJECT_SOURCE_DIR}/server/jobs/job_pool.cpp
-    DEPS rt_telemetry OpenSSL::Crypto nlohmann_json::nlohmann_json Threads::Threads)
+    ${PROJECT_SOURCE_DIR}/server/api/liftup_requirements.cpp
+    DEPS rt_telemetry rt_loop OpenSSL::Crypto nlohmann_json::nlohmann_json Threads::Threads)
   set(server_unit_deps bc_server_unit_core)
 endif()
 bc_add_gtest(server_unit_tests SOURCES server_unit_test.cpp DEPS ${server_unit_deps} LABELS unit)

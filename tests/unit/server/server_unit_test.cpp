@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "rt/loop/liftup.hpp"
+#include "server/api/liftup_requirements.hpp"
 #include "server/auth/authenticator.hpp"
 #include "server/auth/token_hash.hpp"
 #include "server/http/json_body.hpp"
@@ -111,6 +113,97 @@ TEST(JsonBody, DepthLimitContentTypeAndTypes) {
 }
 
 // ---- auth -----------------------------------------------------------------------------------
+TEST(JsonBody, UnknownQueryParametersOversizedEchoAndIdOverflow) {
+  http::ApiRequest r;
+  r.query = {{"kind", "trip"}, {"knd", "x"}};
+  try {
+    http::reject_unknown_query(r, {"kind", "status"});
+    FAIL();
+  } catch (const http::ApiError& e) {
+    EXPECT_EQ(e.status(), 400);
+    EXPECT_EQ(e.field(), "knd");
+  }
+  r.query = {{"kind", "trip"}};
+  EXPECT_NO_THROW(http::reject_unknown_query(r, {"kind", "status"}));
+  // A 900 KB value echoed in a detail comes back bounded.
+  const std::string big(900000, 'x');
+  const auto res = http::problem_response(422, "field 'profile' must be step or ramp (got '" + big + "')", "profile", "/api/x");
+  EXPECT_LT(res.body.size(), 2000u);
+  EXPECT_EQ(json::parse(res.body)["field"], "profile");
+  EXPECT_NE(json::parse(res.body)["detail"].get<std::string>().find("bytes)"), std::string::npos);
+  // 2^64 - 1 is an integer to JSON but no valid id.
+  const json body = json::parse(R"({"gainset_id": 18446744073709551615, "ok": 3})");
+  try {
+    http::optional_id(body, "gainset_id");
+    FAIL();
+  } catch (const http::ApiError& e) {
+    EXPECT_EQ(e.status(), 422);
+    EXPECT_EQ(e.field(), "gainset_id");
+  }
+  EXPECT_EQ(http::optional_id(body, "ok"), 3);
+}
+
+// metrics.requirements: every metric row judged with the same limits as compute_liftup_metrics,
+// the drive limit taken from the machine parameters, and the rows agree with the failures list.
+TEST(LiftupRequirements, RowsMatchComputeLiftupMetricsAndNameTheirSource) {
+  rt::model::MachineParameters machine;
+  machine.drive_current_limit_a = 6.0;  // not the rt default (10 A): the row must follow the model
+  const auto req = server::app::liftup_requirements_for(machine, 7);
+  EXPECT_DOUBLE_EQ(req.limits.max_peak_current_a, 6.0);
+  // Synthetic traces: y rises from -300 µm to 0 with a 20 µm overshoot on D; currents peak at
+  // 7 A on D (above 6 A · 1.01) and 5 A on ND; steady 2 A.
+  rt::loop::LiftupTraces tr;
+  const int n = 16000;  // 0.8 s at 20 kHz
+  for (int k = 0; k < n; ++k) {
+    const double t = k * 5e-5;
+    tr.time_s.push_back(t);
+    const double y = t < 0.05 ? -300e-6 + 320e-6 * t / 0.05 : (t < 0.1 ? 20e-6 * (0.1 - t) / 0.05 : 0.0);
+    tr.position_m[0].push_back(0.0);
+    tr.position_m[1].push_back(y);
+    tr.position_m[2].push_back(0.0);
+    tr.position_m[3].push_back(std::min(y, 0.0));
+    const double i_d = t < 0.05 ? 7.0 : 2.0, i_nd = t < 0.05 ? 5.0 : 2.0;
+    tr.current_dq_a[0][0].push_back(0.0);
+    tr.current_dq_a[0][1].push_back(i_d);
+    tr.current_dq_a[1][0].push_back(0.0);
+    tr.current_dq_a[1][1].push_back(i_nd);
+    for (int e = 0; e < 2; ++e)
+      for (int q = 0; q < 2; ++q) tr.current_ref_dq_a[e][q].push_back(0.0);
+    tr.state.push_back(0);
+  }
+  rt::loop::LiftupResult result;
+  result.reached_levitation = true;
+  rt::loop::compute_liftup_metrics(tr, {}, req.limits, result);
+  const json rows = server::app::requirements_json(req, result);
+  const auto& peak = rows["peak_current_a"];
+  EXPECT_DOUBLE_EQ(peak["limit"].get<double>(), 6.0 * 1.01);
+  EXPECT_NE(peak["source"].get<std::string>().find("config/machine.json drive_current_limit_a"), std::string::npos);
+  EXPECT_NE(peak["source"].get<std::string>().find("model 7"), std::string::npos);
+  EXPECT_FALSE(peak["ends"][0]["pass"].get<bool>());
+  EXPECT_TRUE(peak["ends"][1]["pass"].get<bool>());
+  EXPECT_FALSE(peak["pass"].get<bool>());
+  EXPECT_DOUBLE_EQ(peak["ends"][0]["value"].get<double>(), 7.0);
+  EXPECT_TRUE(rows["overshoot_m"]["pass"].get<bool>());  // 20 µm < 100 µm
+  EXPECT_NEAR(rows["overshoot_m"]["ends"][0]["value"].get<double>(), 20e-6, 1e-9);
+  EXPECT_DOUBLE_EQ(rows["overshoot_m"]["limit"].get<double>(), rt::loop::LiftupRequirements{}.max_overshoot_m);
+  EXPECT_TRUE(rows["levitation"]["pass"].get<bool>());
+  EXPECT_TRUE(rows["no_trip"]["pass"].get<bool>());
+  // Each failed row is in compute_liftup_metrics' failures, and nothing else failed.
+  std::size_t failed_rows = 0;
+  for (const char* metric : {"overshoot_m", "settling_time_s", "peak_current_a", "steady_rms_current_a", "final_error_m"}) {
+    for (int e = 0; e < 2; ++e) {
+      if (rows[metric]["ends"][e]["pass"].get<bool>()) continue;
+      ++failed_rows;
+      const std::string prefix = std::string(e == 0 ? "D " : "ND ") + metric;
+      bool listed = false;
+      for (const auto& f : result.failures) listed = listed || f.rfind(prefix, 0) == 0;
+      EXPECT_TRUE(listed) << prefix;
+    }
+  }
+  EXPECT_EQ(failed_rows, result.failures.size());
+  EXPECT_FALSE(result.pass);
+}
+
 TEST(Auth, Sha256KnownAnswer) {
   // FIPS 180-2 example "abc".
   EXPECT_EQ(auth::sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");

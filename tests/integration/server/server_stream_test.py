@@ -1,0 +1,333 @@
+#!/usr/bin/env python3
+"""bc-server as a real process: (1) a WebSocket client on a real TCP connection with a tiny
+SO_RCVBUF subscribes to everything at full rate and stops reading; it must be told it lost frames,
+while a full-rate client and several dashboard-rate clients get every frame in order, the loop's
+overrun and dropped-telemetry counters and the recorder are unaffected, and the server's memory
+stays bounded. (2) The CSV export of a long recorded run streams (chunked) with bounded server
+memory, and its rows equal the stored samples read through /samples.
+
+Helpers (HTTP, WebSocket framing, the server process) come from server_process_test.py."""
+import argparse
+import json
+import os
+import shutil
+import socket
+import struct
+import sys
+import tempfile
+import threading
+import time
+import http.client
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import server_process_test as spt  # noqa: E402
+
+OP, VIEW = spt.OP, spt.VIEW
+check = spt.check
+request = spt.request
+WS_QUEUE_BYTES = 1 << 20  # the server's per-client send bound for this test (server.json)
+
+
+def rss_bytes(pid):
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) * 1024
+    raise RuntimeError("no VmRSS")
+
+
+class RssSampler(threading.Thread):
+    """Samples the server's resident set every 20 ms; .peak is the largest value seen."""
+
+    def __init__(self, pid):
+        super().__init__(daemon=True)
+        self.pid, self.peak, self.stop_flag = pid, 0, threading.Event()
+
+    def run(self):
+        while not self.stop_flag.is_set():
+            self.peak = max(self.peak, rss_bytes(self.pid))
+            time.sleep(0.02)
+
+    def stop(self):
+        self.stop_flag.set()
+        self.join()
+        self.peak = max(self.peak, rss_bytes(self.pid))
+
+
+def ws_open(rcvbuf=None):
+    """An authenticated stream client; with rcvbuf, SO_RCVBUF is set before connecting (so the
+    TCP window stays small: the server's kernel buffer fills quickly once the client stops)."""
+    s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    if rcvbuf:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+    s.settimeout(10)
+    s.connect(("127.0.0.1", spt.PORT))
+    import base64
+    key = base64.b64encode(os.urandom(16)).decode()
+    s.sendall((f"GET /api/stream HTTP/1.1\r\nHost: 127.0.0.1:{spt.PORT}\r\nUpgrade: websocket\r\n"
+               f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n"
+               f"Sec-WebSocket-Protocol: bc.stream.v1, bearer.{VIEW}\r\n\r\n").encode())
+    head = b""
+    while b"\r\n\r\n" not in head:
+        head += s.recv(1)  # byte by byte: nothing after the handshake is consumed here
+    if b" 101 " not in head.split(b"\r\n")[0]:
+        raise RuntimeError("upgrade refused: " + head.decode(errors="replace"))
+    spt.LEFTOVER[s.fileno()] = b""
+    op, data = spt.ws_recv(s)
+    info = json.loads(data)
+    assert info["op"] == "server_info", info
+    return s, info
+
+
+def parse_frame(data):
+    op, ver, n, m, t0, period, seq = struct.unpack_from("<BBHIQII", data, 0)
+    assert op == 1 and ver == 1, (op, ver)
+    header = 24 + ((2 * n + 3) // 4) * 4
+    assert len(data) == header + 4 * n * m, (len(data), header, n, m)
+    return n, m, t0, period, seq
+
+
+class Reader(threading.Thread):
+    """Reads a stream client continuously, checks every frame is the next in sequence and starts
+    where the previous one ended (t0 + M·period), and counts drop notices."""
+
+    def __init__(self, name, sock, channels, rate_hz):
+        super().__init__(daemon=True)
+        self.name, self.sock = name, sock
+        self.frames = self.samples = self.gaps = self.time_breaks = self.notices = 0
+        self.errors = []
+        self.stop_flag = threading.Event()
+        self.last = None
+        spt.ws_send_text(sock, json.dumps({"op": "subscribe", "channels": channels, "rate_hz": rate_hz}))
+        while True:
+            op, data = spt.ws_recv(sock)
+            if op == 1 and json.loads(data)["op"] == "subscribed":
+                self.subscribed = json.loads(data)
+                break
+
+    def run(self):
+        try:
+            while not self.stop_flag.is_set():
+                op, data = spt.ws_recv(self.sock)
+                if op == 2:
+                    n, m, t0, period, seq = parse_frame(data)
+                    if self.last is not None:
+                        lseq, lt0, lm, lperiod = self.last
+                        self.gaps += seq != lseq + 1
+                        self.time_breaks += t0 != lt0 + lm * lperiod
+                    self.last = (seq, t0, m, period)
+                    self.frames += 1
+                    self.samples += m
+                elif op == 1:
+                    msg = json.loads(data)
+                    self.notices += msg.get("op") == "dropped"
+        except Exception as e:  # noqa: BLE001 - reported as a failed check
+            if not self.stop_flag.is_set():
+                self.errors.append(repr(e))
+
+
+def rig_counters():
+    return request("GET", "/api/rig/state", token=VIEW)[1]["counters"]
+
+
+def lift(gainset_id):
+    state = request("GET", "/api/rig/state", token=VIEW)[1]
+    if state["state"] == "tripped":
+        request("POST", "/api/rig/reset", {}, token=OP)
+    st, body, _, _ = request("POST", "/api/rig/liftup", {"gainset_id": gainset_id}, token=OP)
+    check(st == 202, f"lift-up accepted ({st} {body})")
+    for _ in range(100):
+        if request("GET", "/api/rig/state", token=VIEW)[1]["state"] == "levitating":
+            break
+        time.sleep(0.1)
+    return body.get("run_id")
+
+
+def land_and_wait(run_id):
+    request("POST", "/api/rig/land", {}, token=OP)
+    for _ in range(300):
+        run = request("GET", f"/api/runs/{run_id}", token=VIEW)[1]
+        if run["status"] != "running":
+            return run
+        time.sleep(0.1)
+    return request("GET", f"/api/runs/{run_id}", token=VIEW)[1]
+
+
+def slow_socket_check(server, gainset_id, stall_s):
+    run_id = lift(gainset_id)
+    # The full-rate reader takes 8 channels (640 kB/s of loop time): a Python thread keeps up with
+    # that even when the virtual clock runs the loop several times faster than real time; the slow
+    # client asks for all 26 (2.1 MB/s of loop time), far more than its 4 KiB window drains.
+    full_channels = ["time_s", "x_d_m", "y_d_m", "x_nd_m", "y_nd_m", "z_m", "i_meas_q_d_a", "i_meas_q_nd_a"]
+    readers = [Reader("full", ws_open()[0], full_channels, 20000)]
+    for i in range(4):
+        readers.append(Reader(f"dash{i}", ws_open()[0], ["x_d_m", "y_d_m", "x_nd_m", "y_nd_m"], 1000))
+    slow, _ = ws_open(rcvbuf=4096)
+    spt.ws_send_text(slow, json.dumps({"op": "subscribe", "channels": "all", "rate_hz": 20000}))
+    for r in readers:
+        r.start()
+    time.sleep(0.5)
+    before = rig_counters()
+    rss0 = rss_bytes(server.proc.pid)
+    sampler = RssSampler(server.proc.pid)
+    sampler.start()
+    time.sleep(stall_s)  # the slow client reads nothing meanwhile
+    sampler.stop()
+    after = rig_counters()
+    # now drain the slow client: what it kept, then the notice that it lost frames
+    slow.settimeout(5)
+    seqs, notice = [], None
+    deadline = time.time() + 10
+    while time.time() < deadline and notice is None:
+        op, data = spt.ws_recv(slow)
+        if op == 2:
+            seqs.append(parse_frame(data)[4])
+        elif op == 1 and json.loads(data).get("op") == "dropped":
+            notice = json.loads(data)
+    slow.close()
+    for r in readers:
+        r.stop_flag.set()
+    time.sleep(0.3)
+    for r in readers:
+        r.sock.close()
+        r.join(timeout=5)
+    gaps = sum(1 for a, b in zip(seqs, seqs[1:]) if b != a + 1)
+    check(notice is not None and notice["frames"] > 0,
+          f"slow real-socket client told it lost frames ({notice})")
+    check(gaps > 0 or (notice and notice["frames"] > 0), f"slow client's frame sequence shows gaps ({gaps})")
+    for r in readers:
+        check(not r.errors and r.frames > 10 and r.gaps == 0 and r.time_breaks == 0 and r.notices == 0,
+              f"{r.name} client ({r.subscribed['rate_hz']} Hz, {len(r.subscribed['channels'])} ch): "
+              f"{r.frames} frames, {r.samples} samples, in order, no gaps/drops ({r.gaps} gaps, "
+              f"{r.time_breaks} time breaks, {r.notices} notices, {r.errors})")
+    d_over = after["overruns"] - before["overruns"]
+    d_drop = after["dropped_telemetry"] - before["dropped_telemetry"]
+    cycles = after["cycles"] - before["cycles"]
+    check(d_over == 0 and d_drop == 0 and cycles > 0,
+          f"loop unaffected during the {stall_s} s stall: {cycles} cycles, overruns +{d_over}, "
+          f"dropped telemetry +{d_drop}")
+    growth = sampler.peak - rss0
+    check(growth < 16 << 20, f"server RSS bounded while the client stalled: {rss0 / 2**20:.1f} MiB → peak "
+                             f"{sampler.peak / 2**20:.1f} MiB (+{growth / 2**20:.1f} MiB; send bound "
+                             f"{WS_QUEUE_BYTES >> 20} MiB/client)")
+    run = land_and_wait(run_id)
+    m = run["metrics"]
+    check(run["status"] == "completed" and m.get("chunks_dropped") == 0 and
+          run["sample_count"] == m.get("samples") and run["chunk_count"] == (run["sample_count"] + 1999) // 2000,
+          f"recorder unaffected: run {run_id} {run['status']}, {run['sample_count']} samples in "
+          f"{run['chunk_count']} chunks, chunks_dropped {m.get('chunks_dropped')}")
+    return run
+
+
+def csv_export_check(server, run):
+    """Streams the export of the long run while sampling the server's RSS; checks the rows
+    against /samples (an independent read path) over several windows."""
+    run_id, n = run["id"], run["sample_count"]
+    conn = http.client.HTTPConnection("127.0.0.1", spt.PORT, timeout=60)
+    rss0 = rss_bytes(server.proc.pid)
+    sampler = RssSampler(server.proc.pid)
+    sampler.start()
+    t_start = time.time()
+    conn.request("GET", f"/api/runs/{run_id}/export?format=csv", headers={"Authorization": "Bearer " + VIEW})
+    res = conn.getresponse()
+    check(res.status == 200 and res.getheader("Transfer-Encoding", "") == "chunked",
+          f"export answers 200 with a chunked body ({res.status}, {res.getheader('Transfer-Encoding')})")
+    header = res.readline().decode().rstrip("\n").split(",")
+    names = [h.split(" [")[0] for h in header[2:]]
+    # keep a few windows of rows to compare, count the rest
+    windows = [(0, 500), (n // 2, n // 2 + 500), (n - 500, n)]
+    kept = {}
+    rows = total_bytes = 0
+    expect = 0
+    order_ok = True
+    while True:
+        line = res.readline()
+        if not line:
+            break
+        total_bytes += len(line)
+        idx = int(line[:line.index(b",")])
+        order_ok = order_ok and idx == expect
+        expect += 1
+        if any(a <= idx < b for a, b in windows):
+            kept[idx] = line.decode().rstrip("\n").split(",")
+        rows += 1
+    elapsed = time.time() - t_start
+    conn.close()
+    sampler.stop()
+    growth = sampler.peak - rss0
+    check(rows == n and order_ok, f"export has every sample once, in order ({rows} rows of {n})")
+    check(growth < 24 << 20,
+          f"export of {total_bytes / 2**20:.0f} MiB streamed with bounded memory: RSS {rss0 / 2**20:.1f} → peak "
+          f"{sampler.peak / 2**20:.1f} MiB (+{growth / 2**20:.1f} MiB) in {elapsed:.1f} s")
+    mismatches = 0
+    for a, b in windows:
+        st, smp, _, _ = request("GET", f"/api/runs/{run_id}/samples?from={(a / 20000) - 1e-7:.9f}"
+                                      f"&to={(b - 1) / 20000 + 1e-7:.9f}&max_points=100000", token=VIEW)
+        if st != 200 or smp["decimated"]:
+            mismatches += 1
+            continue
+        got_n = len(smp["t_s"])
+        for k in range(got_n):
+            idx = a + k
+            row = kept.get(idx)
+            if row is None:
+                mismatches += 1
+                continue
+            for c, name in enumerate(names):
+                ch = [x["name"] for x in smp["channels"]].index(name)
+                v_csv = struct.unpack("<f", struct.pack("<f", float(row[2 + c])))[0]
+                v_db = struct.unpack("<f", struct.pack("<f", smp["values"][ch][k]))[0]
+                mismatches += v_csv != v_db
+        mismatches += got_n != b - a
+    check(mismatches == 0, f"CSV rows equal the stored samples in 3 windows of 500 samples × {len(names)} "
+                           f"channels ({mismatches} mismatches)")
+    # a client that goes away mid-export does not break the server
+    s = socket.create_connection(("127.0.0.1", spt.PORT), timeout=10)
+    s.sendall(f"GET /api/runs/{run_id}/export?format=csv HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer {VIEW}\r\n\r\n".encode())
+    s.recv(65536)
+    s.close()
+    st, _, _, _ = request("GET", f"/api/runs/{run_id}/export?format=csv&channels=nope", token=VIEW)
+    check(st == 422, f"export of an unknown channel → 422 before any row ({st})")
+    check(request("GET", "/api/health")[0] == 200, "server healthy after an abandoned export")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--server", required=True)
+    ap.add_argument("--repo", required=True)
+    ap.add_argument("--stall-s", type=float, default=6.0)
+    ap.add_argument("--levitate-s", type=float, default=4.0, help="extra recording time before landing")
+    args = ap.parse_args()
+    tmp = tempfile.mkdtemp(prefix="bc-server-stream-test-")
+    spt.PORT = free = spt.free_port()
+    with open(os.path.join(tmp, "server.json"), "w") as f:
+        json.dump({"bind": "127.0.0.1", "port": free, "ws_send_queue_bytes": WS_QUEUE_BYTES,
+                   "tokens": [{"name": "op", "role": "operator", "token": OP},
+                              {"name": "viewer", "role": "viewer", "token": VIEW}]}, f)
+    server = spt.Server(args.server, args.repo, tmp, free)
+    server.start()
+    try:
+        request("POST", "/api/control/take", {}, token=OP)
+        st, gs, _, _ = request("POST", "/api/designs", {"method": "lqr", "observer_factor": 4}, token=OP)
+        check(st == 201, f"LQR design for the twin ({st})")
+        run = slow_socket_check(server, gs["id"], args.stall_s)
+        # a longer recording for the export
+        run_id = lift(gs["id"])
+        time.sleep(args.levitate_s)
+        run = land_and_wait(run_id)
+        check(run["status"] == "completed" and run["sample_count"] > 100000,
+              f"long run recorded ({run['sample_count']} samples × {len(run['channels'])} channels)")
+        csv_export_check(server, run)
+        check(server.stop() == 0, "SIGTERM: clean exit")
+    finally:
+        if server.proc.poll() is None:
+            server.proc.kill()
+    if spt.failures:
+        print(f"{len(spt.failures)} failures; server log in {tmp}")
+        return 1
+    shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

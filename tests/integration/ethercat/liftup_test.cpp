@@ -81,9 +81,15 @@ TEST(EthercatLiftUp, LqrLiftUpOnTheDesignModelBehindTheSlavesMatchesTheDirectBus
   e.expect_clean_run();
 }
 
+// The twin has a non-collocated ~600 Hz bending mode that the rigid-model LQR with the paper's
+// 10x observer destabilises (currents chatter at the limit on SimBus as well); with a 4x observer,
+// the low end of the paper's 4-10x and what the server and tests/integration/rt use on the twin,
+// the same Bryson design lifts and holds it.
+constexpr double kTwinObserverFactor = 4.0;
+
 TEST(EthercatLiftUp, LqrLiftUpOnTheTwinBehindTheSlavesMatchesSimBus) {
   const auto config = rt_test::loop_config(kMachine);
-  const auto radial = rt_test::radial_gains(kMachine, design::DesignMethod::lqr);
+  const auto radial = rt_test::radial_gains(kMachine, design::DesignMethod::lqr, kTwinObserverFactor);
   const auto axial = rt_test::axial_gains(kMachine);
   bus::sim::SimBus behind(twin_params());
   ThroughEthercat e(behind);
@@ -96,9 +102,6 @@ TEST(EthercatLiftUp, LqrLiftUpOnTheTwinBehindTheSlavesMatchesSimBus) {
   bus::sim::SimBus direct(twin_params());
   const loop::LiftupResult reference = loop::run_liftup(direct, config, radial, axial);
   print("twin SimBus  ", reference);
-  if (!reference.pass) {
-    GTEST_SKIP() << "the reference lift-up on SimBus does not pass at this commit (see the printed failures); "
-                    "nothing to compare the EtherCAT path with";
-  }
+  ASSERT_TRUE(reference.pass) << "the reference lift-up on SimBus itself fails (printed above)";
   expect_close(r, reference);
 }

@@ -16,6 +16,30 @@ template <typename M>
 bool all_finite(const M& m) {
   return m.allFinite();
 }
+
+/// x̂ ← Φx̂ + Γ·applied + L·innovation, returns −K x̂ (the state-feedback part of u), with the
+/// matrices viewed at compile-time size N (Eigen::Dynamic: run-time n). Coefficient-based (lazy)
+/// products throughout: at these sizes Eigen's default product dispatches to its general GEMV
+/// kernel, whose set-up costs more than the arithmetic (callgrind, issue 3 (c)).
+template <int N>
+RadialVector predict(const RadialGainSet& g, BoundedVector& x_hat, BoundedVector& scratch, const RadialVector& applied,
+                     const RadialVector& innovation) {
+  const int n = g.n_states;
+  const Eigen::Map<const Eigen::Matrix<double, N, N>> phi(g.phi.data(), n, n);
+  const Eigen::Map<const Eigen::Matrix<double, N, kRadialInputs>> gamma(g.gamma.data(), n, kRadialInputs);
+  const Eigen::Map<const Eigen::Matrix<double, N, kRadialOutputs>> l(g.l.data(), n, kRadialOutputs);
+  const Eigen::Map<const Eigen::Matrix<double, kRadialInputs, N>> k(g.k.data(), kRadialInputs, n);
+  Eigen::Map<Eigen::Matrix<double, N, 1>> next(scratch.data(), n);
+  Eigen::Map<Eigen::Matrix<double, N, 1>> state(x_hat.data(), n);
+  next.noalias() = phi.lazyProduct(state);
+  next.noalias() += gamma.lazyProduct(applied);
+  next.noalias() += l.lazyProduct(innovation);
+  state = next;
+  return -k.lazyProduct(state);
+}
+
+/// The rigid 4-DOF model of step II has 12 states; other sizes (flexible models) use run-time sizes.
+constexpr int kRigidStates = 12;
 }  // namespace
 
 GainCheck validate(const RadialGainSet& g) {
@@ -92,7 +116,7 @@ const RadialVector& RadialController::update(const RadialVector& y_m, const Radi
     u_.setZero();
     return u_;
   }
-  const RadialVector innovation = y_m - gains_.c * x_hat_;
+  const RadialVector innovation = y_m - gains_.c.lazyProduct(x_hat_);
   // Directional conditional integration: while an end is saturated, integrate only if the change the
   // integrator makes to the output, Δu = −K_I·g·(y − r), does not push that end further into its limit.
   const RadialVector dxi = gains_.integrator_gain_s * (y_m - r_m);
@@ -105,11 +129,10 @@ const RadialVector& RadialController::update(const RadialVector& y_m, const Radi
     }
   }
   if (!hold) x_i_ += dxi;
-  scratch_.noalias() = gains_.phi * x_hat_;
-  scratch_.noalias() += gains_.gamma * applied_a;
-  scratch_.noalias() += gains_.l * innovation;
-  x_hat_ = scratch_;
-  RadialVector u = -(gains_.k * x_hat_) - gains_.k_i * x_i_;
+  const RadialVector feedback = gains_.n_states == kRigidStates
+                                    ? predict<kRigidStates>(gains_, x_hat_, scratch_, applied_a, innovation)
+                                    : predict<Eigen::Dynamic>(gains_, x_hat_, scratch_, applied_a, innovation);
+  RadialVector u = feedback - gains_.k_i * x_i_;
   saturated_ = false;
   for (int end = 0; end < 2; ++end) {
     const double ix = u(2 * end), iy = u(2 * end + 1);

@@ -315,16 +315,18 @@ void DigitalTwin::current_sample() {
     for (int k = 0; k < n; ++k) {
       const RadialContact cd = radial_contact(wd * radial_.head<6>(), wd * radial_.tail<6>(), omega_, p.backup);
       const RadialContact cnd = radial_contact(wnd * radial_.head<6>(), wnd * radial_.tail<6>(), omega_, p.backup);
-      RotorMechanics::State predicted = radial_;
+      // Predictor and corrector share Φ_c·s; only the Γ_c·Q part differs (same operations, in the
+      // same order, as two full steps, so the result is bit-identical at half the 12 × 12 work).
+      const RotorMechanics::State free = mechanics_.contact_free_response(radial_, omega_);
       const RotorMechanics::Coordinates q_start = q + wd.transpose() * cd.force_n + wnd.transpose() * cnd.force_n;
-      mechanics_.advance_contact(predicted, q_start, omega_);
+      const RotorMechanics::State predicted = mechanics_.add_contact_input(free, q_start);
       const RadialContact cd_end = radial_contact(wd * predicted.head<6>(), wd * predicted.tail<6>(), omega_, p.backup);
       const RadialContact cnd_end =
           radial_contact(wnd * predicted.head<6>(), wnd * predicted.tail<6>(), omega_, p.backup);
       const Eigen::Vector2d fd = 0.5 * (cd.force_n + cd_end.force_n);
       const Eigen::Vector2d fnd = 0.5 * (cnd.force_n + cnd_end.force_n);
       const RotorMechanics::Coordinates qc = q + wd.transpose() * fd + wnd.transpose() * fnd;
-      mechanics_.advance_contact(radial_, qc, omega_);
+      radial_ = mechanics_.add_contact_input(free, qc);
       advance_spin(contact_step_s_, 0.5 * (cd.torque_nm + cd_end.torque_nm + cnd.torque_nm + cnd_end.torque_nm));
       forces_.backup_d_n = fd;
       forces_.backup_nd_n = fnd;

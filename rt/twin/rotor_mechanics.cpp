@@ -82,14 +82,18 @@ void RotorMechanics::prepare(double omega) {
   ++refresh_count_;
 }
 
-void RotorMechanics::advance_contact(State& s, const Coordinates& q, double omega) {
+RotorMechanics::State RotorMechanics::contact_free_response(const State& s, double omega) {
   if (!contact_valid_ || std::abs(omega - omega_contact_cached_) > parameters_.simulation.gyro_refresh_rad_per_s) {
     omega_contact_cached_ = omega;
     discretise(omega, contact_step_s_, phi_contact_, gamma_contact_);
     contact_valid_ = true;
     ++refresh_count_;
   }
-  s = phi_contact_ * s + gamma_contact_ * q;
+  return phi_contact_.lazyProduct(s);
+}
+
+void RotorMechanics::advance_contact(State& s, const Coordinates& q, double omega) {
+  s = add_contact_input(contact_free_response(s, omega), q);
 }
 
 }  // namespace rt::twin

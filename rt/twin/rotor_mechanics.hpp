@@ -47,10 +47,27 @@ class RotorMechanics {
 
   /// Refreshes the discretisation when |Ω − Ω_cached| exceeds the configured tolerance.
   void prepare(double omega_rad_s);
-  /// s ← Φ·s + Γ·Q over one normal step.
-  void advance(State& s, const Coordinates& q) const { s = phi_ * s + gamma_ * q; }
+  /// s ← Φ·s + Γ·Q over one normal step. Coefficient-based (lazy) products: for 12 × 12 fixed
+  /// sizes Eigen's default product dispatches to its general GEMV kernel, whose set-up cost
+  /// dominated the twin step (callgrind: 35 % of the instructions of a contact step).
+  void advance(State& s, const Coordinates& q) const { s = step(phi_, gamma_, s, q); }
   /// s ← Φ_c·s + Γ_c·Q over one contact micro-step (refreshes the contact matrices lazily).
   void advance_contact(State& s, const Coordinates& q, double omega_rad_s);
+  /// The two halves of advance_contact, for a predictor-corrector that reuses Φ_c·s:
+  /// contact_free_response = Φ_c·s (refreshing Φ_c, Γ_c as advance_contact does), then
+  /// add_contact_input(Φ_c·s, Q) = Φ_c·s + Γ_c·Q — bit-identical to advance_contact.
+  State contact_free_response(const State& s, double omega_rad_s);
+  State add_contact_input(const State& free_response, const Coordinates& q) const {
+    State next = free_response;
+    next.noalias() += gamma_contact_.lazyProduct(q);
+    return next;
+  }
+
+  static State step(const SystemMatrix& phi, const InputMatrix& gamma, const State& s, const Coordinates& q) {
+    State next = phi.lazyProduct(s);
+    next.noalias() += gamma.lazyProduct(q);
+    return next;
+  }
 
   const PointMap& bearing_d() const { return bearing_d_; }
   const PointMap& bearing_nd() const { return bearing_nd_; }

@@ -24,7 +24,7 @@ loop::LoopConfig config() {
 template <typename Bus>
 void levitate_and_measure(benchmark::State& state, Bus& bus) {
   loop::RigLoop loop(config(), bus);
-  loop.load_initial_gains(rt_test::radial_gains(kMachine, design::DesignMethod::lqr, 4.0), rt_test::axial_gains(kMachine), 1);
+  loop.load_initial_gains(rt_test::radial_gains(kMachine, design::DesignMethod::lqr), rt_test::axial_gains(kMachine), 1);
   loop::VirtualClock clock(kMachine.sample_time_s);
   clock.start();
   loop::Command lift;

@@ -111,7 +111,7 @@ TEST(KalmanObserver, TableOneGainIsTheSteadyStateOfTheRiccatiRecursion) {
   const Eigen::MatrixXd w = sigma_w * sigma_w * gamma * gamma.transpose();
   const Eigen::MatrixXd v = sigma_v * sigma_v * Eigen::MatrixXd::Identity(4, 4);
   Eigen::MatrixXd p = w;
-  for (int k = 0; k < 20000; ++k) {
+  for (int k = 0; k < 3000; ++k) {  // error poles |z| ≤ 0.95: converged to rounding long before
     const Eigen::MatrixXd gain = phi * p * c.transpose() * (v + c * p * c.transpose()).inverse();
     p = phi * p * phi.transpose() + w - gain * c * p * phi.transpose();
     p = 0.5 * (p + p.transpose()).eval();

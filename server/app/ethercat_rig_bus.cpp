@@ -33,7 +33,7 @@ class EthercatRigBus final : public RigBus {
  public:
   explicit EthercatRigBus(std::unique_ptr<EthercatRig> rig) : rig_(std::move(rig)) {}
 
-  rt::bus::Bus& bus() override { return rig_->bus(); }
+  rt::bus::Bus& bus() override { return rig_->cyclic_bus(); }
 
   nlohmann::json describe() const override {
     const FaultSnapshot f = rig_->bus().snapshot();

@@ -17,6 +17,7 @@ std::unique_ptr<EthercatRig> EthercatRig::open(const std::string& interface_name
   if (!rig->bring_up_.ok) {
     throw std::runtime_error("ethercat bring-up on \"" + interface_name + "\" failed: " + rig->bring_up_.error);
   }
+  rig->keep_alive_ = std::make_unique<KeepAliveBus>(*rig->bus_, config.cycle_us);
   return rig;
 }
 

@@ -6,7 +6,7 @@
 ///
 ///   auto config = cfg::load_ethercat_config("config/ethercat.json");
 ///   auto rig = rt::bus::ethercat::EthercatRig::open("eth1", config);   // throws with the reason
-///   rt::loop::RigRuntime runtime(loop_config, rig->bus());
+///   rt::loop::RigRuntime runtime(loop_config, rig->cyclic_bus());
 ///   ... rig->bus().snapshot() for the fault counters (any thread) ...
 
 #include <memory>
@@ -14,6 +14,7 @@
 
 #include "rt/bus/ethercat/config.hpp"
 #include "rt/bus/ethercat/ethercat_bus.hpp"
+#include "rt/bus/ethercat/keep_alive.hpp"
 #include "rt/bus/ethercat/raw_socket_link.hpp"
 
 namespace rt::bus::ethercat {
@@ -25,7 +26,12 @@ class EthercatRig {
   static std::unique_ptr<EthercatRig> open(const std::string& interface_name, const EthercatConfig& config,
                                            bool busy_poll = false);
 
+  /// The master itself: counters (`snapshot()`), `clear_trip()`. Not for the loop: see cyclic_bus().
   EthercatBus& bus() { return *bus_; }
+  const EthercatBus& bus() const { return *bus_; }
+  /// What the realtime loop exchanges with: the master, kept in OP by a keep-alive thread from the
+  /// end of the bring-up until this bus's first `exchange` (keep_alive.hpp).
+  Bus& cyclic_bus() { return *keep_alive_; }
   const BringUpResult& bring_up() const { return bring_up_; }
   const std::string& interface_name() const { return link_->interface_name(); }
   const EthercatConfig& config() const { return config_; }
@@ -36,6 +42,7 @@ class EthercatRig {
   EthercatRig() = default;
   std::unique_ptr<RawSocketLink> link_;
   std::unique_ptr<EthercatBus> bus_;
+  std::unique_ptr<KeepAliveBus> keep_alive_;  // declared after bus_: stopped before the bus goes
   BringUpResult bring_up_;
   EthercatConfig config_;
 };

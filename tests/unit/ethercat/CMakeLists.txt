@@ -1,6 +1,6 @@
 bc_add_gtest(ethercat_unit_tests
   SOURCES frame_codec_test.cpp frame_fuzz_test.cpp emulated_esc_test.cpp cia402_test.cpp master_test.cpp
-          ethercat_bus_test.cpp allocation_test.cpp config_test.cpp raw_link_test.cpp test_config.cpp
+          ethercat_bus_test.cpp allocation_test.cpp config_test.cpp raw_link_test.cpp keep_alive_test.cpp test_config.cpp
   DEPS test_allocation_counter rt_bus_ethercat
   LABELS unit)
 
@@ -12,3 +12,8 @@ bc_add_gtest(ethercat_config_tests
   DEPS cfg rt_bus_ethercat nlohmann_json::nlohmann_json
   LABELS unit)
 target_compile_definitions(ethercat_config_tests PRIVATE ECAT_CONFIG_FILE="${ECAT_REPO_ROOT}/config/ethercat.json")
+
+# The command-line parser of the two EtherCAT tools (tools/ecat-virtual-rig), one piece of code for both.
+bc_add_gtest(ecat_tools_command_line_tests
+  SOURCES command_line_test.cpp ${ECAT_REPO_ROOT}/tools/ecat-virtual-rig/command_line.cpp
+  LABELS unit)

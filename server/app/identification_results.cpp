@@ -188,23 +188,45 @@ IdentificationEvaluation evaluate_identification(const std::vector<rt::excite::P
     db::FrfPoint row;
     row.frequency_hz = freq;
     row.response = {{"records", points}, {"radial", nullptr}, {"axial", nullptr}};
-    row.coherence = nullptr;
-    row.snr_db = nullptr;
     for (std::size_t k = 0; k < est.radial.size(); ++k)
       if (same_frequency(est.radial[k].frequency_hz, freq)) {
         const auto& p = est.radial[k];
         row.response["radial"] = radial_block(p, model[k]);
+        // The store's common form: re/im of the plant G (outputs × inputs) and its coherence.
+        row.response["matrix"] = "G";
+        row.response["re"] = matrix4_json([&](int i, int j) { return p.plant(i, j).real(); });
+        row.response["im"] = matrix4_json([&](int i, int j) { return p.plant(i, j).imag(); });
         row.coherence = matrix4_json([&](int i, int j) { return p.coherence(i, j); });
         row.snr_db = matrix4_json([&](int i, int j) { return snr_db_from_coherence(p.coherence(i, j)); });
       }
     for (const auto& a : est.axial)
-      if (same_frequency(a.frequency_hz, freq)) {
-        row.response["axial"] = axial_block(a);
-        if (row.coherence.is_null()) {
-          row.coherence = a.coherence;
-          row.snr_db = snr_db_from_coherence(a.coherence);
+      if (same_frequency(a.frequency_hz, freq)) row.response["axial"] = axial_block(a);
+    if (row.response["radial"].is_null()) {
+      // No complete radial estimate here (axial only, or an aborted run): re/im hold the live
+      // responses Y_c/U_j, one column per finished experiment (outputs x_D…y_ND, z in row 0 for
+      // the axial input).
+      row.response["matrix"] = "live_responses";
+      json re = json::array(), im = json::array(), coh = json::array(), snr = json::array();
+      for (int c = 0; c < 4; ++c) {
+        json r_re = json::array(), r_im = json::array(), r_coh = json::array(), r_snr = json::array();
+        for (const auto& point : points) {
+          const json& responses = point["responses"];
+          const bool has = c < static_cast<int>(responses.size());
+          r_re.push_back(has ? responses[c]["response_m_per_a"][0].get<double>() : 0.0);
+          r_im.push_back(has ? responses[c]["response_m_per_a"][1].get<double>() : 0.0);
+          r_coh.push_back(has ? std::clamp(responses[c]["coherence"].get<double>(), 0.0, 1.0) : 0.0);
+          r_snr.push_back(has ? responses[c]["snr_db"].get<double>() : -99.0);
         }
+        re.push_back(r_re);
+        im.push_back(r_im);
+        coh.push_back(r_coh);
+        snr.push_back(r_snr);
       }
+      row.response["re"] = re;
+      row.response["im"] = im;
+      row.coherence = coh;
+      row.snr_db = snr;
+    }
     out.rows.push_back(std::move(row));
   }
   std::sort(out.rows.begin(), out.rows.end(), [](const auto& a, const auto& b) { return a.frequency_hz < b.frequency_hz; });

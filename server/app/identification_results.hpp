@@ -6,8 +6,11 @@
 /// Storage: one db::FrfPoint row per coherent frequency of the run. Its `response` holds
 ///   {"records": [every finished excitation point at that frequency, live form],
 ///    "radial": {G, S_i, coherence, relative_std, condition_u, G_model, ... } | null,
-///    "axial":  {G_z, S_z, coherence, ...} | null}
-/// `coherence` the radial γ² matrix (or the axial γ²), `snr_db` = 10·log10(γ²/(1−γ²)) of it.
+///    "axial":  {G_z, S_z, coherence, ...} | null,
+///    "matrix": "G" | "live_responses", "re": [[..]], "im": [[..]]}   (the store's common form)
+/// With a radial estimate re/im/coherence are G and its γ² (4×4); otherwise (axial only, or a
+/// frequency an abort left incomplete) the live responses Y_c/U_j, one column per finished point.
+/// `snr_db` = 10·log10(γ²/(1−γ²)) of `coherence`.
 /// The run-level evaluation (first mode, ISO 14839-3/-2) is in the run's metrics.
 ///
 /// Live per point (ident_point): response_c = Y_c / U_j — the sensor's lock-in coefficient over the

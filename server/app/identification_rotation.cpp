@@ -49,6 +49,7 @@ bool RotationRunTap::on_samples(const rt::telemetry::Sample* samples, std::size_
   const double target_rad_s = spec_.speed_rpm * kTwoPi / 60.0;
   for (std::size_t k = 0; k < count && phase_ != Phase::done; ++k) {
     const auto& s = samples[k];
+    if (s.cycle < spec_.from_cycle) continue;
     if (first_time_s_ < 0) first_time_s_ = s.time_s;
     const auto state = static_cast<rt::control::RigState>(s.state);
     const bool rotating = state == rt::control::RigState::rotating;

@@ -37,6 +37,7 @@ struct RotationRunSpec {
   double timeout_s = 30.0;     ///< loop time from the first sample to the end of settling
   double min_clearance_m = 0.3e-3;
   double sample_rate_hz = 20000.0;
+  std::uint64_t from_cycle = 0;  ///< samples of earlier cycles (still in the pump's backlog) are ignored
   rt::loop::LevitationFrame frame{};
 };
 

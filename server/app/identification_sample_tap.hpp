@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <vector>
@@ -50,13 +51,18 @@ class SampleTaps {
   std::vector<std::shared_ptr<SampleTap>> taps_;
 };
 
-/// 0-peak radial displacement about the position reference per end over a number of samples.
+/// 0-peak radial displacement about the position reference per end over a number of samples
+/// taken in state `levitating` from cycle `from_cycle` on (the pump may still be draining older
+/// samples, e.g. of the lift-up, when the tap is added).
 class OrbitWindowTap final : public SampleTap {
  public:
-  explicit OrbitWindowTap(std::size_t samples) : wanted_(samples) {}
+  OrbitWindowTap(std::size_t samples, std::uint64_t from_cycle, std::uint8_t levitating_state)
+      : wanted_(samples), from_cycle_(from_cycle), state_(levitating_state) {}
   bool on_samples(const rt::telemetry::Sample* s, std::size_t n) override {
     std::lock_guard lock(mutex_);
-    for (std::size_t k = 0; k < n && seen_ < wanted_; ++k, ++seen_) {
+    for (std::size_t k = 0; k < n && seen_ < wanted_; ++k) {
+      if (s[k].cycle < from_cycle_ || s[k].state != state_) continue;
+      ++seen_;
       const auto& p = s[k].position_m;
       const auto& r = s[k].reference_m;
       peak_[0] = std::max(peak_[0], std::hypot(p[0] - r[0], p[1] - r[1]));
@@ -76,6 +82,8 @@ class OrbitWindowTap final : public SampleTap {
  private:
   mutable std::mutex mutex_;
   std::size_t wanted_, seen_ = 0;
+  std::uint64_t from_cycle_;
+  std::uint8_t state_;
   std::array<double, 2> peak_{};
 };
 

@@ -30,6 +30,17 @@ constexpr double kOrbitWindowS = 0.25;        // levitation orbit before the exc
 constexpr double kProgressEveryS = 0.5;       // wall time between ident_progress messages
 constexpr auto kPoll = std::chrono::milliseconds(50);
 
+/// API names of the abort reasons (docs/api.md).
+const char* abort_reason_name(rt::excite::AbortReason r) {
+  switch (r) {
+    case rt::excite::AbortReason::none: return "none";
+    case rt::excite::AbortReason::displacement_envelope: return "displacement_envelope";
+    case rt::excite::AbortReason::current_envelope: return "current_envelope";
+    case rt::excite::AbortReason::requested: return "requested";
+  }
+  return "none";
+}
+
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 db::RunRecord identification_run(const AppContext& ctx, std::int64_t run_id) {
@@ -98,8 +109,13 @@ json IdentificationService::start(const json& body, const std::string& actor) {
   auto job = std::make_shared<Job>(std::move(request), actor);
   db::RunStart start;
   start.kind = "identification";
-  if (snap.gain_set_id) start.gain_set_id = snap.gain_set_id;
-  start.model_id = current_model(ctx_).record.id;
+  // A run's gain set must be designed on the run's model (store rule): the gain set's model then.
+  if (snap.gain_set_id) {
+    start.gain_set_id = snap.gain_set_id;
+    start.model_id = ctx_.store->get_gain_set(snap.gain_set_id).model_id;
+  } else {
+    start.model_id = current_model(ctx_).record.id;
+  }
   start.parent_run_id = rig_.recording_run_id ? rig_.recording_run_id() : std::nullopt;
   start.config = {{"plan", plan_json(job->request.plan, job->request.refine_mode)},
                   {"actor", actor},
@@ -223,7 +239,8 @@ void IdentificationService::run_job(std::shared_ptr<Job> job) {
   try {
     // 1. Levitation orbit before the excitation (ISO 14839-2).
     auto window = std::make_shared<OrbitWindowTap>(
-        static_cast<std::size_t>(kOrbitWindowS / rig_.machine.sample_time_s));
+        static_cast<std::size_t>(kOrbitWindowS / rig_.machine.sample_time_s), rig_.runtime->snapshot().cycles,
+        static_cast<std::uint8_t>(rt::control::RigState::levitating));
     rig_.taps->add(window);
     const auto orbit_deadline = Clock::now() + std::chrono::seconds(3);
     while (!window->done() && Clock::now() < orbit_deadline && !job->abort_requested) std::this_thread::sleep_for(kPoll);
@@ -278,8 +295,6 @@ void IdentificationService::run_job(std::shared_ptr<Job> job) {
       records.insert(records.end(), outcome.records.begin(), outcome.records.end());
       {
         std::lock_guard lock(mutex_);
-        job->rig_elapsed_before_s += job->eta.rig_elapsed_s();
-        job->wall_elapsed_before_s += job->eta.wall_elapsed_s();
         job->record_offset = static_cast<std::uint32_t>(job->points.size());
         job->current = nullptr;
       }
@@ -304,7 +319,7 @@ void IdentificationService::run_job(std::shared_ptr<Job> job) {
         final_status = "aborted";
         detail = std::string("excitation aborted: ") + rt::excite::to_string(o.abort_reason);
         std::lock_guard lock(mutex_);
-        job->abort_reason = rt::excite::to_string(o.abort_reason);
+        job->abort_reason = abort_reason_name(o.abort_reason);
         return false;
       }
       return true;
@@ -320,6 +335,8 @@ void IdentificationService::run_job(std::shared_ptr<Job> job) {
         const auto schedule = rt::excite::compile_plan(dense, rig_.machine.sample_time_s);
         {
           std::lock_guard lock(mutex_);
+          job->rig_elapsed_before_s += job->eta.rig_elapsed_s();
+          job->wall_elapsed_before_s += job->eta.wall_elapsed_s();
           job->eta = IdentificationEta(schedule);
           job->records_planned = job->record_offset + static_cast<std::uint32_t>(schedule.point_count * schedule.input_count);
         }

@@ -180,6 +180,7 @@ class RuntimeRigService final : public RigService {
     spec.min_clearance_m = machine_.backup_clearance_m;
     spec.sample_rate_hz = start.sample_rate_hz;
     spec.frame = runtime_.config().frame;
+    spec.from_cycle = snap.cycles;
     auto tap = std::make_shared<RotationRunTap>(ctx_, spec);
     {
       std::lock_guard lock(rotation_mutex_);

@@ -1,0 +1,365 @@
+#!/usr/bin/env python3
+"""Step VI over REST against the real bc-server process on the twin (virtual rig clock):
+identification (happy path with a short plan, live stream messages, progress and its time left,
+bad inputs, wrong state, roles), abort (points kept, rotor stays up), FRF exports (CSV parsed,
+.mat parsed with a small MAT-5 reader from the standard library), retune (stable gain set that
+activates and keeps the rotor up) and a rotation run. Python standard library only."""
+import argparse
+import json
+import os
+import shutil
+import signal
+import socket
+import struct
+import sys
+import tempfile
+import time
+import zlib
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import server_process_test as sp  # noqa: E402  (Server, request, ws_* helpers)
+
+OP, VIEW = sp.OP, sp.VIEW
+check = sp.check
+
+
+def req(method, path, body=None, token=OP, **kw):
+    return sp.request(method, path, body, token=token, **kw)
+
+
+def wait_state(want, timeout_s=20.0):
+    deadline = time.time() + timeout_s
+    state = None
+    while time.time() < deadline:
+        state = req("GET", "/api/rig/state", token=VIEW)[1]
+        if state["state"] in want:
+            return state
+        time.sleep(0.05)
+    return state
+
+
+def wait_identification(run_id, timeout_s=60.0, on_progress=None):
+    deadline = time.time() + timeout_s
+    p = None
+    while time.time() < deadline:
+        st, p, _, _ = req("GET", f"/api/identifications/{run_id}", token=VIEW)
+        if on_progress:
+            on_progress(p)
+        if st == 200 and p["status"] != "running":
+            return p
+        time.sleep(0.1)
+    return p
+
+
+def problem(st, p, status, field):
+    return st == status and isinstance(p, dict) and (field is None or p.get("field") == field)
+
+
+# --- minimal MATLAB level-5 reader (enough for libmatio's output: compressed or plain numeric arrays) ---
+def mat5_variables(data):
+    check(data[:10] == b"MATLAB 5.0", ".mat file has the MATLAB 5.0 header")
+    out, pos = {}, 128
+    while pos + 8 <= len(data):
+        dtype, nbytes = struct.unpack_from("<II", data, pos)
+        body = data[pos + 8: pos + 8 + nbytes]
+        pos += 8 + nbytes + ((8 - nbytes % 8) % 8 if dtype != 15 else 0)
+        if dtype == 15:  # miCOMPRESSED
+            inner = zlib.decompress(body)
+            dtype, nbytes = struct.unpack_from("<II", inner, 0)
+            body = inner[8: 8 + nbytes]
+        if dtype == 14:  # miMATRIX
+            name, value = mat5_matrix(body)
+            out[name] = value
+    return out
+
+
+def mat5_elements(body):
+    pos = 0
+    while pos + 8 <= len(body):
+        dtype, nbytes = struct.unpack_from("<II", body, pos)
+        if dtype >> 16:  # small element: 4 bytes of data in the tag
+            yield dtype & 0xFFFF, body[pos + 4: pos + 4 + (dtype >> 16)]
+            pos += 8
+        else:
+            yield dtype, body[pos + 8: pos + 8 + nbytes]
+            pos += 8 + nbytes + (8 - nbytes % 8) % 8
+
+
+def mat5_matrix(body):
+    elems = list(mat5_elements(body))
+    flags = struct.unpack_from("<I", elems[0][1], 0)[0]
+    complex_ = bool(flags & 0x800)
+    dims = struct.unpack("<%di" % (len(elems[1][1]) // 4), elems[1][1])
+    name = elems[2][1].decode()
+    fmt = {9: "d", 7: "f", 5: "i", 6: "I"}
+
+    def numbers(e):
+        t, raw = e
+        return struct.unpack("<%d%s" % (len(raw) // struct.calcsize(fmt[t]), fmt[t]), raw)
+    re = numbers(elems[3])
+    values = [complex(a, b) for a, b in zip(re, numbers(elems[4]))] if complex_ else list(re)
+    return name, {"dims": dims, "values": values}  # column-major
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--server", required=True)
+    ap.add_argument("--repo", required=True)
+    args = ap.parse_args()
+    tmp = tempfile.mkdtemp(prefix="bc-ident-test-")
+    sp.PORT = sp.free_port()
+    with open(os.path.join(tmp, "server.json"), "w") as f:
+        json.dump({"bind": "127.0.0.1", "port": sp.PORT, "control_lease_s": 60,
+                   "tokens": [{"name": "op", "role": "operator", "token": OP},
+                              {"name": "viewer", "role": "viewer", "token": VIEW}]}, f)
+    server = sp.Server(args.server, args.repo, tmp, sp.PORT)
+    t0 = time.time()
+    server.start()
+    try:
+        run_checks()
+        check(server.stop() == 0, "SIGTERM: clean exit")
+    finally:
+        if server.proc.poll() is None:
+            server.proc.kill()
+    print(f"identification API test: {time.time() - t0:.1f} s")
+    if sp.failures:
+        print(f"{len(sp.failures)} failures; server log in {tmp}")
+        return 1
+    shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+def run_checks():
+    short = {"inputs": ["x_D", "y_D", "x_ND", "y_ND"], "f_min_hz": 10, "f_max_hz": 700, "points": 8,
+             "extra_frequencies_hz": [560, 580, 600, 620, 640]}
+    # auth and roles
+    st, p, _, _ = req("POST", "/api/identifications", short, token=None)
+    check(st == 401, "identification without token: 401")
+    st, p, _, _ = req("POST", "/api/identifications", short, token=VIEW)
+    check(st == 403, "identification as viewer: 403")
+    st, _, _, _ = req("POST", "/api/control/take", {})
+    check(st == 200, "control taken")
+    # bad inputs (checked before the rig state, nothing changes)
+    bad = [({"inputs": "x_D"}, 400, "inputs"), ({"inputs": ["q"]}, 422, "inputs"), ({"inputs": []}, 422, "inputs"),
+           ({"inputs": ["x_D", "x_D"]}, 422, "inputs"), ({"inputs": [3]}, 400, "inputs"),
+           ({"f_min_hz": "low"}, 400, "f_min_hz"), ({"f_max_hz": 1e6}, 422, "f_max_hz"),
+           ({"f_min_hz": 100, "f_max_hz": 50}, 422, "f_max_hz"), ({"points": 0}, 422, "points"),
+           ({"points": 2.5}, 400, "points"), ({"points": 1000}, 422, "points"),
+           ({"target_displacement_m": -1}, 422, "target_displacement_m"),
+           ({"displacement_limit_m": 1.0}, 422, "displacement_limit_m"),
+           ({"current_limit_a": 1e3}, 422, "current_limit_a"), ({"refine_mode": "yes"}, 400, "refine_mode"),
+           ({"extra_frequencies_hz": [5, "x"]}, 400, "extra_frequencies_hz"), ({"bogus": 1}, 400, "bogus")]
+    for body, status, field in bad:
+        st, p, _, _ = req("POST", "/api/identifications", body)
+        check(problem(st, p, status, field), f"identification {json.dumps(body)} -> {status} naming {field} (got {st} {p and p.get('field')})")
+    st, p, _, _ = req("POST", "/api/identifications", short)
+    check(st == 409 and "landed" in p.get("detail", ""), f"identification while landed: 409 naming the state ({st} {p and p.get('detail')})")
+    runs = req("GET", "/api/runs?kind=identification", token=VIEW)[1]
+    check(runs["runs"] == [], "refused requests created no run")
+
+    # levitate the twin (LQR, 4x observer: docs/realtime.md)
+    st, gs, _, _ = req("POST", "/api/designs", {"method": "lqr", "m_n": 25e-6, "u_max_a": 2.0, "integral_weight": 1e6,
+                                                "observer_factor": 4})
+    check(st == 201 and gs["stable"], "LQR designed")
+    req("POST", f"/api/gainsets/{gs['id']}/activate", {})
+    st, lift, _, _ = req("POST", "/api/rig/liftup", {"gainset_id": gs["id"], "profile": "ramp", "ramp_s": 0.2})
+    check(st == 202, "lift-up accepted")
+    state = wait_state({"levitating", "tripped"})
+    check(state["state"] == "levitating", f"levitating ({state['state']})")
+    if state["state"] != "levitating":
+        return
+
+    # WebSocket: collect ident_* messages
+    ws, status, _ = sp.ws_connect("/api/stream?token=" + VIEW)
+    check(status == 101, "stream connected")
+    ws.settimeout(0.2)
+
+    # happy path
+    t_start = time.time()
+    st, started, _, _ = req("POST", "/api/identifications", short)
+    check(st == 202 and started["run_id"] > 0 and started["records_planned"] == 13 * 4,
+          f"identification started: 202 with run_id, records_planned ({st} {started})")
+    if st != 202:
+        return
+    run_id = started["run_id"]
+    check(started["parent_run_id"] == lift["run_id"], "identification run's parent is the recording lift-up run")
+    st, p, _, _ = req("POST", "/api/identifications", short)
+    check(st == 409 and str(run_id) in p["detail"], "second identification while one runs: 409")
+    st, run, _, _ = req("GET", f"/api/runs/{run_id}", token=VIEW)
+    check(st == 200 and run["kind"] == "identification" and run["status"] == "running", "run of kind identification exists at once")
+    estimates = []
+
+    def note(p):
+        # the estimate once the first input is done (its points teach the estimator the real durations)
+        if p and p["status"] == "running" and p["records_published"] >= 13 and not estimates:
+            estimates.append((time.time() - t_start, p["planned_s"], p["elapsed_s"], p["time_left_s"], p["planned_rig_s"]))
+    messages = {"ident_point": [], "ident_progress": [], "ident_done": []}
+    final = None
+    deadline = time.time() + 90
+    while time.time() < deadline:
+        try:
+            drain_until = time.time() + 0.03
+            while time.time() < drain_until:
+                op, payload = sp.ws_recv(ws)
+                if op == 1:
+                    m = json.loads(payload)
+                    if m.get("op") in messages and m.get("run_id") == run_id:
+                        messages[m["op"]].append(m)
+        except (socket.timeout, TimeoutError):
+            pass
+        ws.settimeout(0.02)
+        st, prog, _, _ = req("GET", f"/api/identifications/{run_id}", token=VIEW)
+        note(prog)
+        if os.environ.get("BC_IDENT_TRACE"):
+            print("   trace", prog["records_published"], round(prog["rig_elapsed_s"], 2), round(prog["planned_rig_s"], 2))
+        if prog["status"] != "running" and messages["ident_done"]:
+            final = prog
+            break
+    wall = time.time() - t_start
+    ws.close()
+    check(final is not None and final["status"] == "completed", f"identification completed ({final and final['status']}, {final and final['detail']})")
+    if final is None:
+        return
+    check(final["records_published"] == final["records_planned"] == 52, "every point published")
+    print(f"  identification: {wall:.1f} s wall, rig {final['rig_elapsed_s']:.2f} s; nominal {started['nominal_s']:.2f} s rig, "
+          f"first estimate {started['planned_rig_s']:.2f} s rig; after one input (t, planned, elapsed, left): {estimates}")
+    check(bool(estimates), "progress sampled after the first input")
+    if estimates:
+        at, planned, _, _, planned_rig = estimates[0]
+        real_rig = final["rig_elapsed_s"]
+        # rig time does not depend on how fast the twin runs on this machine: the estimate made after
+        # the first of four inputs must be within 15 % of what the run then really took
+        check(abs(planned_rig - real_rig) < 0.15 * real_rig,
+              f"time left honest: {planned_rig:.2f} s rig predicted after one input vs {real_rig:.2f} s real "
+              f"(the schedule's nominal {started['nominal_s']:.2f} s)")
+    pts = messages["ident_point"]
+    check(len(pts) == 52 and [m["index"] for m in pts] == list(range(52)), f"52 ident_point messages in order ({len(pts)})")
+    check(all(len(m["responses"]) == 4 and all(0 <= r["coherence"] <= 1 for r in m["responses"]) for m in pts),
+          "ident_point carries 4 outputs with coherence")
+    check(len(messages["ident_progress"]) >= 2, f"ident_progress messages ({len(messages['ident_progress'])})")
+    st, state = 0, req("GET", "/api/rig/state", token=VIEW)[1]
+    check(state["state"] == "levitating", "rotor levitating after the identification")
+
+    st, frf, _, _ = req("GET", f"/api/runs/{run_id}/frf", token=VIEW)
+    check(st == 200 and frf["status"] == "completed" and frf["frf"] is not None, "frf stored")
+    f = frf["frf"]["frequency_hz"]
+    check(len(f) == 13 and len(frf["points"]) == 52, f"13 radial frequencies, 52 points ({len(f)})")
+    # physical check against the design model overlay: the twin differs from Table 1 by a few percent,
+    # so the diagonal plant magnitude must be within 3 dB of the model over 10..400 Hz.
+    worst = 0.0
+    for k, fk in enumerate(f):
+        if 10 <= fk <= 400:
+            for i in range(4):
+                worst = max(worst, abs(frf["frf"]["G_magnitude_db"][k][i][i] - frf["frf"]["G_model_magnitude_db"][k][i][i]))
+    check(worst < 3.0, f"|G_ii| within 3 dB of the design model 10-400 Hz (worst {worst:.2f} dB)")
+    iso3, iso2 = frf["iso14839_3"], frf["iso14839_2"]
+    check(iso3 is not None and iso3["zone"] in "ABCD" and len(iso3["axes"]) == 4 and iso3["limits"]["ab"] == 3.0 and iso3["source"],
+          f"ISO 14839-3 per axis with limits and source (worst {iso3 and iso3['worst_peak']:.2f}, zone {iso3 and iso3['zone']})")
+    check(iso2 is not None and iso2["zone"] == "A", f"ISO 14839-2 orbit zone A ({iso2 and iso2['ends']})")
+    mode = frf["mode"]
+    check(mode is not None and mode["found"] and 540 < mode["frequency_hz"] < 660,
+          f"first flexible mode found near 600 Hz ({mode and mode['frequency_hz']:.1f} Hz)")
+
+    # exports
+    st, _, ctype, text = req("GET", f"/api/runs/{run_id}/frf?format=csv", token=VIEW)
+    rows = text.decode().strip().split("\n")
+    check(st == 200 and ctype.startswith("text/csv") and rows[0].startswith("frequency_hz,output,input,G_re")
+          and len(rows) == 1 + 13 * 16, f"CSV export: header + 13x16 rows ({len(rows)})")
+    g00 = [complex(float(r.split(",")[3]), float(r.split(",")[4])) for r in rows[1:] if r.split(",")[1:3] == ["x_D", "x_D"]]
+    check(all(abs(a - complex(*frf["frf"]["G"][k][0][0])) <= 1e-9 * abs(a) for k, a in enumerate(g00)), "CSV G equals the JSON G")
+    st, _, ctype, data = req("GET", f"/api/runs/{run_id}/frf?format=mat", token=VIEW)
+    check(st == 200 and ctype == "application/x-matlab-data", f".mat export ({st} {ctype})")
+    if st == 200:
+        mat = mat5_variables(data)
+        check(set(mat) >= {"frequency_hz", "G", "S_i", "coherence", "G_model"}, f".mat variables {sorted(mat)}")
+        if "G" in mat:
+            check(list(mat["G"]["dims"]) == [4, 4, 13], f".mat G is 4x4x13 ({mat['G']['dims']})")
+            # column-major: G(i, j, k) at i + 4j + 16k
+            ok = all(abs(mat["G"]["values"][i + 4 * j + 16 * k] - complex(*frf["frf"]["G"][k][i][j])) <= 1e-9 * abs(mat["G"]["values"][i + 4 * j + 16 * k])
+                     for k in range(13) for i in range(4) for j in range(4))
+            check(ok and all(abs(a - b) < 1e-9 for a, b in zip(mat["frequency_hz"]["values"], f)), ".mat G and frequencies equal the JSON")
+    st, p, _, _ = req("GET", f"/api/runs/{run_id}/frf?format=xls", token=VIEW)
+    check(problem(st, p, 422, "format"), "frf format=xls: 422")
+    st, p, _, _ = req("GET", f"/api/runs/{lift['run_id']}/frf", token=VIEW)
+    check(st == 404, "frf of a lift-up run: 404")
+
+    # retune
+    for body, status, field in [({}, 400, "identification_run_id"), ({"identification_run_id": "1"}, 400, "identification_run_id"),
+                                ({"identification_run_id": 99999}, 404, "identification_run_id"),
+                                ({"identification_run_id": lift["run_id"]}, 422, "identification_run_id"),
+                                ({"identification_run_id": run_id, "max_input_a": -1}, 422, "max_input_a"),
+                                ({"identification_run_id": run_id, "bogus": 1}, 400, "bogus")]:
+        st, p, _, _ = req("POST", "/api/retune", body)
+        check(problem(st, p, status, field), f"retune {json.dumps(body)} -> {status} ({st} {p and p.get('detail')})")
+    st, rt, _, _ = req("POST", "/api/retune", {"identification_run_id": run_id}, token=VIEW)
+    check(st == 403, "retune as viewer: 403")
+    t = time.time()
+    st, rt, _, _ = req("POST", "/api/retune", {"identification_run_id": run_id})
+    check(st == 201 and rt["design"]["stable"], f"retune: 201, stable ({st} {rt if st != 201 else ''})")
+    if st == 201:
+        fit = rt["fit"]["parameters"]
+        print(f"  retune {time.time() - t:.2f} s: K_x {fit['position_stiffness_n_per_m']}, K_i {fit['current_stiffness_n_per_a']}, "
+              f"f {fit['bending_frequency_hz']:.1f} Hz; fit rms {rt['fit']['initial_rms']:.3f} -> {rt['fit']['final_rms']:.3f}; "
+              f"peak {rt['design']['worst_peak']:.2f} zone {rt['design']['zone']} (on measured {rt['design']['predicted_on_measured']['worst_peak']:.2f})")
+        check(all(500e3 < k < 850e3 for k in fit["position_stiffness_n_per_m"]) and all(24 < k < 34 for k in fit["current_stiffness_n_per_a"]),
+              "fitted K_x, K_i physical (within ~20 % of Table 1)")
+        check(rt["design"]["zone"] in "AB", f"retuned sensitivity peak in zone A/B ({rt['design']['worst_peak']:.2f})")
+        st, model, _, _ = req("GET", f"/api/models/{rt['model_id']}", token=VIEW)
+        check(st == 200 and model["name"] == "rig_identified" and "flexible_model" in model["provenance"], "identified model stored")
+        st, act, _, _ = req("POST", f"/api/gainsets/{rt['gainset_id']}/activate", {})
+        check(st == 200, f"retuned gain set activates ({st} {act if st != 200 else ''})")
+        time.sleep(1.0)
+        state = req("GET", "/api/rig/state", token=VIEW)[1]
+        check(state["state"] == "levitating" and state["active_gainset_id"] == rt["gainset_id"],
+              f"levitating on the retuned gain set ({state['state']}, {state['active_gainset_id']})")
+
+    # abort keeps points and the rotor up
+    st, started, _, _ = req("POST", "/api/identifications", {"f_min_hz": 1, "f_max_hz": 750, "points": 40})
+    check(st == 202, f"long identification started ({st} {started if st != 202 else ''})")
+    if st == 202:
+        rid = started["run_id"]
+        deadline = time.time() + 30
+        while time.time() < deadline and req("GET", f"/api/identifications/{rid}", token=VIEW)[1]["records_published"] < 3:
+            time.sleep(0.05)
+        st, p, _, _ = req("POST", f"/api/identifications/{rid}/abort", {}, token=VIEW)
+        check(st == 403, "abort as viewer: 403")
+        st, _, _, _ = req("POST", f"/api/identifications/{rid}/abort", {})
+        check(st == 202, "abort accepted")
+        final = wait_identification(rid, 30)
+        check(final["status"] == "aborted" and final["abort_reason"] == "requested", f"run aborted ({final['status']}, {final['abort_reason']})")
+        st, frf, _, _ = req("GET", f"/api/runs/{rid}/frf", token=VIEW)
+        check(len(frf["points"]) >= 3, f"aborted run keeps its points ({len(frf['points'])})")
+        st, p, _, _ = req("POST", f"/api/identifications/{rid}/abort", {})
+        check(st == 409, "abort of a finished run: 409")
+        check(wait_state({"levitating"}, 2)["state"] == "levitating", "rotor still levitating after the abort")
+
+    # rotation
+    st, p, _, _ = req("POST", "/api/rig/rotate", {"speed_rpm": 4000})
+    check(problem(st, p, 422, "speed_rpm"), f"rotate above the maximum: 422 ({st})")
+    st, rot, _, _ = req("POST", "/api/rig/rotate", {"speed_rpm": 300})
+    check(st == 202 and rot.get("run_id"), f"rotate 300 r/min: 202 with a rotation run ({st} {rot})")
+    if st == 202:
+        deadline = time.time() + 60
+        run = None
+        while time.time() < deadline:
+            run = req("GET", f"/api/runs/{rot['run_id']}", token=VIEW)[1]
+            if run["status"] != "running":
+                break
+            time.sleep(0.2)
+        m = run["metrics"]
+        check(run["status"] == "completed", f"rotation run completed ({run['status']} {run.get('status_detail')})")
+        if run["status"] == "completed":
+            print(f"  rotation: {m['measured_speed_rpm']:.1f} r/min, sync {m['sync_amplitude_m']}, orbit {m['orbit_peak_m']}")
+            check(abs(m["measured_speed_rpm"] - 300) < 9 and m["revolutions"] >= 20, "rotation at speed for 20 turns")
+            check(all(0 < m["sync_amplitude_m"][e] < 20e-6 for e in ("D", "ND")), "1x amplitude per end measured")
+            check(run["sample_count"] == m["samples"] and {c["name"] for c in run["channels"]} >= {"i_alpha_d_a", "x_nd_m"},
+                  "rotation samples stored (orbit and alpha-beta currents)")
+        st, _, _, _ = req("POST", "/api/rig/rotate", {"speed_rpm": 0})
+        check(st == 202, "rotation stopped")
+        wait_state({"levitating"}, 10)
+    req("POST", "/api/rig/land", {})
+    check(wait_state({"landed"}, 10)["state"] == "landed", "landed")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

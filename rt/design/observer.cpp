@@ -9,6 +9,17 @@
 #include "rt/design/riccati.hpp"
 
 namespace rt::design {
+namespace {
+
+/// An error of the dual (control) problem as the observer's: `dual_code` (the dual's "cannot reach
+/// this mode") becomes not_detectable, everything else keeps its code; field and prefix are ours.
+[[noreturn]] void rethrow_dual_error(const DesignError& error, DesignErrorCode dual_code, const char* field,
+                                     const char* prefix) {
+  const DesignErrorCode code = error.code() == dual_code ? DesignErrorCode::not_detectable : error.code();
+  throw DesignError(code, field, std::string(prefix) + error.what());
+}
+
+}  // namespace
 
 const char* to_string(ObserverMethod method) {
   return method == ObserverMethod::kalman ? "kalman" : "pole_placement";
@@ -97,9 +108,7 @@ ObserverDesign design_observer(const Eigen::MatrixXd& phi, const Eigen::MatrixXd
     dual = place_poles(phi.transpose(), c.transpose(), poles, method);
   } catch (const DesignError& error) {
     // Duality: unreachable modes of (Φᵀ, Cᵀ) are unobservable modes of (Φ, C).
-    const DesignErrorCode code =
-        error.code() == DesignErrorCode::uncontrollable ? DesignErrorCode::not_detectable : error.code();
-    throw DesignError(code, "observer_poles", std::string("observer (dual placement): ") + error.what());
+    rethrow_dual_error(error, DesignErrorCode::uncontrollable, "observer_poles", "observer (dual placement): ");
   }
   ObserverDesign design;
   design.l = dual.k.transpose();
@@ -142,9 +151,7 @@ KalmanObserverDesign design_kalman_observer(const Eigen::MatrixXd& phi, const Ei
   } catch (const DesignError& error) {
     // Stabilisability of the dual is detectability of (Φ, C); detectability of the dual is
     // "every unstable mode is driven by the process noise".
-    const DesignErrorCode code =
-        error.code() == DesignErrorCode::not_stabilisable ? DesignErrorCode::not_detectable : error.code();
-    throw DesignError(code, "observer", std::string("Kalman observer (dual DARE): ") + error.what());
+    rethrow_dual_error(error, DesignErrorCode::not_stabilisable, "observer", "Kalman observer (dual DARE): ");
   }
   KalmanObserverDesign design;
   design.l = dual.k.transpose();

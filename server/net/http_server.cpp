@@ -107,6 +107,9 @@ class WsSession : public std::enable_shared_from_this<WsSession>, public stream:
       if (!subprotocol.empty()) res.set(bhttp::field::sec_websocket_protocol, subprotocol);
     }));
     ws_.read_message_max(options_.ws_max_client_message_bytes);
+    // One WebSocket frame per message: Beast would otherwise cut each telemetry block into 4 KiB
+    // fragments (ten frame headers per 40 KB block at full rate) for no benefit to the client.
+    ws_.auto_fragment(false);
     // Accept the upgrade
     ws_.async_accept(req, beast::bind_front_handler(&WsSession::on_accept, shared_from_this()));
   }

@@ -293,6 +293,13 @@ def run_checks(args):
     st, sim, _, _ = request("POST", "/api/simulations/liftup", {"gainset_id": gs["id"]}, token=OP)
     check(st == 201 and sim["passed"] and len(sim["traces"]["t_s"]) > 100, f"step IV simulated lift-up passes ({st})")
     if st == 201:
+        req = sim["metrics"].get("requirements", {})
+        rows = ["overshoot_m", "settling_time_s", "peak_current_a", "steady_rms_current_a", "final_error_m"]
+        check(all(r in req and "limit" in req[r] and req[r]["source"] and len(req[r]["ends"]) == 2 for r in rows)
+              and req["peak_current_a"]["source"].startswith("config/machine.json drive_current_limit_a")
+              and abs(req["peak_current_a"]["limit"] - 1.01 * model["parameters"]["drive_current_limit_a"]["value"]) < 1e-9
+              and all(req[r]["pass"] for r in rows) == sim["passed"],
+              "step IV metrics.requirements: limit, source and verdict per metric (drive limit from machine.json)")
         st, run, _, _ = request("GET", f"/api/runs/{sim['run_id']}", token=VIEW)
         check(st == 200 and run["kind"] == "liftup_sim" and run["status"] == "completed" and run["sample_count"] > 1000,
               "simulation stored as a completed liftup_sim run")
@@ -368,7 +375,8 @@ def bad_input_sweep(gs_id, run_id):
         ("GET", "/api/runs?status=sleeping", None, 422, "status"),
         ("GET", "/api/runs?page_size=abc", None, 400, "page_size"),
         ("GET", "/api/runs?page_size=100000", None, 422, "page_size"),
-        ("GET", "/api/runs?page_token=%00garbage", None, 400, "page_token"),
+        ("GET", "/api/runs?page_token=garbage", None, 400, "page_token"),
+        ("GET", "/api/runs?kind=%00", None, 400, None),  # NUL refused by the URL decoder
         ("GET", "/api/runs/0", None, 404, None),
         ("GET", "/api/runs/99999999999999999999", None, 404, None),
         ("GET", f"/api/runs/{run_id}/samples?channels=nope", None, 422, "channels"),

@@ -290,6 +290,10 @@ def slow_socket_check(server, gainset_id, stall_s):
           f"recorder unaffected: run {run_id} {run['status']} {run.get('status_detail', '')!r}, "
           f"{run['sample_count']} samples in {run['chunk_count']} chunks (stall: {cycles} cycles), "
           f"chunks_dropped {m.get('chunks_dropped')}")
+    req = m.get("liftup", {}).get("requirements", {})
+    check("peak_current_a" in req and req["peak_current_a"]["source"].startswith("config/machine.json") and
+          m["liftup"]["pass"] == all(v["pass"] for v in req.values()),
+          f"step V run metrics.liftup.requirements with limit sources ({sorted(req)})")
     return run
 
 

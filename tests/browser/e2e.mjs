@@ -3,7 +3,7 @@
 //   operator: sign in → take control → step I → design LQR → simulated lift-up → activate →
 //             lift up the twin and see the orbit update with live data → step VI: a short
 //             identification (live Bode, progress), its FRF exports and stored run, retune →
-//             rotation at 150 r/min → TRIP → open the stored run
+//             rotation at 300 r/min → TRIP → open the stored run
 //   viewer:   sign in → every control disabled, with the reason shown.
 // Fails on any browser console error or page error. Screenshots go to tests/browser/artifacts/.
 // Exit 77 (CTest SKIP) when the server binary does not exist yet.
@@ -51,6 +51,11 @@ async function go(page, hash, readySelector) {
 /** The orbit canvas's last drawn point "x,y" (µm) and point count, set by the UI on every draw. */
 async function orbitState(page, id) {
   return page.$eval(id, (c) => ({ points: Number(c.dataset.points || 0), last: c.dataset.last || '' }));
+}
+/** Waits until an operator button is enabled; on timeout the error names the reason the UI shows. */
+async function waitEnabled(page, sel, ms = 30000) {
+  try { await page.waitForFunction((s) => !document.querySelector(s).disabled, sel, { timeout: ms }); }
+  catch { throw new Error(`${step}: ${sel} stayed disabled: "${await page.$eval(sel, (b) => b.parentElement.querySelector('.why')?.textContent || '')}"`); }
 }
 async function rigStateVia(server) { return (await api(server, 'viewer', 'GET', '/api/rig/state')).json; }
 async function waitRig(server, states, ms = 20000) {
@@ -183,7 +188,7 @@ try {
   // ---------------- step VI: a short identification, its FRF, retune, rotation ----------------
   step = 'step VI identification';
   await go(op, '#/step/6', '#btn-ident-start');
-  await op.waitForFunction(() => !document.querySelector('#btn-ident-start').disabled);
+  await waitEnabled(op, '#btn-ident-start');
   // Short plan: the four radial inputs (G needs all four), 4 log points over 100–750 Hz plus three at
   // the bending mode, so the run takes seconds and the retune has the mode in band.
   await op.fill('#ident-fmin', '100');
@@ -241,10 +246,9 @@ try {
   await shot(op, '16-retune');
 
   step = 'rotation';
-  await go(op, '#/step/5', '#btn-rotate-150');
-  await op.fill('#rotate-revs', '2');
-  await op.waitForFunction(() => !document.querySelector('#btn-rotate-150').disabled);
-  await op.click('#btn-rotate-150');
+  await go(op, '#/step/5', '#btn-rotate-300');
+  await waitEnabled(op, '#btn-rotate-300');
+  await op.click('#btn-rotate-300');
   await op.waitForSelector('#rotation-metrics', { timeout: 30000 });
   await op.waitForSelector('#rotation-orbit-d', { timeout: 10000 });
   log(`rotation: ${(await op.textContent('#rotation-result')).slice(0, 160)}`);
@@ -307,6 +311,11 @@ try {
   log('PASS');
 } catch (e) {
   console.error(`FAIL: ${e.stack || e.message}`);
+  for (const p of (browser ? browser.pages() : [])) {
+    // The screen as it was when the test failed, and what it said.
+    await p.screenshot({ path: join(artifacts, 'failure.png'), fullPage: true, timeout: 20000 }).catch(() => {});
+    console.error(`page at failure: ${await p.evaluate(() => `${location.hash}: ${document.querySelector('#problems')?.textContent || ''} | ${document.querySelector('#ident-progress-text')?.textContent || ''}`).catch(() => '?')}`);
+  }
   if (consoleErrors.length) console.error(consoleErrors.join('\n'));
   if (server) console.error(`--- server output (tail) ---\n${server.output().slice(-4000)}`);
   process.exitCode = 1;

@@ -161,6 +161,7 @@ export async function mount(main, _params, query) {
   // ---- results ---------------------------------------------------------------------------------------
   const results = el('div#ident-results', el('span.hint', 'no run selected'));
   const exports = el('div.row#ident-exports');
+  const pointsText = () => `${livePoints.length} finished${frfA && frfA.frf ? ` · G at ${(frfA.frf.frequency_hz || []).length} frequencies` : ''}`;
   function renderResults() {
     const r = frfA;
     if (!r) { clear(results, el('span.hint', 'no run selected')); clear(exports); return; }
@@ -169,7 +170,7 @@ export async function mount(main, _params, query) {
       el('dl.meta',
         el('dt', 'run'), el('dd', el('a', { href: `#/runs/${r.run_id}` }, `#${r.run_id}`), ` · ${r.status}${r.partial ? ' (partial)' : ''}`),
         el('dt', 'inputs'), el('dd', (r.inputs || []).join(', ') || '—'),
-        el('dt', 'points'), el('dd', `${(r.points || livePoints).length} finished${r.frf ? ` · G at ${(r.frf.frequency_hz || []).length} frequencies` : ''}`),
+        el('dt', 'points'), el('dd#ident-points-done', pointsText()),
         el('dt', 'rig time / wall time'), el('dd', Number.isFinite(r.rig_time_s) ? `${r.rig_time_s.toFixed(1)} s / ${fmt.g(r.wall_time_s, 3)} s` : '—'),
         el('dt', 'first bending mode'), el('dd#ident-mode', mode ? (mode.found ? `${fmt.g(mode.frequency_hz, 5)} Hz, ζ = ${fmt.g(mode.damping_ratio, 3)}${mode.coarse_frequency_hz ? ` (coarse ${fmt.g(mode.coarse_frequency_hz, 4)} Hz)` : ''}` : `not found${mode.note ? ': ' + mode.note : ''}`) : 'estimated when the run ends')),
       isoViews(r.iso14839_3, r.iso14839_2),
@@ -233,6 +234,8 @@ export async function mount(main, _params, query) {
       livePoints.push(m);
       bodeDirty = true;
       if (frfA) frfA.points = livePoints;
+      const done = document.getElementById('ident-points-done');
+      if (done) done.textContent = pointsText();
     }),
     stream.on('ident_done', async (m) => {
       if (m.run_id !== runId) return;
@@ -240,7 +243,14 @@ export async function mount(main, _params, query) {
     }),
   ];
   // Fallback when the stream is quiet (reconnecting, or a missed message): poll the job.
+  let rereads = 0;
   const poll = setInterval(async () => {
+    // Finished, but the stored estimate not loaded yet (a message missed while reconnecting): re-read.
+    if (progress && FINISHED.has(progress.status) && progress.status !== 'failed' && frfA && !frfA.frf && rereads < 10) {
+      rereads++;
+      attach(runId).catch(showProblem);
+      return;
+    }
     if (!running() || performance.now() - lastProgressAt < 2000) return;
     try {
       const p = await get(`/api/identifications/${runId}`);

@@ -66,6 +66,11 @@ export async function mount(main, params) {
         run.kind === 'rotation' && run.metrics && run.metrics.sync_amplitude_m ? rotationMetricsView(run.metrics) : null,
         run.metrics && Object.keys(run.metrics).length ? metricsTable(run.metrics, run.passed) : el('span.hint', 'no metrics for this run'))),
     figsHost);
+  if (run.channels && run.channels.length === 0) {
+    // e.g. an identification run: its full-rate samples are in the parent (lift-up) recording.
+    clear(figsHost, el('p.hint', 'no samples stored with this run', run.parent_run_id != null ? ['; the recording is in ', el('a', { href: `#/runs/${run.parent_run_id}` }, `run #${run.parent_run_id}`)] : ''));
+    return null;
+  }
   try {
     const maxPoints = Math.max(400, Math.floor(window.innerWidth / 2));
     const fetchRange = (from, to) => get(`/api/runs/${id}/samples` + qs({ channels: wanted.join(','), max_points: maxPoints, from, to }));

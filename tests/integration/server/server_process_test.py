@@ -121,6 +121,8 @@ def ws_send_text(s, text):
 
 
 def ws_recv(s):
+    """One whole WebSocket message: (opcode, payload); continuation frames are joined and
+    control frames between them skipped (a close frame raises ConnectionError)."""
     def exact(n):
         pending = LEFTOVER.get(s.fileno(), b"")
         buf, LEFTOVER[s.fileno()] = pending[:n], pending[n:]
@@ -130,13 +132,25 @@ def ws_recv(s):
                 raise ConnectionError("closed")
             buf += chunk
         return buf
-    b0, b1 = exact(2)
-    n = b1 & 0x7F
-    if n == 126:
-        n = struct.unpack(">H", exact(2))[0]
-    elif n == 127:
-        n = struct.unpack(">Q", exact(8))[0]
-    return b0 & 0x0F, exact(n)
+    opcode, payload = None, b""
+    while True:
+        b0, b1 = exact(2)
+        n = b1 & 0x7F
+        if n == 126:
+            n = struct.unpack(">H", exact(2))[0]
+        elif n == 127:
+            n = struct.unpack(">Q", exact(8))[0]
+        data = exact(n)
+        op = b0 & 0x0F
+        if op >= 8:
+            if op == 8:
+                raise ConnectionError("closed by server")
+            continue
+        if op != 0:
+            opcode = op
+        payload += data
+        if b0 & 0x80:
+            return opcode, payload
 
 
 def main():

@@ -1,6 +1,7 @@
 #include "server/app/identification_progress.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace server::app {
 
@@ -12,6 +13,7 @@ IdentificationEta::IdentificationEta(const rt::excite::SteppedSineSchedule& s, d
       std::uint64_t samples = p.ramp_samples + p.settle_samples + static_cast<std::uint64_t>(s.blocks) * p.samples_per_block;
       if (k == s.point_count - 1) samples += p.ramp_samples;  // ramp to zero before the next input
       nominal_s_.push_back(static_cast<double>(samples) * s.sample_time_s);
+      frequency_hz_.push_back(p.frequency_hz);
       nominal_total_s_ += nominal_s_.back();
     }
 }
@@ -45,6 +47,22 @@ double IdentificationEta::predicted_s(std::size_t record) const {
     ++n;
   }
   return n > 0 ? sum / n : nominal_s_[record] * ratio();
+}
+
+double IdentificationEta::point_s_near(double f) const {
+  double sum = 0.0;
+  int n = 0;
+  for (std::size_t i = 0; i < measured_s_.size(); ++i)
+    if (std::abs(frequency_hz_[i] - f) <= 0.25 * f) {
+      sum += measured_s_[i];
+      ++n;
+    }
+  if (n > 0) return sum / n;
+  if (nominal_s_.empty()) return 0.0;
+  std::size_t nearest = 0;
+  for (std::size_t i = 1; i < nominal_s_.size(); ++i)
+    if (std::abs(frequency_hz_[i] - f) < std::abs(frequency_hz_[nearest] - f)) nearest = i;
+  return predicted_s(nearest);
 }
 
 double IdentificationEta::rig_time_left_s() const {

@@ -42,13 +42,20 @@ class IdentificationEta {
   double nominal_total_s() const { return nominal_total_s_; }
   /// Measured / nominal over the finished points (the prior before any).
   double ratio() const;
+  /// Predicted duration of one point at `frequency_hz` (rig s): the mean measured duration of the
+  /// finished points within ±25 % of it, else the nearest schedule point's prediction. Used for
+  /// the refinement pass, whose frequencies are known only after the sweep.
+  double point_s_near(double frequency_hz) const;
+
+  /// Wall seconds per rig second observed so far (1 before 0.2 s of rig time).
+  double wall_per_rig() const;
 
  private:
-  double wall_per_rig() const;
   double predicted_s(std::size_t record) const;
 
   std::vector<double> nominal_s_;   // per record, schedule order
   std::vector<double> measured_s_;  // per finished record
+  std::vector<double> frequency_hz_;  // per record
   int points_per_input_ = 1;
   double nominal_total_s_ = 0.0;
   double prior_ratio_, prior_weight_s_;

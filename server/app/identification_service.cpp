@@ -29,6 +29,8 @@ namespace {
 constexpr double kOrbitWindowS = 0.25;        // levitation orbit before the excitation (ISO 14839-2)
 constexpr double kProgressEveryS = 0.5;       // wall time between ident_progress messages
 constexpr auto kPoll = std::chrono::milliseconds(50);
+constexpr int kRefinePoints = 21;             // dense band of the refinement pass (docs/ident.md)
+constexpr double kRefineBandFraction = 0.08;  // ±8 % around the coarse mode
 
 /// API names of the abort reasons (docs/api.md).
 const char* abort_reason_name(rt::excite::AbortReason r) {
@@ -56,7 +58,7 @@ struct IdentificationService::Job {
   IdentificationRequest request;
   std::string actor;
   IdentificationEta eta;
-  std::uint32_t records_planned = 0;
+  std::uint32_t records_planned = 0;     // including the refinement pass once known
   std::uint32_t record_offset = 0;      // records of earlier passes (refine)
   std::vector<json> points;             // live form, publication order
   std::string status = "running";       // running | completed | aborted | failed
@@ -143,9 +145,16 @@ json IdentificationService::progress_json_locked(const Job& job) const {
   const auto published = static_cast<std::uint32_t>(job.points.size());
   const bool done = job.status != "running";
   const double elapsed = job.wall_elapsed_before_s + job.eta.wall_elapsed_s();
-  const double left = done ? 0.0 : job.eta.wall_time_left_s();
+  // Refinement pass still to come: 21 points per input near the mode (assumed at 0.8·f_max until the
+  // sweep finds it), each as long as the sweep's measured points at that frequency.
+  double refine_rig_s = 0.0;
+  if (job.request.refine_mode && job.phase != "refine" && job.phase != "estimating" && job.phase != "done") {
+    const double f_guess = 0.8 * job.request.plan.stop_hz;
+    refine_rig_s = kRefinePoints * job.request.schedule.input_count * job.eta.point_s_near(f_guess);
+  }
+  const double left = done ? 0.0 : job.eta.wall_time_left_s() + refine_rig_s * job.eta.wall_per_rig();
   const double rig_elapsed = job.rig_elapsed_before_s + job.eta.rig_elapsed_s();
-  const double rig_left = done ? 0.0 : job.eta.rig_time_left_s();
+  const double rig_left = done ? 0.0 : job.eta.rig_time_left_s() + refine_rig_s;
   return {{"run_id", job.run_id},
           {"status", job.status},
           {"phase", job.phase},
@@ -329,7 +338,7 @@ void IdentificationService::run_job(std::shared_ptr<Job> job) {
       const auto coarse = rt::ident::estimate_first_mode(rt::ident::estimate_frf(records).radial);
       if (coarse.coarse_frequency_hz > 0.0) {
         rt::excite::SteppedSinePlan dense = job->request.plan;
-        dense.extra_frequencies_hz = rt::ident::refinement_frequencies(coarse.coarse_frequency_hz, 0.08, 21);
+        dense.extra_frequencies_hz = rt::ident::refinement_frequencies(coarse.coarse_frequency_hz, kRefineBandFraction, kRefinePoints);
         dense.points = 1;
         dense.start_hz = dense.stop_hz = dense.extra_frequencies_hz.front();
         const auto schedule = rt::excite::compile_plan(dense, rig_.machine.sample_time_s);

@@ -132,6 +132,10 @@ def main():
 def run_checks():
     short = {"inputs": ["x_D", "y_D", "x_ND", "y_ND"], "f_min_hz": 10, "f_max_hz": 700, "points": 8,
              "extra_frequencies_hz": [560, 580, 600, 620, 640]}
+    spec = req("GET", "/api/openapi.json", token=None)[1]
+    for path in ("/api/identifications", "/api/identifications/{run_id}", "/api/identifications/{run_id}/abort",
+                 "/api/runs/{id}/frf", "/api/retune"):
+        check(path in spec.get("paths", {}), f"OpenAPI lists {path}")
     # auth and roles
     st, p, _, _ = req("POST", "/api/identifications", short, token=None)
     check(st == 401, "identification without token: 401")
@@ -228,8 +232,9 @@ def run_checks():
         at, planned, _, _, planned_rig = estimates[0]
         real_rig = final["rig_elapsed_s"]
         # rig time does not depend on how fast the twin runs on this machine: the estimate made after
-        # the first of four inputs must be within 15 % of what the run then really took
-        check(abs(planned_rig - real_rig) < 0.15 * real_rig,
+        # the first of four inputs must be within 25 % of what the run then really took (the inputs
+        # differ by up to ~20 % among themselves; the nominal plan is ~65 % short here)
+        check(abs(planned_rig - real_rig) < 0.25 * real_rig,
               f"time left honest: {planned_rig:.2f} s rig predicted after one input vs {real_rig:.2f} s real "
               f"(the schedule's nominal {started['nominal_s']:.2f} s)")
     pts = messages["ident_point"]

@@ -121,6 +121,42 @@ TEST(StepV, LqrDesignsWithMnPerturbedByUlpsAndOnePercentAllLiftAndHoldTheTwin) {
   }
 }
 
+// The same default design against twins that differ from the design model the way a real rig
+// would: K_x and K_i ±5 % at both bearings, the unmodelled bending mode at 540 / 660 Hz and with
+// less damping (ζ 0.4 %). Every one must lift and hold.
+TEST(StepV, DefaultLqrLiftsTwinsWithStiffnessAndBendingModeOffNominal) {
+  struct Variant {
+    const char* name;
+    double kx_factor, ki_factor, bending_hz, bending_zeta;
+  };
+  const Variant variants[] = {{"K_x +5 %", 1.05, 1.0, 600.0, 0.007},  {"K_x -5 %", 0.95, 1.0, 600.0, 0.007},
+                              {"K_i +5 %", 1.0, 1.05, 600.0, 0.007},  {"K_i -5 %", 1.0, 0.95, 600.0, 0.007},
+                              {"mode 540 Hz", 1.0, 1.0, 540.0, 0.007}, {"mode 660 Hz", 1.0, 1.0, 660.0, 0.007},
+                              {"K_x +5 %, K_i -5 %, 540 Hz, zeta 0.4 %", 1.05, 0.95, 540.0, 0.004}};
+  const control::RadialGainSet gains = twin_lqr();
+  for (const Variant& v : variants) {
+    twin::RigSimParameters p = twin_params();
+    for (twin::BearingParameters* b : {&p.bearing_d, &p.bearing_nd}) {
+      b->position_stiffness_n_per_m *= v.kx_factor;
+      b->current_stiffness_n_per_a *= v.ki_factor;
+    }
+    p.bending.frequency_hz = v.bending_hz;
+    p.bending.damping_ratio = v.bending_zeta;
+    bus::sim::SimBus bus(p);
+    const loop::LiftupResult r =
+        loop::run_liftup(bus, rt_test::loop_config(kMachine), gains, rt_test::axial_gains(kMachine));
+    print(v.name, r);
+    EXPECT_TRUE(r.pass) << v.name;
+    EXPECT_TRUE(r.reached_levitation) << v.name;
+    EXPECT_EQ(r.trip_cause, TripCause::none) << v.name;
+    const double gravity_a = kMachine.mass_kg * kMachine.gravity_m_per_s2 / (2.0 * kMachine.current_stiffness_n_per_a * v.ki_factor);
+    for (int e = 0; e < 2; ++e) {
+      EXPECT_LT(r.ends[e].final_error_m, 3e-6) << v.name;
+      EXPECT_NEAR(r.ends[e].steady_rms_current_a, gravity_a, 0.06) << v.name;  // the twin's own K_i
+    }
+  }
+}
+
 // Issue 3 (a). The paper's initial choice, all 16 poles at z = exp(−√(K_x/m)·T_s) = 0.98806, did
 // not lift while the observer was the factor-faster placement: its 12-fold observer pole z^4 (SB01BD,
 // a defective eigenvalue) left the output saturated downward on the design model and on the twin.

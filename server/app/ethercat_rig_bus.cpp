@@ -56,6 +56,7 @@ class EthercatRigBus final : public RigBus {
              {{"interface", rig_->interface_name()},
               {"link_up", rig_->link_up()},
               {"cycle_us", config.cycle_us},
+              {"cycle_timing", rig_->timing() == rt::bus::ethercat::CycleTiming::lockstep ? "lockstep" : "real_time"},
               {"slaves_found", up.slaves_found},
               {"seconds_to_op", up.seconds_to_op},
               {"bring_up_frames", up.frames},
@@ -87,14 +88,17 @@ class EthercatRigBus final : public RigBus {
 
 }  // namespace
 
-std::unique_ptr<RigBus> make_ethercat_rig_bus(const std::string& interface_name, const std::string& config_dir) {
+std::unique_ptr<RigBus> make_ethercat_rig_bus(const std::string& interface_name, const std::string& config_dir,
+                                              bool lockstep) {
   const auto file = std::filesystem::path(config_dir) / "ethercat.json";
   if (!std::filesystem::exists(file))
     throw std::runtime_error("--rig ethercat:" + interface_name + " needs " + file.string() + " (slaves and cycle)");
   // Both throw with the reason: cfg::EthercatConfigError names the key and value; open() names the
   // interface, or the slave and its AL status code.
   const auto config = cfg::load_ethercat_config(file);
-  return std::make_unique<EthercatRigBus>(EthercatRig::open(interface_name, config));
+  using rt::bus::ethercat::CycleTiming;
+  return std::make_unique<EthercatRigBus>(
+      EthercatRig::open(interface_name, config, false, lockstep ? CycleTiming::lockstep : CycleTiming::real_time));
 }
 
 }  // namespace server::app

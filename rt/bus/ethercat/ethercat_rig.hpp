@@ -19,12 +19,24 @@
 
 namespace rt::bus::ethercat {
 
+/// How the cyclic exchange waits for the previous cycle's reply.
+enum class CycleTiming : std::uint8_t {
+  /// At most `receive_timeout_us` (< one cycle): the loop runs on the wall clock, a late reply is a
+  /// lost frame. The mode for hardware.
+  real_time,
+  /// Up to `frame_timeout_us` (10 ms by default): for a loop on virtual time (cycles back to back)
+  /// against a virtual rig whose plant steps once per frame (ecat-virtual-rig). Every cycle is one
+  /// round trip over the real link, whatever the machine's load; only a reply later than the frame
+  /// timeout counts as lost. Meaningless on hardware, whose physics does not wait.
+  lockstep,
+};
+
 class EthercatRig {
  public:
   /// Validates `config`, opens `interface_name`, brings the segment to OP. Throws
   /// std::runtime_error naming the config field, the interface or the failing slave and AL status code.
   static std::unique_ptr<EthercatRig> open(const std::string& interface_name, const EthercatConfig& config,
-                                           bool busy_poll = false);
+                                           bool busy_poll = false, CycleTiming timing = CycleTiming::real_time);
 
   /// The master itself: counters (`snapshot()`), `clear_trip()`. Not for the loop: see cyclic_bus().
   EthercatBus& bus() { return *bus_; }
@@ -35,6 +47,7 @@ class EthercatRig {
   const BringUpResult& bring_up() const { return bring_up_; }
   const std::string& interface_name() const { return link_->interface_name(); }
   const EthercatConfig& config() const { return config_; }
+  CycleTiming timing() const { return timing_; }
   /// Whether the interface is up and running (one ioctl; any thread, never from the cycle).
   bool link_up() const { return link_->is_up(); }
 
@@ -45,6 +58,7 @@ class EthercatRig {
   std::unique_ptr<KeepAliveBus> keep_alive_;  // declared after bus_: stopped before the bus goes
   BringUpResult bring_up_;
   EthercatConfig config_;
+  CycleTiming timing_ = CycleTiming::real_time;
 };
 
 }  // namespace rt::bus::ethercat

@@ -17,3 +17,14 @@ if(TARGET rt_loop AND TARGET rt_bus_sim AND TARGET rt_design AND TARGET rt_bus_d
     DEPS rt_bus_ethercat rt_loop rt_bus_sim rt_twin rt_bus_design_model rt_design rt_model LABELS integration)
   target_compile_definitions(ethercat_liftup_tests PRIVATE ECAT_CONFIG_FILE="${ECAT_REPO_ROOT}/config/ethercat.json")
 endif()
+
+# The server on EtherCAT: bc-server --rig ethercat:<if> lifts the twin behind ecat-virtual-rig over a
+# veth pair in the test's own user + network namespace, through REST (fault, trip, recovery, land).
+if(TARGET bc-server AND TARGET ecat-virtual-rig)
+  bc_add_gtest(ethercat_server_tests SOURCES server_liftup_test.cpp DEPS nlohmann_json::nlohmann_json LABELS integration)
+  add_dependencies(ethercat_server_tests bc-server ecat-virtual-rig)
+  target_compile_definitions(ethercat_server_tests PRIVATE
+    ECAT_RIG_BIN="$<TARGET_FILE:ecat-virtual-rig>"
+    BC_SERVER_BIN="$<TARGET_FILE:bc-server>"
+    ECAT_REPO_ROOT="${ECAT_REPO_ROOT}")
+endif()

@@ -1,0 +1,446 @@
+// The commissioning server on EtherCAT, end to end over real frames: this test process enters a
+// user + network namespace of its own (as `unshare -rn`), makes a veth pair there, runs
+// `ecat-virtual-rig` (six emulated slaves with the digital twin behind them, the twin's truth from
+// config/rig-sim.json) on one end and `bc-server --rig ethercat:ecm --rig-clock virtual` on the
+// other, and drives the server over REST on the namespace's loopback. Virtual clock = lockstep
+// (rt::bus::ethercat::CycleTiming): every loop cycle is one real round trip of the cyclic frame and
+// the twin steps once per frame, so the physics is the same however loaded the machine is (as the
+// sim rig's server test runs on the virtual clock); the wall-clock mode is the hardware's and is
+// measured by ecat-master-probe instead.
+//   state shows the segment (6 slaves in OP, link up) → LQR design → lift-up → levitating, then the
+//   run's metrics: each end within a few µm of the centre carrying the ≈ 1.97 A gravity current →
+//   the rig process stalls 0.3 s while levitated: frames lost and slaves out of OP are counted, the
+//   supervisor trips with cause bus_fault (an event), the slaves come back to OP on their own →
+//   POST /api/rig/reset → a second lift-up without restarting anything → land; the master's own
+//   link taken down is reported as link down.
+// Nothing outside the namespace is touched; it vanishes with this process.
+#include <gtest/gtest.h>
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <sched.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+extern char** environ;
+
+namespace {
+
+constexpr const char* kOperator = "operator-token-ecat-0123456789";
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+bool write_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path);
+  out << text;
+  return static_cast<bool>(out.flush());
+}
+
+// Enters a network namespace of its own. As root: the network namespace alone, so the rig and the
+// server's loop keep the right to SCHED_FIFO (a shared 2-CPU machine under load otherwise delays the
+// rig process by milliseconds); otherwise with a user namespace mapping this uid to root, as
+// `unshare -rn` (SCHED_FIFO is then refused, which both report). Returns "" or the kernel's reason.
+std::string enter_private_network_namespace() {
+  const uid_t uid = ::geteuid();
+  const gid_t gid = ::getegid();
+  if (uid == 0 && ::unshare(CLONE_NEWNET) == 0) return "";
+  if (::unshare(CLONE_NEWUSER | CLONE_NEWNET) != 0) return std::string("unshare(CLONE_NEWUSER | CLONE_NEWNET): ") + std::strerror(errno);
+  if (!write_file("/proc/self/setgroups", "deny") ||
+      !write_file("/proc/self/uid_map", "0 " + std::to_string(uid) + " 1\n") ||
+      !write_file("/proc/self/gid_map", "0 " + std::to_string(gid) + " 1\n"))
+    return "writing the user namespace's uid/gid map failed";
+  return "";
+}
+
+int free_loopback_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof(a);
+  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0 ||
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+    if (fd >= 0) ::close(fd);
+    return -1;
+  }
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
+
+/// A child process with stdout and stderr in files.
+struct Child {
+  pid_t pid = -1;
+  fs::path out, err;
+  void spawn(const std::vector<std::string>& argv, const fs::path& out_file, const fs::path& err_file) {
+    out = out_file;
+    err = err_file;
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    if (posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ) != 0) pid = -1;
+    posix_spawn_file_actions_destroy(&actions);
+  }
+  bool running() const { return pid > 0 && ::waitpid(pid, nullptr, WNOHANG) == 0; }
+  /// SIGTERM and wait (SIGKILL after `patience`); the exit status, or -1.
+  int stop(std::chrono::seconds patience = std::chrono::seconds(20)) {
+    if (pid <= 0) return -1;
+    ::kill(pid, SIGTERM);
+    const auto deadline = std::chrono::steady_clock::now() + patience;
+    int status = 0;
+    while (::waitpid(pid, &status, WNOHANG) == 0) {
+      if (std::chrono::steady_clock::now() > deadline) {
+        ::kill(pid, SIGKILL);
+        ::waitpid(pid, &status, 0);
+        pid = -1;
+        return -1;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    pid = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  ~Child() {
+    if (pid > 0) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+    }
+  }
+};
+
+struct Reply {
+  int status = 0;
+  json body;
+  std::string text;
+};
+
+std::string dechunk(const std::string& body) {
+  std::string out;
+  std::size_t at = 0;
+  while (at < body.size()) {
+    const std::size_t eol = body.find("\r\n", at);
+    if (eol == std::string::npos) break;
+    const std::size_t n = std::stoul(body.substr(at, eol - at), nullptr, 16);
+    if (n == 0) break;
+    out += body.substr(eol + 2, n);
+    at = eol + 2 + n + 2;
+  }
+  return out;
+}
+
+/// One HTTP/1.1 request on 127.0.0.1:port (Connection: close), JSON body in and out.
+Reply http(int port, const std::string& method, const std::string& path, const json& body = nullptr,
+           const std::string& token = kOperator) {
+  Reply r;
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  timeval timeout{30, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout));
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0) {
+    ::close(fd);
+    return r;
+  }
+  const std::string payload = body.is_null() ? "" : body.dump();
+  std::string request = method + " " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n";
+  if (!token.empty()) request += "Authorization: Bearer " + token + "\r\n";
+  if (!body.is_null()) request += "Content-Type: application/json\r\n";
+  request += "Content-Length: " + std::to_string(payload.size()) + "\r\n\r\n" + payload;
+  for (std::size_t sent = 0; sent < request.size();) {
+    const ssize_t n = ::send(fd, request.data() + sent, request.size() - sent, MSG_NOSIGNAL);
+    if (n <= 0) break;
+    sent += static_cast<std::size_t>(n);
+  }
+  std::string response;
+  char buffer[8192];
+  for (ssize_t n; (n = ::recv(fd, buffer, sizeof(buffer), 0)) > 0;) response.append(buffer, static_cast<std::size_t>(n));
+  ::close(fd);
+  const std::size_t head_end = response.find("\r\n\r\n");
+  if (response.rfind("HTTP/1.1 ", 0) != 0 || head_end == std::string::npos) return r;
+  r.status = std::atoi(response.c_str() + 9);
+  std::string head = response.substr(0, head_end);
+  for (char& c : head) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  r.text = response.substr(head_end + 4);
+  if (head.find("transfer-encoding: chunked") != std::string::npos) r.text = dechunk(r.text);
+  r.body = json::parse(r.text, nullptr, false);
+  return r;
+}
+
+/// Polls `probe` every 50 ms until it returns true or `timeout` passes.
+bool eventually(std::chrono::milliseconds timeout, const std::function<bool()>& probe) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (probe()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return probe();
+}
+
+class EthercatServer : public ::testing::Test {
+ protected:
+  fs::path tmp_;
+  int port_ = -1;
+  Child rig_, server_;
+
+  void SetUp() override {
+    const std::string why = enter_private_network_namespace();
+    if (!why.empty()) GTEST_SKIP() << "no private network namespace available: " << why;
+    const int rc = std::system("ip link set lo up && ip link add ecm type veth peer name ecs && "
+                               "ip link set ecm up && ip link set ecs up");
+    ASSERT_EQ(rc, 0) << "could not make the veth pair inside the namespace";
+    tmp_ = fs::temp_directory_path() / ("ecat_server_" + std::to_string(::getpid()));
+    fs::create_directories(tmp_);
+    port_ = free_loopback_port();
+    ASSERT_GT(port_, 0);
+    ASSERT_TRUE(write_file((tmp_ / "server.json").string(),
+                           json{{"bind", "127.0.0.1"},
+                                {"port", port_},
+                                {"control_lease_s", 120},
+                                {"tokens", {{{"name", "op"}, {"role", "operator"}, {"token", kOperator}}}}}
+                               .dump()));
+    const std::string config = std::string(ECAT_REPO_ROOT) + "/config";
+    rig_.spawn({ECAT_RIG_BIN, "--interface", "ecs", "--config", config + "/ethercat.json", "--backend", "twin",
+                "--rig-sim", config + "/rig-sim.json", "--fifo", "70"},
+               tmp_ / "rig.json", tmp_ / "rig.err");
+    ASSERT_GT(rig_.pid, 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the rig's socket is open
+    server_.spawn({BC_SERVER_BIN, "--server-config", (tmp_ / "server.json").string(), "--config", config, "--port",
+                   std::to_string(port_), "--db", (tmp_ / "bc.sqlite").string(), "--web",
+                   std::string(ECAT_REPO_ROOT) + "/web", "--rig", "ethercat:ecm", "--rig-clock", "virtual"},
+                  tmp_ / "server.out", tmp_ / "server.err");
+    ASSERT_GT(server_.pid, 0);
+    const bool healthy = eventually(std::chrono::seconds(30), [&] {
+      return server_.running() && http(port_, "GET", "/api/health", nullptr, "").status == 200;
+    });
+    ASSERT_TRUE(healthy) << logs();
+  }
+
+  void TearDown() override {
+    if (tmp_.empty()) return;
+    server_.stop();
+    rig_.stop();
+    if (!HasFailure()) fs::remove_all(tmp_);
+    else std::printf("logs kept in %s\n", tmp_.c_str());
+  }
+
+  std::string logs() const {
+    return "\n--- server stderr:\n" + slurp(tmp_ / "server.err") + "\n--- rig stderr:\n" + slurp(tmp_ / "rig.err");
+  }
+
+  json state() { return http(port_, "GET", "/api/rig/state").body; }
+
+  bool wait_for_state(const std::string& wanted, std::chrono::milliseconds timeout) {
+    return eventually(timeout, [&] { return state().value("state", "") == wanted; });
+  }
+
+  /// POST /api/rig/reset, then waits until the server has also processed the loop's "landed" event
+  /// (its telemetry pump closes the open recording on it; a lift-up sent before that would have its
+  /// new recording closed by the old event).
+  bool reset_to_landed() {
+    const Reply r = http(port_, "POST", "/api/rig/reset", json::object());
+    EXPECT_EQ(r.status, 200) << r.text;
+    if (r.status != 200) return false;
+    const std::uint64_t cycle = r.body["cycle"].get<std::uint64_t>();
+    return eventually(std::chrono::seconds(10), [&] {
+      const json events = http(port_, "GET", "/api/events?page_size=50").body;
+      if (!events.contains("events")) return false;
+      for (const auto& e : events["events"])
+        if (e["kind"] == "state_change" && e["details"].value("state", "") == "landed" &&
+            e["details"].value("cycle", std::uint64_t{0}) >= cycle)
+          return true;
+      return false;
+    });
+  }
+
+  // A lift-up that a real-time miss of this shared machine (not the code under test) trips is
+  // retried, at most kAttempts times in all, each trip printed with its cause and the bus counters;
+  // the test needs one clean lift-up each time.
+  static constexpr int kAttempts = 5;
+
+  /// Lift-up with `gain_set_id` until levitating; the run id, or -1.
+  std::int64_t lift_to_levitating(std::int64_t gain_set_id) {
+    for (int attempt = 1; attempt <= kAttempts; ++attempt) {
+      if (state().value("state", "") == "tripped") reset_to_landed();
+      // A tripped run is closed by the server's telemetry pump shortly after the trip.
+      Reply lift;
+      eventually(std::chrono::seconds(5), [&] {
+        lift = http(port_, "POST", "/api/rig/liftup", {{"gainset_id", gain_set_id}, {"profile", "ramp"}, {"ramp_s", 0.2}});
+        return lift.status != 409 || lift.text.find("still recording") == std::string::npos;
+      });
+      EXPECT_EQ(lift.status, 202) << lift.text;
+      if (lift.status != 202) return -1;
+      std::string reached;
+      eventually(std::chrono::seconds(10), [&] {
+        reached = state().value("state", "");
+        return reached == "levitating" || reached == "tripped";
+      });
+      if (reached == "levitating") return lift.body["run_id"].get<std::int64_t>();
+      const json s = state();
+      std::printf("lift-up attempt %d did not levitate: state %s, last trip %s, bus %s\n", attempt, reached.c_str(),
+                  s["last_trip"].dump().c_str(), s["ethercat"]["faults"].dump().c_str());
+    }
+    ADD_FAILURE() << "no lift-up reached levitation in " << kAttempts << " attempts" << logs();
+    return -1;
+  }
+
+  /// Lift-up, levitate 1.2 s, land; returns the closed run (with the lift-up metrics).
+  json lift_levitate_land(std::int64_t gain_set_id) {
+    for (int attempt = 1; attempt <= kAttempts; ++attempt) {
+      const double lifted_at_s = state().value("time_s", 0.0);
+      const std::int64_t run_id = lift_to_levitating(gain_set_id);
+      if (run_id < 0) return nullptr;
+      // 1.2 s of the loop's time (lockstep runs slower than the wall clock on a loaded machine):
+      // the run's metrics window is the first 0.8 s after the lift command, all before the landing.
+      eventually(std::chrono::seconds(30), [&] {
+        const json s = state();
+        return s.value("state", "") != "levitating" || s.value("time_s", 0.0) > lifted_at_s + 1.2;
+      });
+      const json s = state();
+      if (s.value("state", "") != "levitating") {
+        std::printf("levitation %d ended: state %s, last trip %s, bus %s\n", attempt, s.value("state", "").c_str(),
+                    s["last_trip"].dump().c_str(), s["ethercat"]["faults"].dump().c_str());
+        continue;
+      }
+      EXPECT_EQ(http(port_, "POST", "/api/rig/land", json::object()).status, 202);
+      EXPECT_TRUE(wait_for_state("landed", std::chrono::seconds(10))) << state().dump(1);
+      json run;
+      eventually(std::chrono::seconds(10), [&] {
+        run = http(port_, "GET", "/api/runs/" + std::to_string(run_id)).body;
+        return run.value("status", "running") != "running";
+      });
+      return run;
+    }
+    ADD_FAILURE() << "no levitation lasted 1.2 s in " << kAttempts << " attempts" << logs();
+    return nullptr;
+  }
+
+  static void expect_levitated_on_gravity_current(const json& run) {
+    ASSERT_TRUE(run.is_object()) << run.dump();
+    EXPECT_EQ(run.value("status", ""), "completed") << run.dump(1);
+    const json& ends = run["metrics"]["liftup"]["ends"];
+    ASSERT_EQ(ends.size(), 2u) << run.dump(1);
+    for (int e = 0; e < 2; ++e) {
+      const double error_m = ends[e]["final_error_m"].get<double>();
+      const double rms_a = ends[e]["steady_rms_current_a"].get<double>();
+      std::printf("end %s: final error %.2f um, steady rms current %.3f A, overshoot %.1f um\n", e ? "ND" : "D",
+                  error_m * 1e6, rms_a, ends[e]["overshoot_m"].get<double>() * 1e6);
+      EXPECT_LT(error_m, 5e-6) << "end " << e;
+      EXPECT_NEAR(rms_a, 1.97, 0.15) << "end " << e << ": the gravity current per end";
+    }
+  }
+};
+
+TEST_F(EthercatServer, LiftUpOverRealFramesTripOnABusFaultRecoverAndLiftAgain) {
+  // The segment as the server reports it.
+  json s = state();
+  ASSERT_EQ(s.value("rig", ""), "ethercat:ecm") << s.dump(1) << logs();
+  const json& ecat = s["ethercat"];
+  EXPECT_EQ(ecat["slaves_found"], 6);
+  EXPECT_EQ(ecat["slaves"].size(), 6u);
+  EXPECT_TRUE(ecat["link_up"].get<bool>());
+  EXPECT_GT(ecat["seconds_to_op"].get<double>(), 0.0);
+  EXPECT_EQ(ecat["expected_lrw_wkc"], 16);
+  EXPECT_TRUE(eventually(std::chrono::seconds(5), [&] { return state()["ethercat"].value("all_op", false); }))
+      << state().dump(1);
+  EXPECT_EQ(s.value("state", ""), "landed");
+
+  // Step III as the commissioning script does it: LQR, observer 4x.
+  ASSERT_EQ(http(port_, "POST", "/api/control/take", json::object()).status, 200);
+  const Reply design = http(port_, "POST", "/api/designs",
+                            {{"method", "lqr"}, {"m_n", 25e-6}, {"u_max_a", 2.0}, {"integral_weight", 1e6},
+                             {"observer_factor", 4.0}});
+  ASSERT_EQ(design.status, 201) << design.text;
+  const std::int64_t gain_set_id = design.body["id"].get<std::int64_t>();
+  ASSERT_EQ(http(port_, "POST", "/api/gainsets/" + std::to_string(gain_set_id) + "/activate", json::object()).status,
+            200);
+
+  // Step V over EtherCAT.
+  expect_levitated_on_gravity_current(lift_levitate_land(gain_set_id));
+  if (HasFailure()) return;
+
+  // Fault while levitated: the rig process stalls for 0.3 s (no replies; its SM watchdog expires).
+  ASSERT_GT(lift_to_levitating(gain_set_id), 0);
+  const json before = state()["ethercat"]["faults"];
+  ::kill(rig_.pid, SIGSTOP);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ::kill(rig_.pid, SIGCONT);
+  ASSERT_TRUE(wait_for_state("tripped", std::chrono::seconds(5))) << state().dump(1);
+  s = state();
+  EXPECT_EQ(s["last_trip"].value("cause", ""), "bus_fault") << s.dump(1);
+  // Back to OP by itself (acknowledge, PRE-OP, SAFE-OP, OP inside the cyclic frame).
+  EXPECT_TRUE(eventually(std::chrono::seconds(5), [&] { return state()["ethercat"].value("all_op", false); }))
+      << state().dump(1);
+  const json after = state()["ethercat"];
+  std::printf("faults before the stall: %s\nafter: %s\n", before.dump().c_str(), after.dump().c_str());
+  // Lockstep (--rig-clock virtual): each cycle waits up to frame_timeout_us (10 ms) for its reply,
+  // so a 0.3 s stall loses about 30 frames.
+  EXPECT_GE(after["faults"]["frames_lost"].get<std::uint64_t>(), before["frames_lost"].get<std::uint64_t>() + 10);
+  EXPECT_GT(after["faults"]["slave_not_op"].get<std::uint64_t>(), before["slave_not_op"].get<std::uint64_t>());
+  EXPECT_GT(after["faults"]["recoveries_to_op"].get<std::uint64_t>(), before["recoveries_to_op"].get<std::uint64_t>());
+  EXPECT_GT(after["faults"]["bus_trips"].get<std::uint64_t>(), before["bus_trips"].get<std::uint64_t>());
+  bool watchdog_code = false;
+  for (const auto& slave : after["slaves"]) watchdog_code = watchdog_code || slave["last_al_status_code"] == 0x001B;
+  EXPECT_TRUE(watchdog_code) << "a slave reported its SM watchdog (AL status code 0x001B)";
+  const json events = http(port_, "GET", "/api/events?page_size=100").body;
+  bool trip_event = false;
+  for (const auto& e : events["events"])
+    trip_event = trip_event || (e["kind"] == "trip" && e["details"].value("cause", "") == "bus_fault");
+  EXPECT_TRUE(trip_event) << "a trip event with cause bus_fault: " << events.dump(1);
+
+  // Recovery without restarting the server: reset, lift again.
+  ASSERT_TRUE(reset_to_landed()) << state().dump(1);
+  expect_levitated_on_gravity_current(lift_levitate_land(gain_set_id));
+
+  // The master's own link down: reported in the state and counted.
+  const std::uint64_t link_down_before = state()["ethercat"]["faults"]["link_down"].get<std::uint64_t>();
+  ASSERT_EQ(std::system("ip link set ecm down"), 0);
+  EXPECT_TRUE(eventually(std::chrono::seconds(3), [&] {
+    const json e = state()["ethercat"];
+    return !e.value("link_up", true) && e["faults"]["link_down"].get<std::uint64_t>() > link_down_before;
+  })) << state().dump(1);
+  ASSERT_EQ(std::system("ip link set ecm up"), 0);
+  EXPECT_TRUE(eventually(std::chrono::seconds(5), [&] {
+    const json e = state()["ethercat"];
+    return e.value("link_up", false) && e.value("all_op", false);
+  })) << state().dump(1);
+
+  EXPECT_EQ(server_.stop(), 0) << "SIGTERM: clean exit";
+  EXPECT_EQ(rig_.stop(), 0);
+  const json rig_summary = json::parse(slurp(tmp_ / "rig.json"), nullptr, false);
+  ASSERT_TRUE(rig_summary.is_object()) << slurp(tmp_ / "rig.json");
+  EXPECT_EQ(rig_summary["frames_rejected"], 0);
+  std::printf("rig: %s\n", rig_summary.dump().c_str());
+}
+
+}  // namespace

@@ -130,6 +130,12 @@ try {
   const simPass = (await op.textContent('#metrics-overall')).trim();
   log(`simulation overall: ${simPass}`);
   check(simPass === 'PASS', `simulated lift-up passes (got ${simPass})`);
+  {
+    // metrics.requirements fills the limit column: each requirement row has a limit and a verdict.
+    const req = await op.$$eval('#metrics tr[data-requirement="yes"]', (rows) => rows.map(r => [...r.children].map(c => c.textContent)));
+    log(`step IV requirement rows: ${req.length} (e.g. ${JSON.stringify(req[0] || [])})`);
+    check(req.length >= 10 && req.every(r => r[2] !== '—' && /PASS|FAIL/.test(r[3])), `requirement rows with limit and verdict (${JSON.stringify(req)})`);
+  }
   await op.waitForSelector('#sim-pos-d .uplot');
   await shot(op, '04-step4-simulation');
 
@@ -251,7 +257,15 @@ try {
   await op.click('#btn-rotate-300');
   await op.waitForSelector('#rotation-metrics', { timeout: 30000 });
   await op.waitForSelector('#rotation-orbit-d', { timeout: 10000 });
-  log(`rotation: ${(await op.textContent('#rotation-result')).slice(0, 160)}`);
+  {
+    const head = await op.textContent('#rotation-result p');
+    const table = await op.$$eval('#rotation-metrics tbody tr', (rows) => rows.map(r => [...r.children].map(c => c.textContent).join(' ')));
+    log(`rotation: ${head}; ${table.join('; ')}`);
+    // A trip of the wall-clock twin under load ends the run "failed"; the UI must say so (it does, in
+    // the run's status line) — the rotation figures are then those recorded until the trip.
+    check(/rotation run #\d+ · (completed|failed)/.test(head) && table.length === 2, `rotation run result shown (${head})`);
+    if (!/completed/.test(head)) log(`WARNING rotation run did not complete: ${head} (rig ${JSON.stringify((await rigStateVia(server)).last_trip)})`);
+  }
   await shot(op, '17-step5-rotation');
 
   step = 'trip';

@@ -153,6 +153,10 @@ try {
     const row = (name) => rowsOf.filter(r => r[0] === name);
     check('metrics: requirement rows carry limit and verdict', row('D · overshoot_m').length === 1 && row('D · overshoot_m')[0][2] === '≤ 100.00 µm' && row('D · overshoot_m')[0][3] === 'PASS'
       && row('ND · overshoot_m')[0][3] === 'FAIL' && row('levitation')[0][2] === 'state levitating reached' && row('D · overshoot_m')[0][4] === 'rt default', JSON.stringify(rowsOf));
+    const nested = metricsTable({ samples: 1000, liftup: { ends: [{ overshoot_m: 24e-6 }, { overshoot_m: 30e-6 }], pass: true, failures: [],
+      requirements: { overshoot_m: { limit: 1e-4, comparison: '<=', source: 'rt default', ends: [{ end: 'D', value: 24e-6, pass: true }, { end: 'ND', value: 30e-6, pass: true }], pass: true } } } });
+    const nrows = [...nested.querySelectorAll('#metrics tbody tr')].map(r => r.children[0].textContent);
+    check('metrics: a rig run\'s nested lift-up block is judged from its requirements', nrows.join('|') === 'D · overshoot_m|ND · overshoot_m|samples' && nested.querySelector('#metrics-overall').textContent === 'PASS', nrows.join('|'));
     check('metrics: figures without a requirement listed once, no limit', row('D · final_error_m').length === 1 && row('D · final_error_m')[0][2] === '—', JSON.stringify(rowsOf));
     return out;
   }, frameBytes);

@@ -125,7 +125,13 @@ export function requirementRows(req) {
  * fails when the server's `failures` list names it. The UI never re-judges a value.
  */
 export function metricsTable(metrics, passed) {
-  const M = metrics || {};
+  let M = metrics || {};
+  // A rig run nests the judged block ({"liftup": {ends, pass, failures, requirements}, "samples", ...}):
+  // judge from that block, and keep the run's other figures as rows.
+  if (!M.requirements && !Array.isArray(M)) {
+    const k = Object.keys(M).find(key => M[key] && typeof M[key] === 'object' && M[key].requirements);
+    if (k) { const { [k]: block, ...others } = M; M = { ...others, ...block }; }
+  }
   const overall = passed ?? M.passed ?? M.pass;
   const failures = Array.isArray(M.failures) ? M.failures.map(String) : [];
   const reqRows = requirementRows(M.requirements);
@@ -133,7 +139,7 @@ export function metricsTable(metrics, passed) {
   const rows = [];
   const walk = (o, path) => {
     for (const [k, v] of Object.entries(o)) {
-      if (!path.length && ['pass', 'passed', 'failures', 'requirements'].includes(k)) continue;
+      if (k === 'requirements' || (!path.length && ['pass', 'passed', 'failures'].includes(k))) continue;
       // Per-end arrays ({"ends": [D, ND]}) become D / ND rows.
       if (Array.isArray(v) && v.every(e => e && typeof e === 'object')) {
         v.forEach((e, i) => walk(e, [...path, v.length === 2 ? ['D', 'ND'][i] : `${k}[${i}]`]));
@@ -142,7 +148,7 @@ export function metricsTable(metrics, passed) {
       else if (typeof v === 'number' || typeof v === 'boolean' || typeof v === 'string') rows.push({ path: [...path, k], leaf: k, value: v });
     }
   };
-  if (Array.isArray(metrics)) metrics.forEach(m => rows.push({ path: [m.name], leaf: m.name, ...m })); else walk(M, []);
+  if (Array.isArray(M)) M.forEach(m => rows.push({ path: [m.name], leaf: m.name, ...m })); else walk(M, []);
   const passCell = (p) => p === true ? el('span.pass', 'PASS') : p === false ? el('span.fail', 'FAIL') : el('span.hint', '—');
   const rest = rows.filter((m) => {
     const end = m.path.map(endLabel).find(Boolean);

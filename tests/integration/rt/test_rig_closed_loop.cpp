@@ -149,7 +149,8 @@ TEST(StepV, DefaultLqrLiftsTwinsWithStiffnessAndBendingModeOffNominal) {
     EXPECT_TRUE(r.pass) << v.name;
     EXPECT_TRUE(r.reached_levitation) << v.name;
     EXPECT_EQ(r.trip_cause, TripCause::none) << v.name;
-    const double gravity_a = kMachine.mass_kg * kMachine.gravity_m_per_s2 / (2.0 * kMachine.current_stiffness_n_per_a * v.ki_factor);
+    const double twin_ki = kMachine.current_stiffness_n_per_a * v.ki_factor;
+    const double gravity_a = kMachine.mass_kg * kMachine.gravity_m_per_s2 / (2.0 * twin_ki);
     for (int e = 0; e < 2; ++e) {
       EXPECT_LT(r.ends[e].final_error_m, 3e-6) << v.name;
       EXPECT_NEAR(r.ends[e].steady_rms_current_a, gravity_a, 0.06) << v.name;  // the twin's own K_i

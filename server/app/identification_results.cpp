@@ -87,19 +87,12 @@ json iso14839_3_json(const rt::control::RadialGainSet& gains, const std::vector<
   }
   const auto s = rt::ident::predicted_input_sensitivity(gains, g, f);
   const auto limits = rt::ident::iso14839_3_sensitivity_limits();
+  const SensitivityPeaks peaks = sensitivity_peaks(s, f);
   json axes = json::array();
-  double worst = 0.0;
-  for (int j = 0; j < 4; ++j) {
-    double peak = 0.0, peak_hz = 0.0;
-    for (std::size_t k = 0; k < f.size(); ++k)
-      if (std::abs(s[k](j, j)) > peak) {
-        peak = std::abs(s[k](j, j));
-        peak_hz = f[k];
-      }
-    worst = std::max(worst, peak);
-    axes.push_back({{"axis", kRadialOutputs[j]}, {"peak", peak}, {"peak_hz", peak_hz},
-                    {"zone", zone_text(rt::ident::classify(peak, limits))}});
-  }
+  for (int j = 0; j < 4; ++j)
+    axes.push_back({{"axis", kRadialOutputs[j]}, {"peak", peaks.peak[j]}, {"peak_hz", peaks.peak_hz[j]},
+                    {"zone", zone_text(rt::ident::classify(peaks.peak[j], limits))}});
+  const double worst = peaks.worst;
   return {{"quantity", "peak |S_i,jj| per axis: (I - H G)^-1 with H the active gain set's controller and G the measured plant"},
           {"limits", zone_limits_json(limits)},
           {"source", limits.source},
@@ -115,6 +108,19 @@ json mode_json(const rt::ident::ModeEstimate& m) {
 }
 
 }  // namespace
+
+SensitivityPeaks sensitivity_peaks(const std::vector<Matrix4cd>& s, const std::vector<double>& f) {
+  SensitivityPeaks out;
+  for (int j = 0; j < 4; ++j) {
+    for (std::size_t k = 0; k < s.size() && k < f.size(); ++k)
+      if (std::abs(s[k](j, j)) > out.peak[j]) {
+        out.peak[j] = std::abs(s[k](j, j));
+        out.peak_hz[j] = f[k];
+      }
+    out.worst = std::max(out.worst, out.peak[j]);
+  }
+  return out;
+}
 
 double snr_db_from_coherence(double g) {
   if (!(g > 0.0)) return -99.0;

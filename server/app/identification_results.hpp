@@ -16,6 +16,7 @@
 /// Live per point (ident_point): response_c = Y_c / U_j — the sensor's lock-in coefficient over the
 /// lock-in of the excited input's current demand as sent. Complex numbers are [re, im].
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -30,6 +31,15 @@
 #include "rt/model/machine_parameters.hpp"
 
 namespace server::app {
+
+/// Peak |S_jj| per axis j (x_D, y_D, x_ND, y_ND) over a sensitivity sequence, with its frequency.
+struct SensitivityPeaks {
+  std::array<double, 4> peak{};
+  std::array<double, 4> peak_hz{};
+  double worst = 0.0;
+};
+SensitivityPeaks sensitivity_peaks(const std::vector<rt::ident::Matrix4cd>& sensitivity,
+                                   const std::vector<double>& frequencies_hz);
 
 /// SNR in dB from a coherence γ² (clamped to ±99 dB).
 double snr_db_from_coherence(double coherence);

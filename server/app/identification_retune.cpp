@@ -41,24 +41,12 @@ json flexible_json(const rt::ident::FlexibleModelParameters& p) {
           {"latency_cycles", p.latency_cycles}};
 }
 
-/// Peak |S_jj| per axis over the given sensitivities.
+/// Peak |S_jj| per axis and the ISO 14839-3 zone of the worst.
 json peaks_json(const std::vector<rt::ident::Matrix4cd>& s, const std::vector<double>& f) {
+  const SensitivityPeaks p = sensitivity_peaks(s, f);
   const auto limits = rt::ident::iso14839_3_sensitivity_limits();
-  json peaks = json::array(), at = json::array();
-  double worst = 0.0;
-  for (int j = 0; j < 4; ++j) {
-    double peak = 0.0, peak_hz = 0.0;
-    for (std::size_t k = 0; k < s.size(); ++k)
-      if (std::abs(s[k](j, j)) > peak) {
-        peak = std::abs(s[k](j, j));
-        peak_hz = f[k];
-      }
-    peaks.push_back(peak);
-    at.push_back(peak_hz);
-    worst = std::max(worst, peak);
-  }
-  return {{"sensitivity_peak", peaks}, {"sensitivity_peak_hz", at}, {"worst_peak", worst},
-          {"zone", std::string(1, rt::ident::to_char(rt::ident::classify(worst, limits)))}};
+  return {{"sensitivity_peak", p.peak}, {"sensitivity_peak_hz", p.peak_hz}, {"worst_peak", p.worst},
+          {"zone", std::string(1, rt::ident::to_char(rt::ident::classify(p.worst, limits)))}};
 }
 
 /// The parent's machine parameters with the fitted values written in (and their provenance).

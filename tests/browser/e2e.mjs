@@ -194,6 +194,11 @@ try {
   // ---------------- step VI: a short identification, its FRF, retune, rotation ----------------
   step = 'step VI identification';
   await go(op, '#/step/6', '#btn-ident-start');
+  {
+    const s = await rigStateVia(server);
+    check(s.state === 'levitating', `rig must still levitate for step VI, is ${s.state}` +
+      (s.last_trip ? ` (last trip: ${s.last_trip.cause} at cycle ${s.last_trip.cycle}; overruns ${s.counters?.overruns})` : ''));
+  }
   await waitEnabled(op, '#btn-ident-start');
   // Short plan: the four radial inputs (G needs all four), 4 log points over 100–750 Hz plus three at
   // the bending mode, so the run takes seconds and the retune has the mode in band.
@@ -211,10 +216,15 @@ try {
   await shot(op, '13-step6-live');
   const done = await op.waitForFunction(() => {
     const s = document.querySelector('#ident-progress').dataset.status;
-    return ['finished', 'completed', 'aborted', 'failed'].includes(s) && document.querySelector('#iso3-zone') ? s : false;
+    if (s === 'failed' || s === 'aborted') return s;   // fail fast, with the reason below
+    return ['finished', 'completed'].includes(s) && document.querySelector('#iso3-zone') ? s : false;
   }, null, { timeout: 120000 }).then(h => h.jsonValue());
   const finalFraction = Number(await op.$eval('#ident-progress', (n) => n.dataset.fraction));
-  check(done === 'finished' || done === 'completed', `identification finished (status ${done}: ${await op.textContent('#ident-progress-text')})`);
+  if (done !== 'finished' && done !== 'completed') {
+    const st = await rigStateVia(server);
+    check(false, `identification finished (status ${done}: ${await op.textContent('#ident-progress-text')}; rig ${st.state}` +
+      (st.last_trip ? `, last trip ${st.last_trip.cause} at cycle ${st.last_trip.cycle}, overruns ${st.counters?.overruns}` : '') + ')');
+  }
   check(live.f > 0 || finalFraction > live.f, `progress bar moved (live ${live.f}, final ${finalFraction})`);
   const iso3 = (await op.textContent('#iso3-zone')).trim();
   log(`identification: ${await op.textContent('#ident-progress-text')}; mode ${await op.textContent('#ident-mode')}; ISO 14839-3 zone ${iso3}`);

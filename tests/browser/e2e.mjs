@@ -210,7 +210,13 @@ try {
   await op.waitForFunction(() => document.querySelector('#ident-progress').dataset.status === 'running', null, { timeout: 10000 });
   const identRun = Number((await op.textContent('#ident-progress-text')).match(/#(\d+)/)[1]);
   // Live: the Bode plot gets points from ident_point messages and the progress bar moves.
-  await op.waitForFunction(() => Number(document.querySelector('.bode').dataset.points || 0) >= 2, null, { timeout: 30000 });
+  const tripText = async () => {
+    const st = await rigStateVia(server);
+    return `rig ${st.state}` + (st.last_trip ? `, last trip ${st.last_trip.cause} at cycle ${st.last_trip.cycle}, overruns ${st.counters?.overruns}, late wake-ups ${st.counters?.late_wakeups}` : '');
+  };
+  const livePoints = await op.waitForFunction(() => ['failed', 'aborted'].includes(document.querySelector('#ident-progress').dataset.status) ? 'stopped'
+    : Number(document.querySelector('.bode').dataset.points || 0) >= 2, null, { timeout: 30000 }).then(h => h.jsonValue());
+  if (livePoints === 'stopped') check(false, `identification stopped early: ${await op.textContent('#ident-progress-text')}; ${await tripText()}`);
   const live = await op.$eval('#ident-progress', (n) => ({ f: Number(n.dataset.fraction), text: n.textContent }));
   log(`identification #${identRun} live: ${live.text}`);
   await shot(op, '13-step6-live');
@@ -221,9 +227,7 @@ try {
   }, null, { timeout: 120000 }).then(h => h.jsonValue());
   const finalFraction = Number(await op.$eval('#ident-progress', (n) => n.dataset.fraction));
   if (done !== 'finished' && done !== 'completed') {
-    const st = await rigStateVia(server);
-    check(false, `identification finished (status ${done}: ${await op.textContent('#ident-progress-text')}; rig ${st.state}` +
-      (st.last_trip ? `, last trip ${st.last_trip.cause} at cycle ${st.last_trip.cycle}, overruns ${st.counters?.overruns}` : '') + ')');
+    check(false, `identification finished (status ${done}: ${await op.textContent('#ident-progress-text')}; ${await tripText()})`);
   }
   check(live.f > 0 || finalFraction > live.f, `progress bar moved (live ${live.f}, final ${finalFraction})`);
   const iso3 = (await op.textContent('#iso3-zone')).trim();

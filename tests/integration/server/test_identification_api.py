@@ -116,8 +116,15 @@ def main():
     t0 = time.time()
     server.start()
     try:
-        run_checks()
-        check(server.stop() == 0, "SIGTERM: clean exit")
+        running_id = run_checks()
+        check(server.stop() == 0, "SIGTERM during an identification: clean exit")
+        if running_id:
+            server.start()
+            st, run, _, _ = req("GET", f"/api/runs/{running_id}", token=VIEW)
+            check(st == 200 and run["status"] == "aborted", f"identification ended by the shutdown is aborted ({run.get('status')}, {run.get('status_detail')})")
+            st, frf, _, _ = req("GET", f"/api/runs/{running_id}/frf", token=VIEW)
+            check(st == 200 and len(frf["points"]) >= 2, f"its finished points were stored ({len(frf['points'])})")
+            check(server.stop() == 0, "SIGTERM: clean exit")
     finally:
         if server.proc.poll() is None:
             server.proc.kill()
@@ -362,8 +369,15 @@ def run_checks():
         st, _, _, _ = req("POST", "/api/rig/rotate", {"speed_rpm": 0})
         check(st == 202, "rotation stopped")
         wait_state({"levitating"}, 10)
-    req("POST", "/api/rig/land", {})
-    check(wait_state({"landed"}, 10)["state"] == "landed", "landed")
+    # leave a long identification running: the SIGTERM in main() must end it cleanly
+    st, started, _, _ = req("POST", "/api/identifications", {"f_min_hz": 1, "f_max_hz": 750, "points": 40})
+    check(st == 202, "identification running at shutdown")
+    if st == 202:
+        deadline = time.time() + 30
+        while time.time() < deadline and req("GET", f"/api/identifications/{started['run_id']}", token=VIEW)[1]["records_published"] < 2:
+            time.sleep(0.05)
+        return started["run_id"]
+    return None
 
 
 if __name__ == "__main__":

@@ -4,7 +4,7 @@
 // pipelined cyclic exchange at --cycle-us for --duration-s on an absolute CLOCK_MONOTONIC schedule
 // (sleep, then spin the last --spin-us); a cycle that overruns is skipped, not caught up. Reports as one JSON line: time to OP, RTT of every matched
 // reply (p50/p99/p99.9/max, kernel receive timestamps), frames lost, every fault counter, wake-up
-// lateness and the time spent in exchange(); then, in the same run, the simulated bus (SimBus over
+// lateness and the time spent in exchange(); and, in the same run (timed before the bring-up), the simulated bus (SimBus over
 // the twin, when built with it) and the in-process EtherCAT path timed for the same number of cycles.
 #include <algorithm>
 #include <cstdio>
@@ -129,6 +129,27 @@ int main(int argc, char** argv) {
   const std::string rt_granted = ecat_tools::try_realtime(o.fifo);
   json report = {{"tool", "ecat-master-probe"}, {"interface", o.interface_name}, {"cycle_us", config.cycle_us},
                  {"duration_s", o.duration_s}, {"scheduling", rt_granted}, {"busy_poll", o.busy_poll}};
+  // Same run, simulated buses: SimBus over the twin, and the EtherCAT master over the in-process link.
+  // Timed before the bring-up: afterwards the segment is in OP and its SM watchdog (100 ms) would drop
+  // it to SAFE-OP while this runs, which the rig then reports at its exit.
+  const std::size_t compare = std::min(o.compare_cycles, cycles);
+  json compared;
+#ifdef ECAT_HAVE_TWIN
+  {
+    rt::bus::sim::SimBus sim(rt::twin::RigSimParameters{});
+    compared["sim_bus_exchange_us"] = time_bus(sim, compare, config.cycle_us * 1e-6);
+  }
+#endif
+  {
+    BenchRig bench(config.cycle_us * 1e-6);
+    SlaveSegment segment(config, &bench);
+    InProcessLink in_process(segment);
+    EthercatBus virtual_bus(in_process, config);
+    if (virtual_bus.start().ok) {
+      compared["in_process_ethercat_exchange_us"] = time_bus(virtual_bus, compare, config.cycle_us * 1e-6);
+    }
+  }
+  report["same_run_simulated"] = compared;
   const BringUpResult up = bus.start();
   report["bring_up"] = {{"ok", up.ok}, {"error", up.error}, {"slave", up.slave}, {"al_status_code", up.al_status_code},
                         {"slaves_found", up.slaves_found}, {"seconds_to_op", up.seconds_to_op}, {"frames", up.frames}};
@@ -192,25 +213,6 @@ int main(int argc, char** argv) {
   report["ok_fraction_at_end"] = tail_cycles > 0 ? static_cast<double>(tail_ok) / static_cast<double>(tail_cycles) : 0.0;
   report["cycles_scheduled"] = cycles;
 
-  // Same run, simulated buses: SimBus over the twin, and the EtherCAT master over the in-process link.
-  const std::size_t compare = std::min(o.compare_cycles, done);
-  json compared;
-#ifdef ECAT_HAVE_TWIN
-  {
-    rt::bus::sim::SimBus sim(rt::twin::RigSimParameters{});
-    compared["sim_bus_exchange_us"] = time_bus(sim, compare, config.cycle_us * 1e-6);
-  }
-#endif
-  {
-    BenchRig bench(config.cycle_us * 1e-6);
-    SlaveSegment segment(config, &bench);
-    InProcessLink in_process(segment);
-    EthercatBus virtual_bus(in_process, config);
-    if (virtual_bus.start().ok) {
-      compared["in_process_ethercat_exchange_us"] = time_bus(virtual_bus, compare, config.cycle_us * 1e-6);
-    }
-  }
-  report["same_run_simulated"] = compared;
   std::printf("%s\n", report.dump().c_str());
   return 0;
 }

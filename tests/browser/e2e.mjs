@@ -52,10 +52,15 @@ async function go(page, hash, readySelector) {
 async function orbitState(page, id) {
   return page.$eval(id, (c) => ({ points: Number(c.dataset.points || 0), last: c.dataset.last || '' }));
 }
+/** The rig state and, after a trip, its cause and the loop's timing counters (for failure messages). */
+async function tripText() {
+  const st = await rigStateVia(server);
+  return `rig ${st.state}` + (st.last_trip ? `, last trip ${st.last_trip.cause} at cycle ${st.last_trip.cycle}, overruns ${st.counters?.overruns}, late wake-ups ${st.counters?.late_wakeups}` : '');
+}
 /** Waits until an operator button is enabled; on timeout the error names the reason the UI shows. */
 async function waitEnabled(page, sel, ms = 30000) {
   try { await page.waitForFunction((s) => !document.querySelector(s).disabled, sel, { timeout: ms }); }
-  catch { throw new Error(`${step}: ${sel} stayed disabled: "${await page.$eval(sel, (b) => b.parentElement.querySelector('.why')?.textContent || '')}"`); }
+  catch { throw new Error(`${step}: ${sel} stayed disabled: "${await page.$eval(sel, (b) => b.parentElement.querySelector('.why')?.textContent || '')}" (${await tripText()})`); }
 }
 async function rigStateVia(server) { return (await api(server, 'viewer', 'GET', '/api/rig/state')).json; }
 async function waitRig(server, states, ms = 20000) {
@@ -210,10 +215,6 @@ try {
   await op.waitForFunction(() => document.querySelector('#ident-progress').dataset.status === 'running', null, { timeout: 10000 });
   const identRun = Number((await op.textContent('#ident-progress-text')).match(/#(\d+)/)[1]);
   // Live: the Bode plot gets points from ident_point messages and the progress bar moves.
-  const tripText = async () => {
-    const st = await rigStateVia(server);
-    return `rig ${st.state}` + (st.last_trip ? `, last trip ${st.last_trip.cause} at cycle ${st.last_trip.cycle}, overruns ${st.counters?.overruns}, late wake-ups ${st.counters?.late_wakeups}` : '');
-  };
   const livePoints = await op.waitForFunction(() => ['failed', 'aborted'].includes(document.querySelector('#ident-progress').dataset.status) ? 'stopped'
     : Number(document.querySelector('.bode').dataset.points || 0) >= 2, null, { timeout: 30000 }).then(h => h.jsonValue());
   if (livePoints === 'stopped') check(false, `identification stopped early: ${await op.textContent('#ident-progress-text')}; ${await tripText()}`);

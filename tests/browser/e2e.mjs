@@ -296,7 +296,9 @@ try {
   const runs = (await api(server, 'viewer', 'GET', '/api/runs?page_size=50')).json.runs;
   // The trip's own capture run (pre-trigger ring around the trip): bounded in size, so its full CSV
   // export stays quick; the open lift-up recording of a long levitation can be tens of MB.
-  const stored = runs.find(r => r.kind === 'trip') || runs.find(r => r.kind === 'liftup') || runs[0];
+  // The rotation run first (bounded: 20 turns; its viewer shows the 1× table and αβ currents), else the
+  // trip's capture run.
+  const stored = runs.find(r => r.kind === 'rotation' && r.status === 'completed') || runs.find(r => r.kind === 'trip') || runs.find(r => r.kind === 'liftup') || runs[0];
   check(stored, 'a stored run exists');
   await op.click(`#runs-table tbody tr[data-id="${stored.id}"]`);
   await op.waitForSelector('#run-figures .uplot', { timeout: 20000 });
@@ -304,6 +306,10 @@ try {
   const inRange = Number((pointsNote.match(/^(\d+) samples in range/) || [])[1] || 0);
   log(`run #${stored.id} (${stored.kind}): ${pointsNote}`);
   check(inRange > 100, `stored run #${stored.id} has samples (${pointsNote})`);
+  if (stored.kind === 'rotation') {
+    check(await op.$$eval('#rotation-metrics tbody tr', (r) => r.length) === 2, 'stored rotation run shows the 1× amplitude per end');
+    check(/α/.test(await op.textContent('#run-cur-d')), 'stored rotation run plots the αβ currents');
+  }
   await shot(op, '10-run');
   step = 'export CSV';
   const [download] = await Promise.all([op.waitForEvent('download', { timeout: 90000 }), op.click('#btn-export')]);

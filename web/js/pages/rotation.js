@@ -16,7 +16,7 @@ export function rotationMetricsView(m) {
   const zones = new Map(((m.iso14839_2 && m.iso14839_2.ends) || []).map(e => [e.end, e.zone]));
   const lim = m.iso14839_2 && m.iso14839_2.limits;
   return el('div',
-    el('p', `speed ${fmt.g(m.speed_rpm, 4)} r/min (measured ${fmt.g(m.measured_speed_rpm, 5)} r/min) · ${m.revolutions ?? '—'} revolutions`),
+    el('p', `speed ${fmt.g(m.speed_rpm, 4)} r/min (measured ${fmt.g(m.measured_speed_rpm, 5)} r/min) · ${fmt.g(m.revolutions, 4)} revolutions`),
     el('table#rotation-metrics', el('thead', el('tr', el('th', 'end'), el('th.num', '1× amplitude (µm)'), el('th.num', 'orbit 0-peak (µm)'), el('th', 'ISO 14839-2 zone'))),
       el('tbody', ends.map(e => el('tr', { dataset: { end: e } }, el('td', e),
         el('td.num', fmt.um((m.sync_amplitude_m || {})[e], 3)), el('td.num', fmt.um((m.orbit_peak_m || {})[e], 3)), el('td', zoneCell(zones.get(e))))))),

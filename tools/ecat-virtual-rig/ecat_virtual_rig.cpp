@@ -137,6 +137,9 @@ int main(int argc, char** argv) {
   std::int64_t last = start;
   std::uint64_t replies = 0;
   std::uint64_t send_failures = 0;
+  // The slaves' AL states right after the last frame the master sent: at exit they may already
+  // have dropped to SAFE-OP by their SM watchdog (no frames since the master stopped).
+  std::array<AlState, 8> states_at_last_frame{};
   bool slave_error_done = o.slave_error_at_s < 0;
   bool drive_fault_done = o.drive_fault_at_s < 0;
   while (!ecat_tools::g_stop.load()) {
@@ -158,6 +161,8 @@ int main(int argc, char** argv) {
       if (segment.process(f)) {
         if (link->send(f) == SendResult::ok) ++replies;
         else ++send_failures;
+        for (std::size_t p = 0; p < segment.size() && p < states_at_last_frame.size(); ++p)
+          states_at_last_frame[p] = segment.slave(p).state();
       }
     } else if (n < 0) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));  // link down: wait for it
@@ -179,6 +184,10 @@ int main(int argc, char** argv) {
   nlohmann::json states = nlohmann::json::array();
   for (std::size_t p = 0; p < segment.size(); ++p) states.push_back(to_string(segment.slave(p).state()));
   summary["slave_states"] = states;
+  nlohmann::json at_last_frame = nlohmann::json::array();
+  for (std::size_t p = 0; p < segment.size() && p < states_at_last_frame.size(); ++p)
+    at_last_frame.push_back(to_string(states_at_last_frame[p]));
+  summary["slave_states_at_last_frame"] = at_last_frame;
   std::printf("%s\n", summary.dump().c_str());
   return 0;
 }

@@ -85,8 +85,9 @@ void check(const Run& r) {
   EXPECT_NE(f["al_status_codes"][2], 0) << "slave 2's AL status code (0x001A, or 0x001B after a later watchdog)";
   // Back to normal at the end: mostly ok cycles in the last second, every slave in OP.
   EXPECT_GT(r.probe["ok_fraction_at_end"].get<double>(), 0.5) << r.probe.dump();
-  ASSERT_TRUE(r.rig.contains("slave_states")) << r.rig.dump();
-  for (const auto& s : r.rig["slave_states"]) EXPECT_EQ(s, "OP");
+  // As the last frame left them (at the rig's exit the SM watchdog may have dropped them since).
+  ASSERT_TRUE(r.rig.contains("slave_states_at_last_frame")) << r.rig.dump();
+  for (const auto& s : r.rig["slave_states_at_last_frame"]) EXPECT_EQ(s, "OP");
   EXPECT_EQ(r.rig["frames_rejected"], 0);
   std::printf("probe: %s\nrig: %s\n", r.probe.dump().c_str(), r.rig.dump().c_str());
 }

@@ -5,9 +5,12 @@
 // it back. Behind the slaves sits a rig: the digital twin over SimBus (--backend twin, default when
 // built with rt/bus/sim) or the bench rig (--backend bench: CiA 402 drives with first-order current
 // response, rotor resting on the backup bearings). Each frame that carries process data advances
-// the rig by one cycle. Faults can be scheduled for tests (--slave-error-at-s, --drive-fault-at-s).
+// the rig by one cycle. Faults can be scheduled for tests (--slave-error-at-s, --drive-fault-at-s),
+// or a drive fault raised at once with SIGUSR1 (on --drive-fault-drive, code 0x2310).
 // On exit (signal or --duration-s) a JSON summary goes to stdout.
 #include <array>
+#include <atomic>
+#include <csignal>
 #include <chrono>
 #include <cstdio>
 #include <functional>
@@ -34,6 +37,10 @@ using namespace rt::bus;
 using namespace rt::bus::ethercat;
 
 namespace {
+// SIGUSR1: fault the --drive-fault-drive now (tests that cannot know the rig's clock send it).
+std::atomic<bool> g_drive_fault_requested{false};
+void on_drive_fault_signal(int) { g_drive_fault_requested.store(true); }
+
 struct Options {
   std::string interface_name;
   std::string config_path = "config/ethercat.json";
@@ -128,6 +135,7 @@ int main(int argc, char** argv) {
     return 3;
   }
   ecat_tools::install_stop_handlers();
+  std::signal(SIGUSR1, on_drive_fault_signal);
   const std::string rt_granted = ecat_tools::try_realtime(o.fifo);
   std::fprintf(stderr, "ecat-virtual-rig: %zu slaves on %s, backend %s, %s\n", segment.size(), o.interface_name.c_str(),
                o.backend.c_str(), rt_granted.c_str());
@@ -152,7 +160,7 @@ int main(int argc, char** argv) {
       segment.slave(static_cast<std::size_t>(o.slave_error_position)).inject_error(AlState::safe_op, 0x001A);
       slave_error_done = true;
     }
-    if (!drive_fault_done && t >= o.drive_fault_at_s) {
+    if ((!drive_fault_done && t >= o.drive_fault_at_s) || g_drive_fault_requested.exchange(false)) {
       drive_fault(static_cast<DriveIndex>(o.drive_fault_drive), 0x2310);
       drive_fault_done = true;
     }

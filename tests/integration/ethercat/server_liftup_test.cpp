@@ -1,5 +1,6 @@
 // The commissioning server on EtherCAT, end to end over real frames: this test process enters a
-// user + network namespace of its own (as `unshare -rn`), makes a veth pair there, runs
+// network namespace of its own (with a user namespace too when not root, as `unshare -rn`), makes a
+// veth pair there, runs
 // `ecat-virtual-rig` (six emulated slaves with the digital twin behind them, the twin's truth from
 // config/rig-sim.json) on one end and `bc-server --rig ethercat:ecm --rig-clock virtual` on the
 // other, and drives the server over REST on the namespace's loopback. Virtual clock = lockstep
@@ -11,8 +12,9 @@
 //   run's metrics: each end within a few µm of the centre carrying the ≈ 1.97 A gravity current →
 //   the rig process stalls 0.3 s while levitated: frames lost and slaves out of OP are counted, the
 //   supervisor trips with cause bus_fault (an event), the slaves come back to OP on their own →
-//   POST /api/rig/reset → a second lift-up without restarting anything → land; the master's own
-//   link taken down is reported as link down.
+//   POST /api/rig/reset → lift-up → a drive's fault word (SIGUSR1 to the rig): trip, cause
+//   drive_fault, counted → reset → a full lift-up without restarting anything → land; the master's
+//   own link taken down is reported as link down.
 // Nothing outside the namespace is touched; it vanishes with this process.
 #include <gtest/gtest.h>
 
@@ -231,7 +233,7 @@ class EthercatServer : public ::testing::Test {
                                .dump()));
     const std::string config = std::string(ECAT_REPO_ROOT) + "/config";
     rig_.spawn({ECAT_RIG_BIN, "--interface", "ecs", "--config", config + "/ethercat.json", "--backend", "twin",
-                "--rig-sim", config + "/rig-sim.json", "--fifo", "70"},
+                "--rig-sim", config + "/rig-sim.json", "--fifo", "70", "--drive-fault-drive", "1"},
                tmp_ / "rig.json", tmp_ / "rig.err");
     ASSERT_GT(rig_.pid, 0);
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the rig's socket is open
@@ -419,6 +421,17 @@ TEST_F(EthercatServer, LiftUpOverRealFramesTripOnABusFaultRecoverAndLiftAgain) {
   EXPECT_TRUE(trip_event) << "a trip event with cause bus_fault: " << events.dump(1);
 
   // Recovery without restarting the server: reset, lift again.
+  ASSERT_TRUE(reset_to_landed()) << state().dump(1);
+  ASSERT_GT(lift_to_levitating(gain_set_id), 0);
+
+  // A drive's fault word while levitated: the levitation_d drive (SIGUSR1 to the rig) reports FAULT.
+  const std::uint64_t drive_faults_before = state()["ethercat"]["faults"]["drive_faults"].get<std::uint64_t>();
+  ::kill(rig_.pid, SIGUSR1);
+  ASSERT_TRUE(wait_for_state("tripped", std::chrono::seconds(5))) << state().dump(1);
+  s = state();
+  EXPECT_EQ(s["last_trip"].value("cause", ""), "drive_fault") << s.dump(1);
+  EXPECT_EQ(s["ethercat"]["faults"]["drive_faults"].get<std::uint64_t>(), drive_faults_before + 1);
+  // Reset also resets the faulted drive (CiA 402 fault reset through the bus); lift again.
   ASSERT_TRUE(reset_to_landed()) << state().dump(1);
   expect_levitated_on_gravity_current(lift_levitate_land(gain_set_id));
 

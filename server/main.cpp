@@ -31,6 +31,8 @@ void usage(std::ostream& out) {
          "  --rig sim             the digital twin on the simulated bus (default)\n"
          "  --rig ethercat:IF     the EtherCAT master on interface IF (raw socket: needs CAP_NET_RAW), slaves from\n"
          "                        DIR/ethercat.json brought to OP at start; faults and link state in GET /api/rig/state\n"
+         "  --rig-clock virtual   with --rig ethercat: lockstep, each cycle waits for its frame (only against\n"
+         "                        ecat-virtual-rig, whose twin steps once per frame); hardware needs wall\n"
          "  --server-config FILE  server settings file; default DIR/server.json\n"
          "Command-line values override the file.\n";
 }

@@ -53,11 +53,11 @@ function numberInput(id, field, { step = 'any', min, max, placeholder = 'server 
 export async function mount(main, _params, query) {
   // ---- plan form ------------------------------------------------------------------------------------
   const inputBoxes = INPUTS.map(name => el('input', { type: 'checkbox', value: name, checked: name !== 'z', id: `ident-in-${name}` }));
-  const fMin = numberInput('ident-fmin', 'f_min_hz', { placeholder: '1' });
-  const fMax = numberInput('ident-fmax', 'f_max_hz', { placeholder: '750' });
-  const points = numberInput('ident-points', 'points', { step: '1', min: '1', max: '160', placeholder: '36' });
-  const target = numberInput('ident-target', 'target_displacement_m', { placeholder: '4' });
-  const curCap = numberInput('ident-current-cap', 'current_amplitude_limit_a', { placeholder: '3' });
+  const fMin = numberInput('ident-fmin', 'f_min_hz');
+  const fMax = numberInput('ident-fmax', 'f_max_hz');
+  const points = numberInput('ident-points', 'points', { step: '1', min: '1', max: '160' });
+  const target = numberInput('ident-target', 'target_displacement_m');
+  const curCap = numberInput('ident-current-cap', 'current_amplitude_limit_a');
   const extra = el('input', { type: 'text', id: 'ident-extra', placeholder: 'e.g. 560, 600, 640', dataset: { field: 'extra_frequencies_hz' }, size: 18 });
   const refine = el('input', { type: 'checkbox', id: 'ident-refine', dataset: { field: 'refine_mode' } });
   const form = el('div',

@@ -49,14 +49,12 @@ export function rotationPanel({ clearance }) {
   const state = () => session.rig && session.rig.state;
   const maxRpm = () => (session.rig && Number.isFinite(session.rig.max_speed_rpm) ? session.rig.max_speed_rpm : null);
   const rpm = el('input', { type: 'number', step: 'any', min: '0', id: 'rotate-rpm', value: '150', dataset: { field: 'speed_rpm' } });
-  const revs = el('input', { type: 'number', step: '1', min: '2', max: '1000', id: 'rotate-revs', placeholder: '20', dataset: { field: 'revolutions' } });
   const result = el('div#rotation-result', el('span.hint', 'loading…'));
   let watching = null, timer = null;
   const needSpin = () => (SPINNABLE.has(state()) ? null : `rig is ${state() || 'unknown'}, rotation needs levitation`);
   async function rotate(speed) {
-    const body = { speed_rpm: speed };
-    if (revs.value !== '') body.revolutions = Number(revs.value);
-    const r = await post('/api/rig/rotate', body);
+    // The server records 20 whole turns once the speed has settled (docs/api.md).
+    const r = await post('/api/rig/rotate', { speed_rpm: speed });
     await refreshRig();
     if (r && r.run_id != null) watch(r.run_id);
   }
@@ -72,17 +70,17 @@ export function rotationPanel({ clearance }) {
   const renderMax = () => {
     const m = maxRpm();
     if (m != null) rpm.max = String(m);
-    maxNote.textContent = m != null ? `max ${m} r/min` : 'max: the server checks it (not in the rig state)';
+    maxNote.textContent = m != null ? `max ${m} r/min` : 'max 3000 r/min unless configured (docs/api.md; the rig state does not report it, the server checks it)';
   };
   renderMax();
   const offMax = session.onChange(renderMax);
   const row = el('div', el('div.row', mk('150 r/min', 'btn-rotate-150', 150), mk('300 r/min', 'btn-rotate-300', 300)),
-    el('div.row', el('label', 'speed ', rpm, ' r/min'), maxNote, el('label', 'revolutions ', revs), mk('Rotate', 'btn-rotate', () => Number(rpm.value)), stop));
-  guardInputs(row, [rpm, revs]);
+    el('div.row', el('label', 'speed ', rpm, ' r/min'), maxNote, mk('Rotate', 'btn-rotate', () => Number(rpm.value)), stop));
+  guardInputs(row, [rpm]);
 
   async function show(run) {
     const head = el('p', el('a', { href: `#/runs/${run.id}` }, `rotation run #${run.id}`), ` · ${run.status}${run.status_detail ? ' · ' + run.status_detail : ''}`);
-    if (run.status === 'running') { clear(result, head, el('span.hint', 'recording: settling 1 s at speed, then the set number of revolutions…')); return; }
+    if (run.status === 'running') { clear(result, head, el('span.hint', 'recording: waiting for the speed to settle (within 3 % for 1 s), then 20 turns…')); return; }
     const m = run.metrics || {};
     clear(result, head, Object.keys(m).length ? rotationMetricsView(m) : el('span.hint', 'no metrics stored'), el('span.hint', 'loading the orbit…'));
     try { result.lastChild.replaceWith(await runOrbits(run.id, clearance.value)); } catch (e) { showProblem(e); }

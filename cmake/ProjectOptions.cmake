@@ -9,11 +9,33 @@ if(BC_SANITIZE)
   target_link_options(bc_project_options INTERFACE -fsanitize=address,undefined)
 endif()
 
+# Clean-build speed (the CI and the README's commands build from scratch on two cores):
+#  - BC_UNITY_BUILD compiles each project target as a few unity translation units, so the heavy
+#    headers (Eigen, GoogleTest, nlohmann/json) are parsed and their templates instantiated once per
+#    batch instead of once per file.
+#  - BC_PRECOMPILED_HEADERS precompiles GoogleTest + Eigen once and reuses that for every test binary.
+# Both are off by default so an edit-compile cycle touches only the file edited; scripts/ turn them on.
+option(BC_UNITY_BUILD "Unity translation units for project targets (faster clean builds)" OFF)
+option(BC_PRECOMPILED_HEADERS "Precompiled GoogleTest/Eigen header for the test binaries" OFF)
+set(BC_UNITY_BATCH_SIZE 8 CACHE STRING "Source files per unity translation unit")
+if(BC_PRECOMPILED_HEADERS)
+  add_library(bc_test_pch STATIC ${PROJECT_SOURCE_DIR}/tests/support/pch_anchor.cpp)
+  target_link_libraries(bc_test_pch PUBLIC bc_project_options GTest::gtest Eigen3::Eigen)
+  target_precompile_headers(bc_test_pch PUBLIC <gtest/gtest.h> <Eigen/Dense> <vector> <string> <cmath>)
+endif()
+
+function(bc_speed_up_build name)
+  if(BC_UNITY_BUILD)
+    set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${BC_UNITY_BATCH_SIZE})
+  endif()
+endfunction()
+
 # bc_add_library(name SOURCES ... DEPS ...): a project static library with the project's flags.
 function(bc_add_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_library(${name} STATIC ${ARG_SOURCES})
   target_link_libraries(${name} PUBLIC bc_project_options ${ARG_DEPS})
+  bc_speed_up_build(${name})
 endfunction()
 
 # bc_add_gtest(name SOURCES ... DEPS ... [LABELS ...]): a GoogleTest binary registered with CTest.
@@ -21,6 +43,10 @@ function(bc_add_gtest name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE bc_project_options ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  bc_speed_up_build(${name})
+  if(BC_PRECOMPILED_HEADERS)
+    target_precompile_headers(${name} REUSE_FROM bc_test_pch)
+  endif()
   include(GoogleTest)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}"
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

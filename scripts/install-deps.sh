@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(
-  build-essential cmake pkg-config gfortran
+  build-essential cmake ninja-build pkg-config gfortran
   libeigen3-dev nlohmann-json3-dev libsqlite3-dev sqlite3
   libboost1.81-dev libgtest-dev libgmock-dev libbenchmark-dev
   libslicot-dev liblapack-dev libblas-dev libmatio-dev libssl-dev

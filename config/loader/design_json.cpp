@@ -1,4 +1,5 @@
 #include "config/loader/design_json.hpp"
+#include "config/loader/json_text.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
@@ -9,11 +10,6 @@
 
 namespace cfg {
 namespace {
-
-std::string shown(const nlohmann::json& value) {
-  std::string text = value.dump();
-  return text.size() > 80 ? text.substr(0, 77) + "..." : text;
-}
 
 std::complex<double> parse_complex(const nlohmann::json& value, const std::string& key) {
   if (value.is_number()) return {value.get<double>(), 0.0};

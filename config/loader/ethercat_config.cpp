@@ -1,4 +1,5 @@
 #include "config/loader/ethercat_config.hpp"
+#include "config/loader/json_text.hpp"
 
 #include <fstream>
 #include <limits>
@@ -9,8 +10,6 @@ namespace {
 using json = nlohmann::json;
 using rt::bus::ethercat::EthercatConfig;
 using rt::bus::ethercat::SlaveConfig;
-
-std::string shown(const json& v) { return v.dump(-1, ' ', false, json::error_handler_t::replace); }
 
 std::uint64_t unsigned_value(const json& v, const std::string& key, std::uint64_t max) {
   std::uint64_t value = 0;

@@ -1,4 +1,5 @@
 #include "config/loader/machine_config.hpp"
+#include "config/loader/json_text.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -67,12 +68,6 @@ const std::vector<FieldSpec>& bryson_fields() {
       {"observer_speed_factor", "1", nullptr, nullptr, &B::observer_speed_factor},
   };
   return fields;
-}
-
-std::string shown(const nlohmann::json& value) {
-  std::string text = value.dump();
-  if (text.size() > 80) text = text.substr(0, 77) + "...";
-  return text;
 }
 
 /// Reads one numeric field: a number, or {"value": number, "unit": "...", ...}.

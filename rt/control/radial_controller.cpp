@@ -1,15 +1,11 @@
 #include "rt/control/radial_controller.hpp"
+#include "rt/control/planar_magnitude.hpp"
 
 #include <cmath>
 
 #include <Eigen/LU>
 
 namespace rt::control {
-
-namespace {
-// sqrt(x² + y²) without std::hypot's overflow protection (slow, and these are µm and A)
-inline double magnitude(double x, double y) { return std::sqrt(x * x + y * y); }
-}  // namespace
 
 namespace {
 template <typename M>
@@ -124,7 +120,7 @@ const RadialVector& RadialController::update(const RadialVector& y_m, const Radi
   if (saturated_) {
     const RadialVector du = -(gains_.k_i * dxi);
     for (int end = 0; end < 2; ++end) {
-      const bool end_saturated = magnitude(u_(2 * end), u_(2 * end + 1)) >= current_limit_a_ * (1.0 - 1e-12);
+      const bool end_saturated = planar_magnitude(u_(2 * end), u_(2 * end + 1)) >= current_limit_a_ * (1.0 - 1e-12);
       if (end_saturated && du(2 * end) * u_(2 * end) + du(2 * end + 1) * u_(2 * end + 1) > 0.0) hold = true;
     }
   }
@@ -136,7 +132,7 @@ const RadialVector& RadialController::update(const RadialVector& y_m, const Radi
   saturated_ = false;
   for (int end = 0; end < 2; ++end) {
     const double ix = u(2 * end), iy = u(2 * end + 1);
-    const double mag = magnitude(ix, iy);
+    const double mag = planar_magnitude(ix, iy);
     if (mag > current_limit_a_ && mag > 0.0) {
       const double scale = current_limit_a_ / mag;
       u(2 * end) = ix * scale;

@@ -11,7 +11,6 @@ static_assert(std::endian::native == std::endian::little, "the process image is 
 static_assert(sizeof(ProcessOutputs::drives) == kOutputImageBytes);
 static_assert(sizeof(ProcessInputs::drives) == kDriveCount * sizeof(DriveInputs));
 
-constexpr std::array<std::uint8_t, 6> kBroadcastMac = {0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
 constexpr std::size_t kLrwDatagram = 0;
 constexpr std::size_t kBrdDatagram = 1;
 constexpr std::size_t kTagDatagram = 2;     // NOP carrying the frame's 32-bit sequence number

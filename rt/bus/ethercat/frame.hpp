@@ -19,6 +19,8 @@
 namespace rt::bus::ethercat {
 
 inline constexpr std::uint16_t kEtherType = 0x88A4;
+/// The master sends every frame to the broadcast address; the slaves pass it on along the ring.
+inline constexpr std::array<std::uint8_t, 6> kBroadcastMac = {0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
 inline constexpr std::size_t kEthernetHeaderBytes = 14;
 inline constexpr std::size_t kEcatHeaderBytes = 2;
 inline constexpr std::size_t kDatagramHeaderBytes = 10;

@@ -1,6 +1,8 @@
 // Physics of the digital twin against closed forms and invariants.
 #include <gtest/gtest.h>
 
+#include <numbers>
+
 #include <cmath>
 #include <complex>
 #include <vector>
@@ -23,7 +25,6 @@ using twin_test::idx;
 using twin_test::quiet_parameters;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 Eigen::Matrix<double, 6, 1> coordinates(const rt::twin::TwinTrueState& s) {
   Eigen::Matrix<double, 6, 1> p;
@@ -115,7 +116,7 @@ TEST(TwinPhysics, ForceConventionRotatesWithElectricalAngle) {
   RigSimParameters p = quiet_parameters();
   p.rotor.gravity_m_per_s2 = 0.0;
   p.motor.viscous_friction_nm_s_per_rad = 0.0;
-  for (double theta_m : {0.0, 0.3, kPi / (2.0 * p.motor.pole_pairs), 2.0}) {
+  for (double theta_m : {0.0, 0.3, std::numbers::pi / (2.0 * p.motor.pole_pairs), 2.0}) {
     DigitalTwin twin(p);
     twin.set_rotor_clamped(true);
     auto s = twin.true_state();
@@ -189,7 +190,7 @@ TEST(TwinPhysics, CurrentLoopStepMatchesDesignBandwidth) {
         break;
       }
     }
-    const double omega = 2.0 * kPi * p.levitation_drive.current_loop_bandwidth_hz / inductance_ratio;
+    const double omega = 2.0 * std::numbers::pi * p.levitation_drive.current_loop_bandwidth_hz / inductance_ratio;
     const double expected = 1.0 / omega;
     EXPECT_NEAR(t63, expected, 0.12 * expected) << inductance_ratio;
     double peak = 0.0;
@@ -215,8 +216,8 @@ TEST(TwinPhysics, BendingModeFrequencyInLinearisedFrf) {
     if (std::abs(h[k](1, 1)) > std::abs(h[peak](1, 1))) peak = k;
   const double softening = p.bearing_d.position_stiffness_n_per_m * p.bending.shape_bearing_d * p.bending.shape_bearing_d +
                            p.bearing_nd.position_stiffness_n_per_m * p.bending.shape_bearing_nd * p.bending.shape_bearing_nd;
-  const double omega_f = 2.0 * kPi * p.bending.frequency_hz;
-  const double expected_hz = std::sqrt(omega_f * omega_f - softening) / (2.0 * kPi);
+  const double omega_f = 2.0 * std::numbers::pi * p.bending.frequency_hz;
+  const double expected_hz = std::sqrt(omega_f * omega_f - softening) / (2.0 * std::numbers::pi);
   EXPECT_NEAR(f[peak], expected_hz, 1.0);
   EXPECT_NEAR(f[peak], p.bending.frequency_hz, 0.005 * p.bending.frequency_hz);
   // Half-power bandwidth of the resonant part: Δf ≈ 2ζf.
@@ -278,8 +279,8 @@ TEST(TwinPhysics, FreeRotorNutatesForwardAtPolarOverTransverseInertiaTimesSpeed)
     const auto t = twin.true_state();
     const double phase = std::atan2(t.q_dot(2), t.q_dot(3));  // angle of (α̇_y, α̇_x) = tip velocity (x, y)
     double d = phase - previous;
-    if (d > kPi) d -= 2.0 * kPi;
-    if (d < -kPi) d += 2.0 * kPi;
+    if (d > std::numbers::pi) d -= 2.0 * std::numbers::pi;
+    if (d < -std::numbers::pi) d += 2.0 * std::numbers::pi;
     unwrapped += d;
     previous = phase;
   }
@@ -302,7 +303,7 @@ TEST(TwinPhysics, EnergyIsConservedWithoutDampingIncludingGyroscopics) {
   s.bending_dot << 1e-5, 2e-5;
   twin.set_true_state(s);
   const RotorMechanics mech(p, 25e-6, 2.5e-6);
-  const double wf = 2.0 * kPi * p.bending.frequency_hz;
+  const double wf = 2.0 * std::numbers::pi * p.bending.frequency_hz;
   auto energy = [&](const rt::twin::TwinTrueState& t, double& kinetic) {
     const auto c = coordinates(t);
     kinetic = 0.5 * p.rotor.mass_kg * (t.q_dot(0) * t.q_dot(0) + t.q_dot(1) * t.q_dot(1)) +

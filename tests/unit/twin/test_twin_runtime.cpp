@@ -1,6 +1,8 @@
 // Determinism, allocation-free stepping, sensors and the SimBus.
 #include <gtest/gtest.h>
 
+#include <numbers>
+
 #include <cmath>
 #include <complex>
 #include <cstring>
@@ -17,7 +19,6 @@ namespace cw = rt::bus::controlword;
 namespace sw = rt::bus::statusword;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 /// A deterministic excitation: enable everything, lift-ish currents, torque current.
 rt::bus::ProcessOutputs pattern(int k) {
@@ -89,7 +90,7 @@ TEST(TwinRuntime, SensorsShowRunoutQuantisedToTheLsbAndTheEncoderAngle) {
   rt::twin::DigitalTwin twin(p);
   twin.set_rotor_clamped(true);
   auto s = twin.true_state();
-  const double omega = 2.0 * kPi * 5.0;  // 300 r/min
+  const double omega = 2.0 * std::numbers::pi * 5.0;  // 300 r/min
   s.speed_rad_s = omega;
   twin.set_true_state(s);
   const int n = 4000;  // exactly one revolution at 5 r/s
@@ -99,7 +100,7 @@ TEST(TwinRuntime, SensorsShowRunoutQuantisedToTheLsbAndTheEncoderAngle) {
     const auto& sensors = twin.inputs().sensors;
     for (int c = 0; c < 4; ++c) EXPECT_EQ(sensors.position_nm[c] % 15, 0);
     const double theta = twin.true_state().angle_rad;
-    EXPECT_LE(std::abs(static_cast<double>(sensors.encoder_counts) - theta * 65536.0 / (2.0 * kPi)), 0.5 + 1e-6);
+    EXPECT_LE(std::abs(static_cast<double>(sensors.encoder_counts) - theta * 65536.0 / (2.0 * std::numbers::pi)), 0.5 + 1e-6);
     one_x_d += sensors.position_nm[0] * 1e-9 * std::polar(1.0, -theta);
     two_x_nd += sensors.position_nm[2] * 1e-9 * std::polar(1.0, -2.0 * theta);
   }

@@ -1,4 +1,5 @@
 #include "config/loader/server_config.hpp"
+#include "config/loader/json_text.hpp"
 
 #include <fstream>
 
@@ -9,7 +10,6 @@ namespace cfg {
 using nlohmann::json;
 
 namespace {
-std::string shown(const json& v) { return v.dump(-1, ' ', false, json::error_handler_t::replace); }
 
 std::string get_string(const json& doc, const char* key, const std::string& fallback) {
   auto it = doc.find(key);
@@ -45,7 +45,7 @@ ServerConfig parse_server_config(const json& doc) {
   static const char* known[] = {"bind",          "port",           "db",
                                 "config_dir",    "web_dir",        "rig",       "rig_clock",
                                 "io_threads",    "control_lease_s", "body_limit_bytes",
-                                "ws_send_queue_bytes", "allowed_origins", "tokens", "_comment"};
+                                "ws_send_queue_bytes", "max_speed_rpm", "allowed_origins", "tokens", "_comment"};
   for (auto it = doc.begin(); it != doc.end(); ++it) {
     bool ok = false;
     for (const char* k : known) ok = ok || it.key() == k;
@@ -66,6 +66,8 @@ ServerConfig parse_server_config(const json& doc) {
   c.control_lease_s = get_number(doc, "control_lease_s", c.control_lease_s, 1, 86400);
   c.body_limit_bytes = static_cast<std::size_t>(get_number(doc, "body_limit_bytes", static_cast<double>(c.body_limit_bytes), 1024, 64 << 20));
   c.ws_send_queue_bytes = static_cast<std::size_t>(get_number(doc, "ws_send_queue_bytes", static_cast<double>(c.ws_send_queue_bytes), 64 << 10, 256 << 20));
+  // Up to the nominal speed of Table 1; the rotor's first bending mode is not known before step VI.
+  c.max_speed_rpm = get_number(doc, "max_speed_rpm", c.max_speed_rpm, 1, 30000);
   if (auto it = doc.find("allowed_origins"); it != doc.end()) {
     if (!it->is_array()) throw ServerConfigError("allowed_origins", "allowed_origins must be an array of strings");
     for (const auto& o : *it) {

@@ -34,6 +34,9 @@ struct ServerConfig {
   double control_lease_s = 60.0;
   std::size_t body_limit_bytes = 1 << 20;
   std::size_t ws_send_queue_bytes = 4 << 20;
+  /// Highest rotation speed POST /api/rig/rotate accepts during commissioning. Rotation tests run
+  /// far below the machine's nominal 30 000 r/min (Table 1); the paper's are at 150 and 300 r/min.
+  double max_speed_rpm = 3000.0;
   std::vector<std::string> allowed_origins;
   std::vector<ServerTokenConfig> tokens;
 };

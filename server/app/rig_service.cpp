@@ -92,6 +92,7 @@ class RuntimeRigService final : public RigService {
     out["rig"] = ctx_.config.rig;
     out.update(rig_bus_->describe());
     out["rig_clock"] = ctx_.config.rig_clock;
+    out["max_speed_rpm"] = max_speed_rpm();
     const auto rec = recorder_.recording_run_id();
     out["recording_run_id"] = rec ? json(*rec) : json(nullptr);
     out["recorder"] = recorder_.stats_json();
@@ -120,6 +121,9 @@ class RuntimeRigService final : public RigService {
     start.model_id = ctx_.store->get_gain_set(gain_set_id).model_id;  // the gain set's design model
     start.config = {{"rig", ctx_.config.rig}, {"profile", request.profile}, {"ramp_s", request.ramp_s}, {"actor", actor}};
     start.software_version = kSoftwareVersion;
+    // Events the pump has not handled yet (the landing of a reset, say) happened before this cycle
+    // and must not close the recording begun here.
+    recording_since_cycle_ = snap.cycles;
     const auto run_id = recorder_.begin(start);
     rt::loop::Command c;
     c.type = rt::loop::CommandType::lift;
@@ -191,7 +195,7 @@ class RuntimeRigService final : public RigService {
     return out;
   }
 
-  double max_speed_rpm() const override { return kDefaultMaxSpeedRpm; }
+  double max_speed_rpm() const override { return ctx_.config.max_speed_rpm; }
 
   IdentificationService& identification() override { return *identification_; }
 
@@ -342,7 +346,8 @@ class RuntimeRigService final : public RigService {
       state["op"] = "state";
       ctx_.hub->broadcast(state);
     }
-    // Close the recording when the rotor is down again.
+    // Close the recording when the rotor is down again (after the lift-up that began it).
+    if (e.cycle <= recording_since_cycle_) return;
     if (e.kind == rt::loop::EventKind::trip) {
       recorder_.finish("failed", std::string("trip: ") + rt::control::to_string(e.cause));
     } else if (e.kind == rt::loop::EventKind::state_changed && e.state == rt::control::RigState::landed) {
@@ -362,6 +367,7 @@ class RuntimeRigService final : public RigService {
   std::thread pump_;
   std::atomic<bool> stop_pump_{false};
   std::atomic<bool> shut_down_{false};
+  std::atomic<std::uint64_t> recording_since_cycle_{0};  ///< loop cycle when the current recording began
   SampleTaps taps_;
   std::mutex rotation_mutex_;
   std::shared_ptr<RotationRunTap> rotation_;

@@ -17,10 +17,6 @@ namespace server::app {
 struct AppContext;
 class IdentificationService;
 
-/// Highest rotation speed `POST /api/rig/rotate` accepts (422 above). TODO(lead): from
-/// config/server.json `max_speed_rpm` once cfg::ServerConfig has it (snippet in the identsrv report).
-inline constexpr double kDefaultMaxSpeedRpm = 3000.0;
-
 struct LiftRequest {
   std::optional<std::int64_t> gain_set_id;
   std::string profile = "step";  ///< "step" | "ramp"

@@ -1,0 +1,62 @@
+// config/server.json loader: defaults, ranges and unknown keys, each error naming its key.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "config/loader/server_config.hpp"
+
+namespace {
+
+std::string error_key(const nlohmann::json& doc) {
+  try {
+    cfg::parse_server_config(doc);
+  } catch (const cfg::ServerConfigError& e) {
+    return e.key();
+  }
+  return "<accepted>";
+}
+
+}  // namespace
+
+TEST(ServerConfig, TheShippedFileLoadsWithItsDocumentedValues) {
+  const cfg::ServerConfig c = cfg::load_server_config(BC_CONFIG_DIR "/server.json");
+  EXPECT_EQ(c.bind_address, "127.0.0.1");
+  EXPECT_EQ(c.port, 8080);
+  EXPECT_EQ(c.rig, "sim");
+  EXPECT_DOUBLE_EQ(c.max_speed_rpm, 3000.0);
+}
+
+TEST(ServerConfig, MaxSpeedIsReadAndBoundedByTheNominalSpeed) {
+  EXPECT_DOUBLE_EQ(cfg::parse_server_config({{"max_speed_rpm", 600}}).max_speed_rpm, 600.0);
+  EXPECT_DOUBLE_EQ(cfg::parse_server_config(nlohmann::json::object()).max_speed_rpm, 3000.0);
+  EXPECT_EQ(error_key({{"max_speed_rpm", 30001}}), "max_speed_rpm");  // above Table 1's 30 000 r/min
+  EXPECT_EQ(error_key({{"max_speed_rpm", 0}}), "max_speed_rpm");
+  EXPECT_EQ(error_key({{"max_speed_rpm", "fast"}}), "max_speed_rpm");
+}
+
+TEST(ServerConfig, BadValuesAndUnknownKeysNameTheirKey) {
+  EXPECT_EQ(error_key({{"port", 70000}}), "port");
+  EXPECT_EQ(error_key({{"rig", "can:0"}}), "rig");
+  EXPECT_EQ(error_key({{"rig_clock", "sundial"}}), "rig_clock");
+  EXPECT_EQ(error_key({{"max_sped_rpm", 100}}), "max_sped_rpm");
+  EXPECT_EQ(error_key({{"allowed_origins", "http://x"}}), "allowed_origins");
+  EXPECT_EQ(error_key({{"rig", "ethercat:eth0"}}), "<accepted>");
+}
+
+TEST(ServerConfig, AnErrorMessageQuotesAHostileValueSafely) {
+  // Invalid UTF-8 and a long value: the message is still built, and cut short.
+  const std::string bad_utf8 = "\xff\xfe";
+  try {
+    cfg::parse_server_config({{"bind", 5}});
+    FAIL() << "bind = 5 accepted";
+  } catch (const cfg::ServerConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("bind = 5"), std::string::npos) << e.what();
+  }
+  try {
+    cfg::parse_server_config({{"port", std::string(500, 'x') + bad_utf8}});
+    FAIL() << "a string port accepted";
+  } catch (const cfg::ServerConfigError& e) {
+    EXPECT_EQ(e.key(), "port");
+    EXPECT_LT(std::string(e.what()).size(), 200u) << e.what();
+  }
+}

@@ -1,13 +1,9 @@
 #include "rt/control/supervisor.hpp"
+#include "rt/control/planar_magnitude.hpp"
 
 #include <cmath>
 
 namespace rt::control {
-
-namespace {
-// sqrt(x² + y²) without std::hypot's overflow protection (slow, and these are µm and A)
-inline double magnitude(double x, double y) { return std::sqrt(x * x + y * y); }
-}  // namespace
 
 void Supervisor::reset_counters() {
   consecutive_bus_errors_ = 0;
@@ -25,7 +21,9 @@ TripCause Supervisor::check(const SupervisorInputs& in) {
   consecutive_bus_errors_ = in.bus_status == bus::BusStatus::ok ? 0 : consecutive_bus_errors_ + 1;
 
   if (!in.all_finite) return TripCause::non_finite;
-  if (consecutive_bus_errors_ >= config_.bus_errors_to_trip) return TripCause::bus_fault;
+  // Like overruns, bus errors trip only while currents flow: a landed rotor has nothing to drop, and
+  // a segment still coming up (or recovering to OP) must not leave the rig tripped before a lift-up.
+  if (controlling && consecutive_bus_errors_ >= config_.bus_errors_to_trip) return TripCause::bus_fault;
   for (std::size_t d = 0; d < bus::kDriveCount; ++d) {
     if (!in.drive_enabled[d]) continue;
     const bool fault_bit = (in.statusword[d] & bus::statusword::mask_short) == bus::statusword::fault;
@@ -41,7 +39,7 @@ TripCause Supervisor::check(const SupervisorInputs& in) {
     const double limit = config_.position_trip_fraction * config_.clearance_m;
     // the backup clearance is a circle: compare each end's radial displacement |(x, y)|
     for (int end = 0; end < 2; ++end)
-      if (magnitude(in.position_m[2 * end], in.position_m[2 * end + 1]) > limit) return TripCause::position_limit;
+      if (planar_magnitude(in.position_m[2 * end], in.position_m[2 * end + 1]) > limit) return TripCause::position_limit;
     if (std::abs(in.axial_position_m) > config_.position_trip_fraction * config_.axial_clearance_m)
       return TripCause::position_limit;
   }

@@ -3,7 +3,7 @@
 /// The supervisor: per-cycle safety checks that trip the rig (currents off, rotor onto the backup
 /// bearings). Checked in this order, the first failing check is the recorded cause:
 ///   1. non-finite measurement / estimate / output          → non_finite
-///   2. `bus_errors_to_trip` consecutive bus errors           → bus_fault
+///   2. while currents flow: `bus_errors_to_trip` consecutive bus errors → bus_fault
 ///   3. an enabled drive in fault (statusword or error code)  → drive_fault
 ///   4. sensor terminal status ≠ 0                            → sensor_fault
 ///   5. |i| of any drive (dq magnitude) > overcurrent_a       → overcurrent

@@ -188,6 +188,14 @@ TEST(Supervisor, EachCauseTripsWithItsName) {
   }
   {
     Supervisor s(cfg);
+    auto in = healthy(RigState::landed);  // no current flows: bus errors are counted, not tripped on
+    in.bus_status = rt::bus::BusStatus::link_down;
+    for (int k = 0; k < 10; ++k) EXPECT_EQ(s.check(in), TripCause::none);
+    in.state = RigState::lifting;  // a lift-up on a still-broken bus trips at once
+    EXPECT_EQ(s.check(in), TripCause::bus_fault);
+  }
+  {
+    Supervisor s(cfg);
     auto in = healthy(RigState::levitating);
     in.statusword[1] = 0x0008;
     EXPECT_EQ(s.check(in), TripCause::drive_fault);

@@ -194,6 +194,7 @@ void register_design_routes(http::Router& router, AppContext& ctx) {
 
   router.add({"GET", "/api/gainsets", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
+                http::reject_unknown_query(r, {"model_id"});
                 std::optional<std::int64_t> model_id;
                 if (auto m = r.query_param("model_id")) model_id = http::parse_query_int("model_id", *m, 1, INT64_MAX);
                 json list = json::array();
@@ -210,7 +211,7 @@ void register_design_routes(http::Router& router, AppContext& ctx) {
 
   router.add({"POST", "/api/gainsets/{id}/activate", http::Access::operator_control, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
-                http::parse_json_object_body(r);
+                http::reject_unknown_fields(http::parse_json_object_body(r), {});
                 const auto gs = ctx.store->get_gain_set(http::parse_path_id(r, "id"));
                 const auto current = current_model(ctx);
                 const auto verdict = check_gain_set_on_model(gs, current.parameters);

@@ -11,5 +11,13 @@ if(TARGET bc-server)
   add_test(NAME server_stream_test
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/server_stream_test.py
             --server $<TARGET_FILE:bc-server> --repo ${PROJECT_SOURCE_DIR})
-  set_tests_properties(server_stream_test PROPERTIES LABELS integration TIMEOUT 300)
+  # Wall clock at 50 µs: alone, so another test cannot take its core.
+  set_tests_properties(server_stream_test PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
+endif()
+if(TARGET bc-server)
+  # Step VI through the server: identification, abort, FRF export (csv/mat), retune, rotation runs.
+  add_test(NAME server_identification_test
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_identification_api.py
+            --server $<TARGET_FILE:bc-server> --repo ${PROJECT_SOURCE_DIR})
+  set_tests_properties(server_identification_test PROPERTIES LABELS integration TIMEOUT 180)
 endif()

@@ -15,3 +15,12 @@ else()
   set(server_unit_deps bc_server_unit_core)
 endif()
 bc_add_gtest(server_unit_tests SOURCES server_unit_test.cpp DEPS ${server_unit_deps} LABELS unit)
+# Identification pieces of the server (plan parsing, time-left estimator, indirect FRF estimate).
+if(TARGET bc_server_core)
+  bc_add_gtest(server_identification_unit_tests SOURCES test_identification_units.cpp DEPS bc_server_core LABELS unit)
+else()
+  bc_add_gtest(server_identification_unit_tests SOURCES test_identification_units.cpp
+    ${PROJECT_SOURCE_DIR}/server/app/identification_progress.cpp ${PROJECT_SOURCE_DIR}/server/app/identification_plan.cpp
+    ${PROJECT_SOURCE_DIR}/server/app/identification_results.cpp
+    DEPS bc_server_unit_core rt_ident rt_excite LABELS unit)
+endif()

@@ -84,7 +84,7 @@ export async function mount(main) {
   const mn = numberField('m_n', 'lqr-mn', { unit: 'µm', placeholder: 'default 0.083·C_min', field: 'm_n' });
   const umax = numberField('u_max', 'lqr-umax', { unit: 'A', placeholder: 'default 2', field: 'u_max_a' });
   const wi = numberField('integral weight', 'lqr-wi', { placeholder: 'server default', field: 'integral_weight' });
-  const of1 = numberField('observer ×', 'lqr-of', { placeholder: 'server default', field: 'observer_factor' });
+  const of1 = numberField('observer ×', 'lqr-of', { placeholder: 'empty = Kalman (default)', field: 'observer_factor' });
   const lqrBtn = opButton('Design LQR', async () => {
     const body = { method: 'lqr' };
     // µm → m by division: 25 / 1e6 is the double nearest 25e-6, while 25 * 1e-6 is one ulp below it.
@@ -101,7 +101,7 @@ export async function mount(main) {
 
   // Pole placement
   const poles = el('textarea', { id: 'pp-poles', dataset: { field: 'poles' }, rows: 6, cols: 34, placeholder: 'one pole per line: 0.98806 or 0.97+0.01j' });
-  const of2 = numberField('observer ×', 'pp-of', { placeholder: 'server default', field: 'observer_factor' });
+  const of2 = numberField('observer ×', 'pp-of', { placeholder: 'empty = Kalman (default)', field: 'observer_factor' });
   // The paper's initial choice is the server's default for pole placement (no "poles" field): all
   // 16 augmented poles at z = exp(−√(K_x/m)·T_s). One click designs it; the poles it used fill the list.
   const initBtn = opButton("Paper's initial choice", async () => {

@@ -7,7 +7,7 @@
 
 namespace {
 
-std::string error_key(const nlohmann::json& doc) {
+std::string server_config_error_key(const nlohmann::json& doc) {
   try {
     cfg::parse_server_config(doc);
   } catch (const cfg::ServerConfigError& e) {
@@ -29,18 +29,18 @@ TEST(ServerConfig, TheShippedFileLoadsWithItsDocumentedValues) {
 TEST(ServerConfig, MaxSpeedIsReadAndBoundedByTheNominalSpeed) {
   EXPECT_DOUBLE_EQ(cfg::parse_server_config({{"max_speed_rpm", 600}}).max_speed_rpm, 600.0);
   EXPECT_DOUBLE_EQ(cfg::parse_server_config(nlohmann::json::object()).max_speed_rpm, 3000.0);
-  EXPECT_EQ(error_key({{"max_speed_rpm", 30001}}), "max_speed_rpm");  // above Table 1's 30 000 r/min
-  EXPECT_EQ(error_key({{"max_speed_rpm", 0}}), "max_speed_rpm");
-  EXPECT_EQ(error_key({{"max_speed_rpm", "fast"}}), "max_speed_rpm");
+  EXPECT_EQ(server_config_error_key({{"max_speed_rpm", 30001}}), "max_speed_rpm");  // above Table 1's 30 000 r/min
+  EXPECT_EQ(server_config_error_key({{"max_speed_rpm", 0}}), "max_speed_rpm");
+  EXPECT_EQ(server_config_error_key({{"max_speed_rpm", "fast"}}), "max_speed_rpm");
 }
 
 TEST(ServerConfig, BadValuesAndUnknownKeysNameTheirKey) {
-  EXPECT_EQ(error_key({{"port", 70000}}), "port");
-  EXPECT_EQ(error_key({{"rig", "can:0"}}), "rig");
-  EXPECT_EQ(error_key({{"rig_clock", "sundial"}}), "rig_clock");
-  EXPECT_EQ(error_key({{"max_sped_rpm", 100}}), "max_sped_rpm");
-  EXPECT_EQ(error_key({{"allowed_origins", "http://x"}}), "allowed_origins");
-  EXPECT_EQ(error_key({{"rig", "ethercat:eth0"}}), "<accepted>");
+  EXPECT_EQ(server_config_error_key({{"port", 70000}}), "port");
+  EXPECT_EQ(server_config_error_key({{"rig", "can:0"}}), "rig");
+  EXPECT_EQ(server_config_error_key({{"rig_clock", "sundial"}}), "rig_clock");
+  EXPECT_EQ(server_config_error_key({{"max_sped_rpm", 100}}), "max_sped_rpm");
+  EXPECT_EQ(server_config_error_key({{"allowed_origins", "http://x"}}), "allowed_origins");
+  EXPECT_EQ(server_config_error_key({{"rig", "ethercat:eth0"}}), "<accepted>");
 }
 
 TEST(ServerConfig, AnErrorMessageQuotesAHostileValueSafely) {

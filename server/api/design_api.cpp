@@ -194,7 +194,6 @@ void register_design_routes(http::Router& router, AppContext& ctx) {
 
   router.add({"GET", "/api/gainsets", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
-                http::reject_unknown_query(r, {"model_id"});
                 std::optional<std::int64_t> model_id;
                 if (auto m = r.query_param("model_id")) model_id = http::parse_query_int("model_id", *m, 1, INT64_MAX);
                 json list = json::array();

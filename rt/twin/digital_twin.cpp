@@ -440,9 +440,7 @@ void DigitalTwin::unpack_linear_state(const Eigen::VectorXd& x) {
   drives_[kLevNd].unpack_linear_state(x.data() + RotorMechanics::kStates + drives_[kLevD].linear_state_size());
 }
 
-LinearisedPlant DigitalTwin::linearised_plant() const {
-  // A fresh twin with the same truth, at the centre, standstill, no gravity, unbalance or noise:
-  // its one-cycle map is then exactly linear, so Φ and Γ are read off column by column.
+DigitalTwin DigitalTwin::linearisation_base() const {
   RigSimParameters lp = parameters_;
   lp.rotor.gravity_m_per_s2 = 0.0;
   lp.unbalance = UnbalanceParameters{};
@@ -453,6 +451,7 @@ LinearisedPlant DigitalTwin::linearised_plant() const {
   for (std::uint16_t cw : {bus::controlword::shutdown, bus::controlword::switch_on, bus::controlword::enable_operation}) {
     out.drives[kLevD].controlword = cw;
     out.drives[kLevNd].controlword = cw;
+    out.drives[kAxial].controlword = cw;
     base.apply_outputs(out);
     base.step();
   }
@@ -461,6 +460,13 @@ LinearisedPlant DigitalTwin::linearised_plant() const {
   base.omega_ = 0.0;
   base.axial_z_ = base.axial_zdot_ = 0.0;
   base.mechanics_.prepare(0.0);
+  return base;
+}
+
+LinearisedPlant DigitalTwin::linearised_plant() const {
+  // Φ and Γ are read off the linear one-cycle map column by column.
+  const RigSimParameters& lp = parameters_;
+  DigitalTwin base = linearisation_base();
   const int n = base.linear_state_size();
   Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
   base.unpack_linear_state(zero);
@@ -509,6 +515,58 @@ std::vector<Eigen::Matrix4cd> DigitalTwin::linearised_plant_frf(const std::vecto
     const std::complex<double> z = std::polar(1.0, 2.0 * kPi * f * plant.sample_time_s);
     const Eigen::MatrixXcd m = z * Eigen::MatrixXcd::Identity(n, n) - phi;
     result.emplace_back(c * m.partialPivLu().solve(gamma));
+  }
+  return result;
+}
+
+std::vector<std::complex<double>> DigitalTwin::linearised_axial_frf(const std::vector<double>& frequencies_hz) const {
+  DigitalTwin base = linearisation_base();
+  DriveModel& drive = base.drives_[kAxial];
+  const int n = 2 + drive.linear_state_size();  // [z, ż, axial drive states]
+  std::vector<double> state(static_cast<std::size_t>(n), 0.0);
+  auto unpack = [&](DigitalTwin& t, const std::vector<double>& x) {
+    t.axial_z_ = x[0];
+    t.axial_zdot_ = x[1];
+    t.drives_[kAxial].unpack_linear_state(x.data() + 2);
+  };
+  auto pack = [&](const DigitalTwin& t, std::vector<double>& x) {
+    x[0] = t.axial_z_;
+    x[1] = t.axial_zdot_;
+    t.drives_[kAxial].pack_linear_state(x.data() + 2);
+  };
+  unpack(base, state);
+  // Small enough to stay far from the axial stops (no contact force), large enough for rounding.
+  constexpr double state_step = 1e-7;
+  Eigen::MatrixXd phi(n, n);
+  Eigen::VectorXd gamma(n);
+  std::vector<double> x(static_cast<std::size_t>(n));
+  for (int j = 0; j < n; ++j) {
+    DigitalTwin t = base;
+    std::vector<double> e(static_cast<std::size_t>(n), 0.0);
+    e[static_cast<std::size_t>(j)] = state_step;
+    unpack(t, e);
+    t.step();
+    pack(t, x);
+    for (int i = 0; i < n; ++i) phi(i, j) = x[static_cast<std::size_t>(i)] / state_step;
+  }
+  constexpr double input_step_a = 1e-3;
+  {
+    DigitalTwin t = base;
+    t.drives_[kAxial].set_command(bus::controlword::enable_operation, input_step_a, 0.0);
+    t.step();
+    pack(t, x);
+    for (int i = 0; i < n; ++i) gamma(i) = x[static_cast<std::size_t>(i)] / input_step_a;
+  }
+  Eigen::RowVectorXcd c = Eigen::RowVectorXcd::Zero(n);
+  c(0) = 1.0;  // the axial sensor reads z
+  std::vector<std::complex<double>> result;
+  result.reserve(frequencies_hz.size());
+  const Eigen::MatrixXcd phi_c = phi.cast<std::complex<double>>();
+  const Eigen::VectorXcd gamma_c = gamma.cast<std::complex<double>>();
+  for (double f : frequencies_hz) {
+    const std::complex<double> z = std::polar(1.0, 2.0 * kPi * f * parameters_.simulation.cycle_time_s);
+    const Eigen::MatrixXcd m = z * Eigen::MatrixXcd::Identity(n, n) - phi_c;
+    result.push_back((c * m.partialPivLu().solve(gamma_c))(0));
   }
   return result;
 }

@@ -119,9 +119,17 @@ class DigitalTwin {
   LinearisedPlant linearised_plant() const;
   /// H(e^{jωT}) = C(e^{jωT}I − Φ)⁻¹Γ at each frequency (Hz); rows: sensors, columns: references.
   std::vector<Eigen::Matrix4cd> linearised_plant_frf(const std::vector<double>& frequencies_hz) const;
+  /// The axial channel's G_z(e^{jωT}) = Z/I_z,ref (m/A) at each frequency (Hz): the rotor's axial
+  /// point mass with its negative stiffness, driven through the axial drive's current loop, delay
+  /// and limits-free winding, read off the twin's one-cycle map as linearised_plant() does.
+  /// Allocates: never call on the cyclic path.
+  std::vector<std::complex<double>> linearised_axial_frf(const std::vector<double>& frequencies_hz) const;
 
  private:
   static std::size_t index(bus::DriveIndex d) { return static_cast<std::size_t>(d); }
+  /// A twin with this one's truth at the centre, standstill, drives enabled, no gravity, unbalance
+  /// or contact: its one-cycle map is exactly linear in the states the linearisations perturb.
+  DigitalTwin linearisation_base() const;
   void current_sample();
   bool contact_possible() const;
   std::complex<double> rotation_at(double theta);

@@ -176,3 +176,46 @@ TEST(IdentifyTwin, FullPlanFrfModeFitAndRetune) {
   std::printf("orbit 0-peak %.2f um: ISO 14839-2 zone %c\n", orbit * 1e6, ident::to_char(orbit_zone));
   EXPECT_EQ(orbit_zone, ident::IsoZone::A);
 }
+
+// The axial input: G_z = Z/I_z from the same indirect closed-loop estimate, judged against the
+// twin's own linearised axial channel (mass, negative stiffness, axial drive), to the same 1 dB / 5°.
+TEST(IdentifyTwin, AxialFrfMatchesTheTwinsLinearisedAxialChannel) {
+  const twin::RigSimParameters truth = test_support::rig_truth();
+  test_support::TwinRig rig(truth);
+  rig.levitate(0.3);
+
+  excite::SteppedSinePlan plan;
+  plan.inputs = {excite::ExcitationInput::axial};
+  plan.start_hz = 10.0;
+  plan.points = 16;
+  const ident::IdentificationOutcome run = identify(rig, plan);
+  std::printf("axial: %s, %zu points, rig %.1f s, wall %.2f s\n", excite::to_string(run.status), run.records.size(),
+              run.rig_time_s, run.wall_time_s);
+  ASSERT_EQ(run.status, excite::RunStatus::finished) << excite::to_string(run.abort_reason) << " " << run.stop_detail;
+  ASSERT_EQ(rig.loop->state(), control::RigState::levitating);
+  const ident::FrfEstimate est = ident::estimate_frf(run.records);
+  ASSERT_EQ(est.axial.size(), 16u);
+  EXPECT_TRUE(est.radial.empty());  // no radial experiment ran
+
+  std::vector<double> f;
+  for (const auto& p : est.axial) f.push_back(p.frequency_hz);
+  const auto lin = rig.bus->twin().linearised_axial_frf(f);
+  double worst_db = 0.0, worst_deg = 0.0;
+  for (std::size_t k = 0; k < f.size(); ++k) {
+    // The loop stages its outputs by one cycle (SimBus latency 1), as for the radial channels.
+    const std::complex<double> t = lin[k] * std::polar(1.0, -2.0 * std::numbers::pi * f[k] * kTs);
+    const double e_db = db(est.axial[k].plant, t), e_deg = deg(est.axial[k].plant, t);
+    worst_db = std::max(worst_db, std::abs(e_db));
+    worst_deg = std::max(worst_deg, std::abs(e_deg));
+    EXPECT_LT(std::abs(e_db), 1.0) << f[k] << " Hz G_z";
+    EXPECT_LT(std::abs(e_deg), 5.0) << f[k] << " Hz G_z";
+    EXPECT_GT(est.axial[k].coherence, 0.9) << f[k] << " Hz";
+  }
+  std::printf("axial FRF vs twin: %zu points, worst %.3f dB, %.3f deg\n", f.size(), worst_db, worst_deg);
+  // Independent sanity check of the twin's linearisation itself: far below the current loop's
+  // bandwidth and above the negative-stiffness corner, |G_z| → K_i,ax / (m·ω²) (a free mass).
+  const double m = truth.rotor.mass_kg, ki = truth.axial.current_stiffness_n_per_a, kx = truth.axial.position_stiffness_n_per_m;
+  const double f_check = 60.0, w = 2.0 * std::numbers::pi * f_check;
+  const auto g60 = rig.bus->twin().linearised_axial_frf({f_check});
+  EXPECT_NEAR(std::abs(g60[0]), ki / (m * w * w + kx), 0.05 * ki / (m * w * w + kx));
+}

@@ -294,8 +294,15 @@ def run_checks(args):
     op, data = ws_recv(s)
     check(json.loads(data).get("op") == "subscribed" and json.loads(data)["decimation"] == 20, "WS subscribe at 1 kHz")
     ws_send_text(s, "{bad")
-    op, data = ws_recv(s)
-    check(json.loads(data).get("op") == "error", "WS bad message → error message, connection stays")
+    # Telemetry of the 1 kHz subscription (binary) and broadcasts (state, events) may arrive before
+    # the reply; the reply is the first text message whose op is "error".
+    got_error = False
+    for _ in range(1000):
+        op, data = ws_recv(s)
+        if op == 1 and json.loads(data).get("op") == "error":
+            got_error = True
+            break
+    check(got_error, "WS bad message → error message, connection stays")
     s2, st, _ = ws_connect("/api/stream?token=" + VIEW)
     check(st == 101, "WS token as query parameter")
     s2.close()

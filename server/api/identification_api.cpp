@@ -24,8 +24,7 @@ using http::ApiResponse;
 namespace {
 
 IdentificationService& identification(AppContext& ctx) {
-  if (!ctx.rig) throw ApiError(503, "no rig is running (rig '" + ctx.config.rig + "' could not be started; see the server log)");
-  return ctx.rig->identification();
+  return running_rig(ctx).identification();
 }
 
 /// The stored evaluation rows of an identification run that has ended (409 while none exist).

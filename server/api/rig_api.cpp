@@ -12,10 +12,7 @@ using http::ApiRequest;
 using http::ApiResponse;
 
 namespace {
-RigService& rig(AppContext& ctx) {
-  if (!ctx.rig) throw ApiError(503, "no rig is running (rig '" + ctx.config.rig + "' could not be started; see the server log)");
-  return *ctx.rig;
-}
+RigService& rig(AppContext& ctx) { return running_rig(ctx); }
 }  // namespace
 
 void register_rig_routes(http::Router& router, AppContext& ctx) {

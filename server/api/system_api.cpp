@@ -38,6 +38,11 @@ std::string iso_time(std::int64_t ns) {
   return text;
 }
 
+RigService& running_rig(const AppContext& ctx) {
+  if (!ctx.rig) throw ApiError(503, "no rig is running (rig '" + ctx.config.rig + "' could not be started; see the server log)");
+  return *ctx.rig;
+}
+
 void AppContext::log_event(const std::string& kind, const std::string& actor, const json& details,
                            std::optional<std::int64_t> run_id) const {
   const auto t = now_ns();

@@ -46,6 +46,9 @@ struct AppContext {
                  std::optional<std::int64_t> run_id = std::nullopt) const;
 };
 
+/// The running rig; throws http::ApiError 503 naming the configured rig when none could be started.
+RigService& running_rig(const AppContext& ctx);
+
 /// Current time, ns since the Unix epoch.
 std::int64_t now_ns();
 /// ISO 8601 UTC text of a time in ns since the epoch ("2026-12-11T23:40:00.123Z").

@@ -138,7 +138,9 @@ def main():
 
 def run_checks():
     short = {"inputs": ["x_D", "y_D", "x_ND", "y_ND"], "f_min_hz": 10, "f_max_hz": 700, "points": 8,
-             "extra_frequencies_hz": [560, 580, 600, 620, 640]}
+             "extra_frequencies_hz": [560, 580, 600, 620, 640],
+             # the drive limit: near the 600 Hz bending mode the rigid LQR's demand can pass the 8 A default
+             "current_limit_a": 10}
     spec = req("GET", "/api/openapi.json", token=None)[1]
     for path in ("/api/identifications", "/api/identifications/{run_id}", "/api/identifications/{run_id}/abort",
                  "/api/runs/{id}/frf", "/api/retune"):

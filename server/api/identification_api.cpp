@@ -97,7 +97,7 @@ void register_identification_routes(http::Router& router, AppContext& ctx) {
               {"Step VI: adaptive stepped-sine identification on the levitating rotor (runs on its own thread; "
                "progress over GET /api/identifications/{run_id} and ident_progress/ident_point stream messages). "
                "Stores a run of kind identification. 409 unless levitating or while another runs.",
-               R"({"inputs":["x_D","y_D","x_ND","y_ND"],"f_min_hz":1,"f_max_hz":750,"points":36})", {}, {409, 422, 503}}});
+               R"({"inputs":["x_D","y_D","x_ND","y_ND"],"f_min_hz":1,"f_max_hz":750,"points":36,"current_limit_a":8,"displacement_limit_m":6e-5})", {}, {409, 422, 503}}});
 
   router.add({"GET", "/api/identifications/{run_id}", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {

@@ -1,5 +1,8 @@
 // Step V: rig state, lift-up, land, trip, rotate. 503 when no rig is running.
+#include <cmath>
+
 #include "server/app/app_context.hpp"
+#include "server/app/identification_rotation.hpp"
 #include "server/app/rig_service.hpp"
 #include "server/http/json_body.hpp"
 #include "server/http/problem.hpp"
@@ -13,6 +16,17 @@ using http::ApiResponse;
 
 namespace {
 RigService& rig(AppContext& ctx) { return running_rig(ctx); }
+
+/// `revolutions` of a rotate request: a whole number of turns in [1, kMaxRotationRevolutions]
+/// (400 not a number or not whole, 422 out of range); the default when absent.
+int whole_turns(const json& body) {
+  const auto v = http::optional_number(body, "revolutions");
+  if (!v) return kDefaultRotationRevolutions;
+  if (*v != std::floor(*v))
+    throw ApiError(400, "field 'revolutions' must be a whole number of turns (got " + std::to_string(*v) + ")", "revolutions");
+  http::check_range("revolutions", *v, 1, kMaxRotationRevolutions);
+  return static_cast<int>(*v);
+}
 }  // namespace
 
 void register_rig_routes(http::Router& router, AppContext& ctx) {
@@ -64,12 +78,16 @@ void register_rig_routes(http::Router& router, AppContext& ctx) {
   router.add({"POST", "/api/rig/rotate", http::Access::operator_control, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 const json body = http::parse_json_object_body(r);
-                http::reject_unknown_fields(body, {"speed_rpm"});
-                const double rpm = http::required_number(body, "speed_rpm");
-                http::check_range("speed_rpm", rpm, 0.0, 6000.0);
-                return ApiResponse::json(202, rig(ctx).rotate(rpm, r.principal->name).dump());
+                http::reject_unknown_fields(body, {"speed_rpm", "revolutions"});
+                RotationRequest req;
+                req.speed_rpm = http::required_number(body, "speed_rpm");
+                http::check_range("speed_rpm", req.speed_rpm, 0.0, 6000.0);
+                req.revolutions = whole_turns(body);
+                return ApiResponse::json(202, rig(ctx).rotate(req, r.principal->name).dump());
               },
-              {"Rotate at speed_rpm (0 stops rotation) while levitating.", R"({"speed_rpm":300})", {}, {422, 503}}});
+              {"Rotate at speed_rpm (0 stops rotation) while levitating; the rotation run records `revolutions` whole turns "
+               "(default 20, 1-1000, at most 120 s of recording at that speed) once the speed has settled.",
+               R"({"speed_rpm":300,"revolutions":20})", {}, {422, 503}}});
 }
 
 }  // namespace server::app

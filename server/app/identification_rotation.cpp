@@ -22,6 +22,12 @@ constexpr std::size_t kChannels = std::size(kNames);
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 }  // namespace
 
+double rotation_record_s(double speed_rpm, int revolutions) { return 60.0 * revolutions / speed_rpm; }
+
+double rotation_record_timeout_s(double speed_rpm, int revolutions) {
+  return 1.5 * rotation_record_s(speed_rpm, revolutions) + 1.0;
+}
+
 std::vector<db::ChannelSpec> rotation_channel_specs() {
   std::vector<db::ChannelSpec> out;
   for (const char* n : kNames) {
@@ -75,6 +81,12 @@ bool RotationRunTap::on_samples(const rt::telemetry::Sample* samples, std::size_
       record_start_s_ = s.time_s;
       last_angle_rad_ = s.rotor_angle_rad;
     }
+    if (s.time_s - record_start_s_ > spec_.record_timeout_s) {
+      finish_locked("failed", "recorded " + std::to_string(angle_advanced_rad_ / kTwoPi) + " of " +
+                                  std::to_string(spec_.revolutions) + " turns within " +
+                                  std::to_string(spec_.record_timeout_s) + " s (the rotor turned slower than commanded)");
+      break;
+    }
     record_locked(s);
     if (angle_advanced_rad_ >= kTwoPi * spec_.revolutions) finish_locked("completed", "");
   }
@@ -82,10 +94,20 @@ bool RotationRunTap::on_samples(const rt::telemetry::Sample* samples, std::size_
 }
 
 void RotationRunTap::record_locked(const rt::telemetry::Sample& s) {
-  double delta = s.rotor_angle_rad - last_angle_rad_;
-  delta = std::remainder(delta, kTwoPi);  // (−π, π]: the angle wraps at 2π
+  // The angle wraps at 2π, and samples the pump dropped (telemetry ring full on a loaded machine)
+  // leave gaps that can span whole turns: unwrap by the turn count nearest to what the measured
+  // speed advances over the gap, Δθ = wrapped + 2π·round((ω·Δt − wrapped)/2π).
+  const double wrapped = std::remainder(s.rotor_angle_rad - last_angle_rad_, kTwoPi);  // (−π, π]
+  double delta = wrapped;
+  if (recorded_ > 0) {
+    const double expected = s.speed_rad_s * (s.time_s - last_time_s_);
+    delta = wrapped + kTwoPi * std::round((expected - wrapped) / kTwoPi);
+    if (s.cycle > last_cycle_ + 1) cycles_missed_ += s.cycle - last_cycle_ - 1;
+  }
   angle_advanced_rad_ += std::abs(delta);
   last_angle_rad_ = s.rotor_angle_rad;
+  last_time_s_ = s.time_s;
+  last_cycle_ = s.cycle;
   const std::complex<double> phasor = std::polar(1.0, -s.rotor_angle_rad);
   for (int c = 0; c < 4; ++c) {
     sync_sum_[c] += s.position_m[c] * phasor;
@@ -137,7 +159,7 @@ void RotationRunTap::finish_locked(const std::string& status, const std::string&
   flush_chunk_locked();
   phase_ = Phase::done;
   json metrics = {{"speed_rpm", spec_.speed_rpm}, {"revolutions_requested", spec_.revolutions},
-                  {"samples", recorded_}, {"chunks_dropped", chunks_dropped_}};
+                  {"samples", recorded_}, {"cycles_missed", cycles_missed_}, {"chunks_dropped", chunks_dropped_}};
   if (recorded_ > 0) {
     const double n = static_cast<double>(recorded_);
     std::array<std::complex<double>, 4> sync{};
@@ -145,6 +167,8 @@ void RotationRunTap::finish_locked(const std::string& status, const std::string&
     auto cj = [](std::complex<double> z) { return json::array({z.real(), z.imag()}); };
     metrics["measured_speed_rpm"] = speed_sum_rad_s_ / n * 60.0 / kTwoPi;
     metrics["revolutions"] = angle_advanced_rad_ / kTwoPi;
+    // whole turns (the tiny tolerance absorbs the float sum of the last turn's angle steps)
+    metrics["revolutions_recorded"] = static_cast<int>(std::floor(angle_advanced_rad_ / kTwoPi + 1e-9));
     metrics["sync_amplitude_m"] = {{"D", std::max(std::abs(sync[0]), std::abs(sync[1]))},
                                    {"ND", std::max(std::abs(sync[2]), std::abs(sync[3]))}};
     metrics["sync"] = {{"D", {{"x", cj(sync[0])}, {"y", cj(sync[1])}}}, {"ND", {{"x", cj(sync[2])}, {"y", cj(sync[3])}}}};

@@ -11,7 +11,10 @@
 /// Metrics: the synchronous (1×) component of each sensor by lock-in at the rotor angle over the
 /// recorded whole turns, X₁ = (2/N)·Σ (x_n − x̄)·e^{−jθ_n}; `sync_amplitude_m` per end = max(|X₁|,
 /// |Y₁|); the orbit's 0-peak about the reference, max |(x − x_ref, y − y_ref)|, with its ISO 14839-2
-/// zone. Fails (status `failed`) if the rig leaves `rotating` or never settles within `timeout_s`.
+/// zone. Fails (status `failed`) if the rig leaves `rotating`, never settles within `timeout_s`,
+/// or has not turned `revolutions` times within `record_timeout_s` of the start of recording
+/// (rotation_record_timeout_s: the time the turns take at the commanded speed, with margin), so a
+/// run at a low speed or with many turns still ends.
 
 #include <array>
 #include <complex>
@@ -28,13 +31,31 @@ namespace server::app {
 
 struct AppContext;
 
+/// Turns recorded when the request does not say (`POST /api/rig/rotate` without `revolutions`).
+inline constexpr int kDefaultRotationRevolutions = 20;
+/// Upper bound of `revolutions`: the 1× lock-in's leakage from asynchronous content falls as 1/N,
+/// so beyond ~1000 turns more turns no longer sharpen the 1× figure, only lengthen the run.
+inline constexpr int kMaxRotationRevolutions = 1000;
+/// Longest recording a rotation run may ask for (loop time): at the loop's 20 kHz the run's
+/// 9 float channels are 0.72 MB/s, so 120 s keep one run below ~90 MB of samples. At 150 r/min
+/// this allows 300 turns, at 3000 r/min the 1000 of kMaxRotationRevolutions.
+inline constexpr double kMaxRotationRecordS = 120.0;
+
+/// Nominal recording time of `revolutions` whole turns at `speed_rpm` (> 0): 60·N/n, s.
+double rotation_record_s(double speed_rpm, int revolutions);
+/// Loop time the recording may take before the run fails: 1.5× the nominal time plus 1 s. While
+/// recording the speed stays within a few percent of the command, so only a rig that slows down
+/// (or stops turning) reaches it.
+double rotation_record_timeout_s(double speed_rpm, int revolutions);
+
 struct RotationRunSpec {
   std::int64_t run_id = 0;
   std::int64_t run_started_ns = 0;
   double speed_rpm = 0.0;
-  int revolutions = 20;
+  int revolutions = kDefaultRotationRevolutions;
   double settle_s = 1.0;
   double timeout_s = 30.0;     ///< loop time from the first sample to the end of settling
+  double record_timeout_s = 31.0;  ///< loop time from the start of recording to the last turn (rotation_record_timeout_s)
   double min_clearance_m = 0.3e-3;
   double sample_rate_hz = 20000.0;
   std::uint64_t from_cycle = 0;  ///< samples of earlier cycles (still in the pump's backlog) are ignored
@@ -64,7 +85,9 @@ class RotationRunTap final : public SampleTap {
   mutable std::mutex mutex_;
   Phase phase_ = Phase::waiting;
   double first_time_s_ = -1.0, settle_start_s_ = -1.0, record_start_s_ = -1.0;
-  double angle_advanced_rad_ = 0.0, last_angle_rad_ = 0.0;
+  double angle_advanced_rad_ = 0.0, last_angle_rad_ = 0.0, last_time_s_ = 0.0;
+  std::uint64_t last_cycle_ = 0;
+  std::uint64_t cycles_missed_ = 0;  // loop cycles inside the recording whose samples never reached the tap
   double speed_sum_rad_s_ = 0.0;
   std::int64_t recorded_ = 0;
   std::array<std::complex<double>, 4> sync_sum_{};  // Σ x·e^{−jθ}

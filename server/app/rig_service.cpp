@@ -6,6 +6,7 @@
 #include <iostream>
 #include <mutex>
 #include <numbers>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -41,6 +42,13 @@ rt::loop::LoopConfig loop_config_for(const rt::model::MachineParameters& machine
 }
 
 namespace {
+
+/// A number as an operator reads it in a refusal ("126", "2.5"), not std::to_string's "126.000000".
+std::string rotation_figure(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
 
 json snapshot_json(const rt::loop::RuntimeSnapshot& s) {
   json out = {{"state", rt::control::to_string(s.state)},
@@ -151,7 +159,8 @@ class RuntimeRigService final : public RigService {
     return {{"accepted", true}, {"cycle", r.cycle}};
   }
 
-  json rotate(double speed_rpm, const std::string& actor) override {
+  json rotate(const RotationRequest& request, const std::string& actor) override {
+    const double speed_rpm = request.speed_rpm;
     if (speed_rpm > max_speed_rpm())
       throw ApiError(422, "field 'speed_rpm' = " + std::to_string(speed_rpm) + " is above the maximum speed " +
                               std::to_string(max_speed_rpm()) + " r/min", "speed_rpm");
@@ -159,12 +168,22 @@ class RuntimeRigService final : public RigService {
       json out = simple(rt::loop::CommandType::stop_rotation, actor, {{"speed_rpm", 0}});
       end_rotation_run("rotation stopped");
       out["run_id"] = nullptr;
+      out["revolutions"] = nullptr;
       return out;
     }
+    // Checked before the command: a refused request changes nothing. The bound keeps a slow run
+    // with many turns from recording for minutes (identification_rotation.hpp).
+    const double record_s = rotation_record_s(speed_rpm, request.revolutions);
+    if (record_s > kMaxRotationRecordS)
+      throw ApiError(422, "field 'revolutions' = " + std::to_string(request.revolutions) + ": " + std::to_string(request.revolutions) +
+                              " turns at " + rotation_figure(speed_rpm) + " r/min take " + rotation_figure(record_s) +
+                              " s to record, above the " + rotation_figure(kMaxRotationRecordS) + " s limit: at most " +
+                              std::to_string(static_cast<int>(kMaxRotationRecordS * speed_rpm / 60.0)) + " turns at this speed",
+                     "revolutions");
     rt::loop::Command c;
     c.type = rt::loop::CommandType::rotate;
     c.speed_rad_s = speed_rpm * 2 * std::numbers::pi / 60.0;
-    json out = send_logged(c, actor, {{"command", "rotate"}, {"speed_rpm", speed_rpm}});
+    json out = send_logged(c, actor, {{"command", "rotate"}, {"speed_rpm", speed_rpm}, {"revolutions", request.revolutions}});
     end_rotation_run("speed changed");
     // The rotation run: its own channels (orbit, αβ currents), recorded by a tap on the pump.
     db::RunStart start;
@@ -172,15 +191,19 @@ class RuntimeRigService final : public RigService {
     const auto snap = runtime_.snapshot();
     if (snap.gain_set_id) start.gain_set_id = snap.gain_set_id;
     start.parent_run_id = recorder_.recording_run_id();
-    start.config = {{"rig", ctx_.config.rig}, {"speed_rpm", speed_rpm}, {"actor", actor}};
+    RotationRunSpec spec;
+    spec.speed_rpm = speed_rpm;
+    spec.revolutions = request.revolutions;
+    spec.record_timeout_s = rotation_record_timeout_s(speed_rpm, request.revolutions);
+    start.config = {{"rig", ctx_.config.rig}, {"speed_rpm", speed_rpm}, {"revolutions", request.revolutions},
+                    {"settle_s", spec.settle_s}, {"timeout_s", spec.timeout_s}, {"record_timeout_s", spec.record_timeout_s},
+                    {"actor", actor}};
     start.software_version = kSoftwareVersion;
     start.channels = rotation_channel_specs();
     start.sample_rate_hz = 1.0 / machine_.sample_time_s;
     const auto run = ctx_.store->begin_run(start);
-    RotationRunSpec spec;
     spec.run_id = run.id;
     spec.run_started_ns = run.started_ns;
-    spec.speed_rpm = speed_rpm;
     spec.min_clearance_m = machine_.backup_clearance_m;
     spec.sample_rate_hz = start.sample_rate_hz;
     spec.frame = runtime_.config().frame;
@@ -192,6 +215,7 @@ class RuntimeRigService final : public RigService {
     }
     taps_.add(tap);
     out["run_id"] = run.id;
+    out["revolutions"] = request.revolutions;
     return out;
   }
 

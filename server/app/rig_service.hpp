@@ -23,6 +23,12 @@ struct LiftRequest {
   double ramp_s = 0.2;
 };
 
+/// `POST /api/rig/rotate`.
+struct RotationRequest {
+  double speed_rpm = 0.0;  ///< commanded speed, r/min; 0 stops rotation
+  int revolutions = 20;    ///< whole turns the rotation run records once the speed has settled (kDefaultRotationRevolutions)
+};
+
 class RigService {
  public:
   /// Starts the rig selected by ctx.config.rig. Throws std::runtime_error naming what is missing.
@@ -35,9 +41,11 @@ class RigService {
   /// tripped → landed (also resets faulted drives).
   virtual nlohmann::json reset(const std::string& actor) = 0;
   virtual nlohmann::json trip(const std::string& reason, const std::string& actor) = 0;
-  /// Rotates at speed_rpm (0 stops) and records a "rotation" run (identification_rotation.hpp);
-  /// 422 naming speed_rpm above the configured maximum. Answer: {accepted, cycle, run_id|null}.
-  virtual nlohmann::json rotate(double speed_rpm, const std::string& actor) = 0;
+  /// Rotates at speed_rpm (0 stops) and records a "rotation" run of `revolutions` turns
+  /// (identification_rotation.hpp); 422 naming speed_rpm above the configured maximum, 422 naming
+  /// revolutions when the turns would take longer than kMaxRotationRecordS at that speed.
+  /// Answer: {accepted, cycle, run_id|null, revolutions|null}.
+  virtual nlohmann::json rotate(const RotationRequest& request, const std::string& actor) = 0;
   virtual double max_speed_rpm() const = 0;
   /// Step VI on this rig's runtime.
   virtual IdentificationService& identification() = 0;

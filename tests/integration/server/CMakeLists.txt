@@ -21,3 +21,10 @@ if(TARGET bc-server)
             --server $<TARGET_FILE:bc-server> --repo ${PROJECT_SOURCE_DIR})
   set_tests_properties(server_identification_test PROPERTIES LABELS integration TIMEOUT 180)
 endif()
+if(TARGET bc-server)
+  # POST /api/rig/rotate `revolutions`: refused values change nothing; 5 turns store 5 turns.
+  add_test(NAME server_rotation_revolutions_test
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_rotation_revolutions.py
+            --server $<TARGET_FILE:bc-server> --repo ${PROJECT_SOURCE_DIR})
+  set_tests_properties(server_rotation_revolutions_test PROPERTIES LABELS integration TIMEOUT 120)
+endif()

@@ -24,3 +24,8 @@ else()
     ${PROJECT_SOURCE_DIR}/server/app/identification_results.cpp
     DEPS bc_server_unit_core rt_ident rt_excite LABELS unit)
 endif()
+# Rotation runs (identification_rotation.*): turns, samples and 1× amplitude against closed forms,
+# dropped samples, the recording timeout. Needs the server library (not in the sanitizer build).
+if(TARGET bc_server_core)
+  bc_add_gtest(server_rotation_run_tests SOURCES test_rotation_run.cpp DEPS bc_server_core LABELS unit)
+endif()

@@ -110,6 +110,11 @@ SteppedSineSchedule compile_plan(const SteppedSinePlan& plan, double ts) {
   if (plan.target_displacement_m * (1.0 + plan.target_tolerance) >= plan.displacement_limit_m)
     bad("target_displacement_m", plan.target_displacement_m, "target band must stay below displacement_limit_m");
   require_positive("current_limit_a", plan.current_limit_a);
+  if (!std::isfinite(plan.envelope_guard) || plan.envelope_guard < 0.1 || plan.envelope_guard > 1.0)
+    bad("envelope_guard", plan.envelope_guard, "must be in [0.1, 1]");
+  if (plan.target_displacement_m * (1.0 + plan.target_tolerance) >= plan.envelope_guard * plan.displacement_limit_m)
+    bad("target_displacement_m", plan.target_displacement_m,
+        "target band must stay below envelope_guard * displacement_limit_m (the guard would fight the adaptation)");
   if (plan.max_amplitude_a >= plan.current_limit_a) bad("max_amplitude_a", plan.max_amplitude_a, "must be < current_limit_a");
   require_positive("abort_ramp_s", plan.abort_ramp_s);
 
@@ -154,6 +159,7 @@ SteppedSineSchedule compile_plan(const SteppedSinePlan& plan, double ts) {
   s.max_measure_s = plan.max_measure_s;
   s.displacement_limit_m = plan.displacement_limit_m;
   s.current_limit_a = plan.current_limit_a;
+  s.envelope_guard = plan.envelope_guard;
   s.abort_ramp_samples = samples_for(plan.abort_ramp_s, ts);
   std::uint64_t per_input = 0;
   for (int k = 0; k < s.point_count; ++k) {
@@ -200,6 +206,8 @@ void SteppedSine::begin_point(int point, double amplitude_a) noexcept {
   n_ = 0;
   point_ = point;
   adaptations_ = 0;
+  backoffs_ = 0;
+  guard_rest_samples_ = 0;
   limited_ = false;
   point_amplitude_a_ = amplitude_a;
   phase_ = Phase::ramp;
@@ -232,6 +240,19 @@ double SteppedSine::adapted_amplitude(const LockInResult& r, double a, bool& lim
     next = std::max(schedule_.min_amplitude_a, a * schedule_.current_amplitude_limit_a / u);
     limited = true;
   }
+  // Peaks scale with the first harmonic, the rest (levitation current, noise) stays: keep the scaled
+  // peaks inside the guard band, so that the adaptation itself never walks into a back-off.
+  const auto cap_peak = [&](double first_harmonic, double peak, double limit) {
+    if (!(first_harmonic > 0.0)) return;
+    const double rest = std::max(0.0, peak - first_harmonic);
+    const double room = schedule_.envelope_guard * limit - rest;
+    if (rest + first_harmonic * next / a > schedule_.envelope_guard * limit) {
+      next = std::max(schedule_.min_amplitude_a, room > 0.0 ? a * room / first_harmonic : 0.0);
+      limited = true;
+    }
+  };
+  cap_peak(u, peak_u_, schedule_.current_limit_a);
+  cap_peak(y, peak_y_, schedule_.displacement_limit_m);
   return next;
 }
 
@@ -252,7 +273,7 @@ void SteppedSine::finish_measurement() noexcept {
   if (!in_band && adaptations_ < schedule_.max_adaptations && can_move) {
     ++adaptations_;
     point_amplitude_a_ = next;
-    limited_ = limited;
+    limited_ = limited || backoffs_ > 0;
     phase_ = Phase::ramp;
     begin_ramp(next, schedule_.points[point_].ramp_samples);
     return;
@@ -265,13 +286,40 @@ void SteppedSine::finish_measurement() noexcept {
     rec.frequency_hz = schedule_.points[point_].frequency_hz;
     rec.amplitude_a = point_amplitude_a_;
     rec.adaptations = adaptations_;
+    rec.backoffs = backoffs_;
     rec.amplitude_limited = limited_ || (!in_band && limited);
     rec.peak_displacement_m = peak_y_;
     rec.peak_current_a = peak_u_;
+    rec.end_sample = elapsed_.load(std::memory_order_relaxed);
     rec.lock_in = r;
     published_.store(idx + 1, std::memory_order_release);
   }
   advance_after_point(next);
+}
+
+bool SteppedSine::guard_armed(double envelope_used) const noexcept {
+  const bool exciting = phase_ == Phase::ramp || phase_ == Phase::settle || phase_ == Phase::measure;
+  if (!exciting || schedule_.envelope_guard >= 1.0 || backoffs_ >= kMaxBackoffs ||
+      !(amplitude_a_ > schedule_.min_amplitude_a * (1.0 + 1e-9)))
+    return false;
+  // Resting after a back-off, only a response that keeps growing (half-way from the level that
+  // triggered it to the envelope) backs off again: a mode driven far above the envelope's worth
+  // still rings up after one halving.
+  const double level = guard_rest_samples_ > 0 ? 0.5 * (backoff_level_ + 1.0) : schedule_.envelope_guard;
+  return envelope_used > level;
+}
+
+void SteppedSine::back_off(double envelope_used) noexcept {
+  backoff_level_ = envelope_used;
+  ++backoffs_;
+  limited_ = true;
+  point_amplitude_a_ = std::max(schedule_.min_amplitude_a, 0.5 * amplitude_a_);
+  phase_ = Phase::ramp;
+  // As fast as an abort ramps (the response near a mode grows by the period): still a ramp, no jump.
+  const PointTiming& pt = schedule_.points[point_];
+  const std::uint32_t ramp = std::min(pt.ramp_samples, schedule_.abort_ramp_samples);
+  begin_ramp(point_amplitude_a_, ramp);
+  guard_rest_samples_ = ramp + pt.settle_samples;
 }
 
 void SteppedSine::advance_after_point(double next_amplitude_a) noexcept {
@@ -321,6 +369,9 @@ double SteppedSine::step(CycleSignals& sig) noexcept {
       stop(AbortReason::displacement_envelope);
     } else if (!(peak_u <= schedule_.current_limit_a)) {
       stop(AbortReason::current_envelope);
+    } else if (const double used = std::max(peak_y / schedule_.displacement_limit_m, peak_u / schedule_.current_limit_a);
+               guard_armed(used)) {
+      back_off(used);
     } else if (phase_ == Phase::measure) {
       ChannelSample x;
       for (int k = 0; k < 5; ++k) {
@@ -334,6 +385,7 @@ double SteppedSine::step(CycleSignals& sig) noexcept {
     }
   }
 
+  if (guard_rest_samples_ > 0) --guard_rest_samples_;
   if (++n_ >= pt.samples_per_block) n_ = 0;
   elapsed_.fetch_add(1, std::memory_order_relaxed);
 

@@ -26,8 +26,18 @@
 ///   adapt   with Y = max over the four radial sensors (or the axial sensor for the axial input)
 ///           of |Y_c|: if Y is outside [target·(1−tol), target·(1+tol)] and fewer than
 ///           `max_adaptations` were made, A' = clip(A·target/Y, A/2 … 2A, min … max amplitude),
-///           further capped so that A'/A·max_c |U_c| ≤ current_amplitude_limit_a; ramp to A', settle,
-///           measure again. The next point starts from the same rule applied to this point's result.
+///           further capped so that A'/A·max_c |U_c| ≤ current_amplitude_limit_a and so that the
+///           peaks scaled the same way (peak − |first harmonic| + |first harmonic|·A'/A) stay inside
+///           the guard band below; ramp to A', settle, measure again. The next point starts from the
+///           same rule applied to this point's result.
+///   guard   any cycle of ramp, settle or measure with |y_c| above envelope_guard·displacement_limit_m
+///           or |u_c| above envelope_guard·current_limit_a halves the amplitude (ramped, as always),
+///           then settles and measures afresh. A lightly damped mode can take the response far past
+///           what the previous point's result predicts (the 600 Hz bending mode with ζ 0.007 does);
+///           backing off (ramped over abort_ramp_s) keeps the run going where the abort envelope would end it. For one ramp +
+///           settle after a back-off the mode's response is left to decay: only a response still
+///           growing, half-way from the level that triggered to the envelope, backs off again. At the
+///           minimum amplitude, or after kMaxBackoffs on one point, only the abort envelope remains.
 /// Between inputs the amplitude ramps to zero on the old input before ramping up on the new one.
 ///
 /// ## Abort envelope
@@ -51,6 +61,7 @@ enum class ExcitationInput : std::uint8_t { x_d = 0, y_d = 1, x_nd = 2, y_nd = 3
 inline constexpr int kInputCount = 5;
 inline constexpr int kMaxPoints = 160;   ///< frequency points per input
 inline constexpr int kMaxRecords = kMaxPoints * kInputCount;
+inline constexpr int kMaxBackoffs = 6;   ///< guard back-offs per point (amplitude ÷ 64 at most)
 
 const char* to_string(ExcitationInput input);
 
@@ -81,6 +92,7 @@ struct SteppedSinePlan {
   double max_measure_s = 0.5;            ///< … and only while the extended measurement stays this short
   double displacement_limit_m = 60e-6;   ///< abort envelope, per sensor channel
   double current_limit_a = 8.0;          ///< abort envelope, per current demand channel
+  double envelope_guard = 0.8;           ///< back off above this fraction of the envelope (1 = never)
   double abort_ramp_s = 0.002;
 };
 
@@ -109,6 +121,7 @@ struct SteppedSineSchedule {
   std::uint32_t max_blocks = 0;
   double max_measure_s = 0.0;
   double displacement_limit_m = 0.0, current_limit_a = 0.0;
+  double envelope_guard = 1.0;
   std::uint32_t abort_ramp_samples = 1;
   std::uint64_t nominal_samples = 0;     ///< length without adaptation repeats
   double nominal_duration_s() const { return static_cast<double>(nominal_samples) * sample_time_s; }
@@ -124,9 +137,13 @@ struct PointRecord {
   double frequency_hz = 0.0;
   double amplitude_a = 0.0;             ///< excitation amplitude used for the accepted measurement
   std::uint8_t adaptations = 0;
-  bool amplitude_limited = false;       ///< clipped by min/max amplitude or the current cap
+  std::uint8_t backoffs = 0;            ///< guard back-offs (amplitude halved near the envelope)
+  bool amplitude_limited = false;       ///< clipped by min/max amplitude, the current cap or the guard
   double peak_displacement_m = 0.0;     ///< max |y_c| seen during the measurement
   double peak_current_a = 0.0;          ///< max |u_c| seen during the measurement
+  /// Generator samples elapsed when the point was published: its end on the run's own clock, so
+  /// a reader polling at any rate knows exactly how long each point took (the time-left estimate).
+  std::uint64_t end_sample = 0;
   LockInResult lock_in;
 };
 
@@ -172,6 +189,9 @@ class SteppedSine {
   void advance_after_point(double next_amplitude_a) noexcept;
   double adapted_amplitude(const LockInResult& r, double amplitude_a, bool& limited) const noexcept;
   void stop(AbortReason reason) noexcept;
+  /// `envelope_used`: this cycle's max(|y|/displacement limit, |u|/current limit).
+  bool guard_armed(double envelope_used) const noexcept;
+  void back_off(double envelope_used) noexcept;
 
   SteppedSineSchedule schedule_{};
   std::array<PointRecord, kMaxRecords> records_{};
@@ -194,6 +214,9 @@ class SteppedSine {
   std::uint32_t ramp_length_ = 1, ramp_pos_ = 0;
   double point_amplitude_a_ = 0.0;      // amplitude for this point's measurement
   std::uint8_t adaptations_ = 0;
+  std::uint8_t backoffs_ = 0;
+  std::uint32_t guard_rest_samples_ = 0;  // after a back-off: only a still growing response re-triggers
+  double backoff_level_ = 0.0;            // envelope fraction that triggered the last back-off
   std::uint32_t target_blocks_ = 0;
   bool limited_ = false;
   double peak_y_ = 0.0, peak_u_ = 0.0;

@@ -1,3 +1,4 @@
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -99,6 +100,8 @@ TEST(SteppedSine, AdaptsAmplitudeRampsAndPublishesEveryPointWithoutAllocating) {
   double prev_d = 0.0, max_jump = 0.0;
   const test_support::AllocationCounter allocations;
   std::uint64_t n = 0;
+  std::uint32_t published = 0;
+  std::array<std::uint64_t, 12> published_at{};
   while (gen->status() != RunStatus::finished && n < 10'000'000) {
     CycleSignals sig;
     double u_active = last_u[0] + last_u[3];
@@ -108,6 +111,8 @@ TEST(SteppedSine, AdaptsAmplitudeRampsAndPublishesEveryPointWithoutAllocating) {
     prev_d = d;
     for (int c = 0; c < 5; ++c) last_u[c] = sig.current_a[c];
     ++n;
+    // the point published in this step carries this step's sample count as its end stamp
+    if (gen->records_published() > published && published < published_at.size()) published_at[published++] = n;
   }
   EXPECT_EQ(allocations.count(), 0u);
   ASSERT_EQ(gen->status(), RunStatus::finished);
@@ -126,6 +131,7 @@ TEST(SteppedSine, AdaptsAmplitudeRampsAndPublishesEveryPointWithoutAllocating) {
     EXPECT_LT(std::abs(g - expect) / 20e-6, 1e-9) << i;
     EXPECT_NEAR(r.lock_in.coherence[ch_x_d], 1.0, 1e-9);
   }
+  for (std::uint32_t i = 0; i < 12; ++i) EXPECT_EQ(gen->record(i).end_sample, published_at[i]) << i;
   EXPECT_EQ(gen->record(0).input, ExcitationInput::x_d);
   EXPECT_EQ(gen->record(6).input, ExcitationInput::y_nd);
   // No jumps: the largest sample-to-sample change is what a sine of ≤ max amplitude at 700 Hz makes.
@@ -183,3 +189,112 @@ TEST(SteppedSine, RequestedAbortStopsAndLoadIsRefusedWhileRunning) {
   EXPECT_TRUE(gen->load(s));
   EXPECT_EQ(gen->records_published(), 0u);
 }
+
+namespace {
+
+/// A lightly damped mode seen in the current demands, as the 600 Hz bending mode is by the rigid
+/// controller: i_y D = 2 A of levitation current + k·r, with r the excitation through a resonator
+/// (unit DC gain, ζ 0.01 → about 50× at f0, k = 2). The sensors see the excitation flat (20 µm/A), so the
+/// adaptation, which steers the displacement, has no reason to lower the amplitude before f0.
+struct ResonantCurrentPlant {
+  double f0_hz = 300.0, zeta = 0.01, k = 2.0;
+  double r1 = 0.0, r2 = 0.0, last_d = 0.0;
+  double a1 = 0.0, a2 = 0.0, b0 = 0.0;
+  ResonantCurrentPlant() {
+    const double w = 2.0 * std::numbers::pi * f0_hz * kTs;
+    const double rho = std::exp(-zeta * 2.0 * std::numbers::pi * f0_hz * kTs);
+    a1 = 2.0 * rho * std::cos(w * std::sqrt(1.0 - zeta * zeta));
+    a2 = -rho * rho;
+    b0 = 1.0 - a1 - a2;  // unit DC gain
+  }
+  void before(CycleSignals& sig) {
+    const double r = a1 * r1 + a2 * r2 + b0 * last_d;
+    r2 = r1;
+    r1 = r;
+    for (int c = 0; c < 4; ++c) sig.position_m[c] = 20e-6 * last_d;
+    sig.current_a[1] = 2.0 + k * r;
+  }
+};
+
+struct GuardRun {
+  RunStatus status = RunStatus::idle;
+  AbortReason reason = AbortReason::none;
+  std::uint32_t records = 0;
+  double max_current_a = 0.0;
+  int backoffs_at_f0 = -1;
+  double peak_current_at_f0_a = 0.0;
+  std::size_t allocations = 0;
+};
+
+GuardRun run_with_resonance(double envelope_guard, std::unique_ptr<SteppedSine>& gen) {
+  SteppedSinePlan p = coarse_plan();
+  p.inputs = {ExcitationInput::x_d};
+  p.start_hz = 100.0;
+  p.stop_hz = 600.0;
+  p.points = 4;
+  p.extra_frequencies_hz = {300.0};
+  p.envelope_guard = envelope_guard;
+  const SteppedSineSchedule s = compile_plan(p, kTs);
+  EXPECT_TRUE(gen->load(s));
+  gen->start();
+  ResonantCurrentPlant plant;
+  GuardRun out;
+  const test_support::AllocationCounter allocations;
+  for (std::uint64_t n = 0; n < 4'000'000 && (n == 0 || gen->status() == RunStatus::running); ++n) {
+    CycleSignals sig;
+    plant.before(sig);
+    plant.last_d = gen->step(sig);
+    out.max_current_a = std::max(out.max_current_a, std::abs(sig.current_a[1]));
+  }
+  out.allocations = allocations.count();
+  out.status = gen->status();
+  out.reason = gen->abort_reason();
+  out.records = gen->records_published();
+  for (std::uint32_t i = 0; i < out.records; ++i)
+    if (std::abs(gen->record(i).frequency_hz - 300.0) < 1.0) {
+      out.backoffs_at_f0 = gen->record(i).backoffs;
+      out.peak_current_at_f0_a = gen->record(i).peak_current_a;
+    }
+  return out;
+}
+
+}  // namespace
+
+TEST(SteppedSine, GuardBacksOffAtALightlyDampedModeWhereTheEnvelopeWouldAbort) {
+  auto gen = std::make_unique<SteppedSine>();
+  // Without the guard, the amplitude carried over from the point below f0 rings the mode past the
+  // 8 A envelope: the run aborts (the case the guard exists for; a test that cannot fail otherwise).
+  const GuardRun bare = run_with_resonance(1.0, gen);
+  EXPECT_EQ(bare.status, RunStatus::aborted);
+  EXPECT_EQ(bare.reason, AbortReason::current_envelope);
+  EXPECT_EQ(bare.backoffs_at_f0, -1) << "the 300 Hz point never finished";
+
+  const GuardRun guarded = run_with_resonance(0.8, gen);
+  EXPECT_EQ(guarded.allocations, 0u);
+  EXPECT_EQ(guarded.status, RunStatus::finished) << to_string(guarded.reason);
+  EXPECT_EQ(guarded.records, 5u);
+  EXPECT_GE(guarded.backoffs_at_f0, 1);
+  EXPECT_LE(guarded.backoffs_at_f0, kMaxBackoffs);
+  // The measurement after the back-off stays inside the guard band, and no cycle left the envelope.
+  EXPECT_LE(guarded.peak_current_at_f0_a, 0.8 * 8.0);
+  EXPECT_LE(guarded.max_current_a, 8.0);
+  // The measurement is still right: Y/U = 20 µm/A·e^{−jωT} on the excited input.
+  for (std::uint32_t i = 0; i < guarded.records; ++i) {
+    const PointRecord& r = gen->record(i);
+    const std::complex<double> g = r.lock_in.mean[ch_x_d] / r.lock_in.mean[ch_i_x_d];
+    const std::complex<double> expect = 20e-6 * std::polar(1.0, -2.0 * std::numbers::pi * r.frequency_hz * kTs);
+    EXPECT_LT(std::abs(g - expect) / 20e-6, 1e-6) << r.frequency_hz;
+  }
+}
+
+TEST(SteppedSinePlan, EnvelopeGuardIsChecked) {
+  SteppedSinePlan p = coarse_plan();
+  p.envelope_guard = 0.05;
+  expect_throws_naming(p, "envelope_guard");
+  p.envelope_guard = 1.5;
+  expect_throws_naming(p, "envelope_guard");
+  p = coarse_plan();
+  p.envelope_guard = 0.1;  // 6 µm target band against a 6 µm guard: the guard would fight the adaptation
+  expect_throws_naming(p, "target_displacement_m");
+}
+

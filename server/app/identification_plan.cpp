@@ -56,8 +56,8 @@ IdentificationRequest parse_identification_request(const json& body, const rt::m
   http::reject_unknown_fields(body, {"inputs", "f_min_hz", "f_max_hz", "points", "extra_frequencies_hz",
                                      "target_displacement_m", "initial_amplitude_a", "min_amplitude_a",
                                      "max_amplitude_a", "current_amplitude_limit_a", "displacement_limit_m",
-                                     "current_limit_a", "blocks", "settle_periods", "max_relative_std",
-                                     "max_measure_s", "refine_mode"});
+                                     "current_limit_a", "envelope_guard", "blocks", "settle_periods",
+                                     "max_relative_std", "max_measure_s", "refine_mode"});
   IdentificationRequest out;
   auto& p = out.plan;
   const double nyquist_hz = 0.45 / machine.sample_time_s;
@@ -96,6 +96,7 @@ IdentificationRequest parse_identification_request(const json& body, const rt::m
   number(body, "current_amplitude_limit_a", 1e-3, machine.drive_current_limit_a, p.current_amplitude_limit_a);
   number(body, "displacement_limit_m", 1e-6, machine.backup_clearance_m, p.displacement_limit_m);
   number(body, "current_limit_a", 0.1, machine.drive_current_limit_a, p.current_limit_a);
+  number(body, "envelope_guard", 0.1, 1.0, p.envelope_guard);
   integer(body, "blocks", 2, 64, p.blocks);
   number(body, "settle_periods", 0.0, 100.0, p.settle_periods);
   number(body, "max_relative_std", 1e-4, 1.0, p.max_relative_std);
@@ -130,6 +131,7 @@ json plan_json(const rt::excite::SteppedSinePlan& p, bool refine_mode) {
           {"current_amplitude_limit_a", p.current_amplitude_limit_a},
           {"displacement_limit_m", p.displacement_limit_m},
           {"current_limit_a", p.current_limit_a},
+          {"envelope_guard", p.envelope_guard},
           {"blocks", p.blocks},
           {"settle_periods", p.settle_periods},
           {"max_relative_std", p.max_relative_std},

@@ -18,24 +18,21 @@ IdentificationEta::IdentificationEta(const rt::excite::SteppedSineSchedule& s, d
     }
 }
 
-void IdentificationEta::observe(std::uint32_t records_published, double rig_elapsed_s, double wall_elapsed_s) {
-  rig_elapsed_s_ = rig_elapsed_s;
+void IdentificationEta::record_finished(double end_rig_s) {
+  if (published_ >= nominal_s_.size()) return;
+  measured_s_.push_back(std::max(0.0, end_rig_s - last_end_rig_s_));
+  nominal_done_s_ += nominal_s_[published_];
+  ++published_;
+  last_end_rig_s_ = std::max(last_end_rig_s_, end_rig_s);
+}
+
+void IdentificationEta::observe(double rig_elapsed_s, double wall_elapsed_s) {
+  rig_elapsed_s_ = std::max(rig_elapsed_s, last_end_rig_s_);
   wall_elapsed_s_ = wall_elapsed_s;
-  records_published = std::min<std::uint32_t>(records_published, static_cast<std::uint32_t>(nominal_s_.size()));
-  if (records_published <= published_) return;
-  // Share the time since the last publication among the new records in proportion to nominal.
-  double nominal_new = 0.0;
-  for (std::uint32_t i = published_; i < records_published; ++i) nominal_new += nominal_s_[i];
-  const double span = std::max(0.0, rig_elapsed_s - last_publish_rig_s_);
-  for (std::uint32_t i = published_; i < records_published; ++i)
-    measured_s_.push_back(nominal_new > 0 ? span * nominal_s_[i] / nominal_new : 0.0);
-  nominal_done_s_ += nominal_new;
-  published_ = records_published;
-  last_publish_rig_s_ = rig_elapsed_s;
 }
 
 double IdentificationEta::ratio() const {
-  return (last_publish_rig_s_ + prior_ratio_ * prior_weight_s_) / (nominal_done_s_ + prior_weight_s_);
+  return (last_end_rig_s_ + prior_ratio_ * prior_weight_s_) / (nominal_done_s_ + prior_weight_s_);
 }
 
 double IdentificationEta::predicted_s(std::size_t record) const {
@@ -70,7 +67,7 @@ double IdentificationEta::rig_time_left_s() const {
   double after_current = 0.0;
   for (std::size_t i = published_ + 1; i < nominal_s_.size(); ++i) after_current += predicted_s(i);
   // The point in progress: its prediction minus the time already spent on it (not below zero).
-  const double current_left = std::max(0.0, predicted_s(published_) - (rig_elapsed_s_ - last_publish_rig_s_));
+  const double current_left = std::max(0.0, predicted_s(published_) - (rig_elapsed_s_ - last_end_rig_s_));
   return after_current + current_left;
 }
 

@@ -13,8 +13,8 @@
 ///     r₀ = `prior_ratio` weighted by W = `prior_weight_s` nominal seconds until points finish);
 ///   - rig time converts to wall time by the rate observed so far (twin in virtual time runs
 ///     faster than real time; on the rig the rate is 1).
-/// Records are published in schedule order (input-major, frequency ascending); the duration of a
-/// polling interval in which several records were published is shared in proportion to nominal.
+/// Each point's duration comes from the generator's own sample stamp (`PointRecord::end_sample`),
+/// not from the polls, so how often progress is polled does not blur what is learned.
 
 #include <cstdint>
 #include <vector>
@@ -28,8 +28,12 @@ class IdentificationEta {
   explicit IdentificationEta(const rt::excite::SteppedSineSchedule& schedule, double prior_ratio = 1.6,
                              double prior_weight_s = 5.0);
 
-  /// One progress poll: records published so far, rig time and wall time since the excitation began.
-  void observe(std::uint32_t records_published, double rig_elapsed_s, double wall_elapsed_s);
+  /// The next record in schedule order finished at `end_rig_s` (rig s since the excitation began,
+  /// from its sample stamp). Records past the schedule's end are ignored.
+  void record_finished(double end_rig_s);
+  /// One progress poll: rig time and wall time since the excitation began.
+  void observe(double rig_elapsed_s, double wall_elapsed_s);
+  std::uint32_t records_finished() const { return published_; }
 
   double rig_elapsed_s() const { return rig_elapsed_s_; }
   double wall_elapsed_s() const { return wall_elapsed_s_; }
@@ -60,7 +64,7 @@ class IdentificationEta {
   double nominal_total_s_ = 0.0;
   double prior_ratio_, prior_weight_s_;
   std::uint32_t published_ = 0;
-  double last_publish_rig_s_ = 0.0;
+  double last_end_rig_s_ = 0.0;     // end of the last finished record
   double nominal_done_s_ = 0.0;
   double rig_elapsed_s_ = 0.0, wall_elapsed_s_ = 0.0;
 };

@@ -151,6 +151,7 @@ json point_json(const rt::excite::PointRecord& r, std::size_t index) {
           {"frequency_hz", r.frequency_hz},
           {"amplitude_a", r.amplitude_a},
           {"adaptations", r.adaptations},
+          {"backoffs", r.backoffs},
           {"amplitude_limited", r.amplitude_limited},
           {"peak_displacement_m", r.peak_displacement_m},
           {"peak_current_a", r.peak_current_a},

@@ -277,8 +277,9 @@ void IdentificationService::run_job(std::shared_ptr<Job> job) {
             json point = point_json(gen.record(i), job->record_offset + i);
             job->points.push_back(point);
             fresh.push_back(std::move(point));
+            job->eta.record_finished(static_cast<double>(gen.record(i).end_sample) * gen.schedule().sample_time_s);
           }
-          job->eta.observe(p.records_published, p.elapsed_s, seconds_since(pass_started));
+          job->eta.observe(p.elapsed_s, seconds_since(pass_started));
           const std::uint32_t next = p.records_published;
           const auto& s = gen.schedule();
           if (p.status == rt::excite::RunStatus::running && next < static_cast<std::uint32_t>(s.point_count * s.input_count))

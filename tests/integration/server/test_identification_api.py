@@ -138,9 +138,9 @@ def main():
 
 def run_checks():
     short = {"inputs": ["x_D", "y_D", "x_ND", "y_ND"], "f_min_hz": 10, "f_max_hz": 700, "points": 8,
-             "extra_frequencies_hz": [560, 580, 600, 620, 640],
-             # the drive limit: near the 600 Hz bending mode the rigid LQR's demand can pass the 8 A default
-             "current_limit_a": 10}
+             # the default abort envelope (8 A): near the 600 Hz bending mode the rigid LQR's current demand
+             # rings past what the previous point predicts; the envelope guard backs off instead of aborting
+             "extra_frequencies_hz": [560, 580, 600, 620, 640]}
     spec = req("GET", "/api/openapi.json", token=None)[1]
     for path in ("/api/identifications", "/api/identifications/{run_id}", "/api/identifications/{run_id}/abort",
                  "/api/runs/{id}/frf", "/api/retune"):
@@ -250,6 +250,10 @@ def run_checks():
     check(len(pts) == 52 and [m["index"] for m in pts] == list(range(52)), f"52 ident_point messages in order ({len(pts)})")
     check(all(len(m["responses"]) == 4 and all(0 <= r["coherence"] <= 1 for r in m["responses"]) for m in pts),
           "ident_point carries 4 outputs with coherence")
+    # (the guard rests only at the minimum amplitude or after its 6 back-offs of one point)
+    check(all(m["peak_current_a"] <= 0.8 * 8.0 + 1e-9 or m["backoffs"] == 6 or m["amplitude_a"] <= 0.005 for m in pts),
+          f"every measurement inside the guard band 0.8 x 8 A (max {max(m['peak_current_a'] for m in pts):.2f} A, "
+          f"{sum(m['backoffs'] for m in pts)} back-offs)")
     check(len(messages["ident_progress"]) >= 2, f"ident_progress messages ({len(messages['ident_progress'])})")
     st, state = 0, req("GET", "/api/rig/state", token=VIEW)[1]
     check(state["state"] == "levitating", "rotor levitating after the identification")
@@ -258,8 +262,10 @@ def run_checks():
     check(st == 200 and frf["status"] == "completed" and frf["frf"] is not None, "frf stored")
     f = frf["frf"]["frequency_hz"]
     check(len(f) == 13 and len(frf["points"]) == 52, f"13 radial frequencies, 52 points ({len(f)})")
-    # physical check against the design model overlay: the twin differs from Table 1 by a few percent,
-    # so the diagonal plant magnitude must be within 3 dB of the model over 10..400 Hz.
+    # physical check against the design model overlay. The design model is rigid: at 382 Hz the twin's
+    # 600 Hz bending mode already adds 1.7-1.8 dB (measured in repeated runs), and the identification's
+    # own accuracy requirement is 1 dB (checked against the twin's linearisation in tests/integration/ident),
+    # so the diagonal must be within 1.8 + 1 dB, rounded to 3 dB, of the model over 10..400 Hz.
     worst = 0.0
     for k, fk in enumerate(f):
         if 10 <= fk <= 400:

@@ -69,11 +69,11 @@ TEST(IdentificationEta, PriorThenLearnsPerPointDurationsExactly) {
   for (int i = 0; i < 4; ++i)
     for (int k = 0; k < s.point_count; ++k) true_total += true_s(k);
   double t = 0.0;
-  std::uint32_t published = 0;
   for (int i = 0; i < 4; ++i)
     for (int k = 0; k < s.point_count; ++k) {
       t += true_s(k);
-      eta.observe(++published, t, t / 20.0);
+      eta.record_finished(t);
+      eta.observe(t, t / 20.0);
       if (i >= 1) {  // after one whole input every remaining point has a measured twin
         EXPECT_NEAR(eta.planned_rig_s(), true_total, 1e-9 * true_total) << "input " << i << " point " << k;
         EXPECT_NEAR(eta.wall_time_left_s(), (true_total - t) / 20.0, 1e-9 * true_total);
@@ -83,29 +83,38 @@ TEST(IdentificationEta, PriorThenLearnsPerPointDurationsExactly) {
   EXPECT_DOUBLE_EQ(eta.fraction(), 1.0);
 }
 
-TEST(IdentificationEta, CoarsePollingSharesTheIntervalAndPartialPointCounts) {
+TEST(IdentificationEta, CoarsePollingDoesNotBlurThePointDurations) {
   const auto s = small_schedule();
   IdentificationEta eta(s);
-  const double ratio = 2.5;  // every point takes 2.5x nominal
-  double nominal_input = 0.0;
-  for (int k = 0; k < s.point_count; ++k) nominal_input += nominal_point_s(s, k);
-  // Three records finished in one poll: the measured ratio is exact for them.
+  // Point k takes (1 + k)x nominal: very unlike the nominal split, so sharing a poll interval among
+  // the records it saw (what a poll-based estimator has to do) would mispredict every later input.
+  auto true_s = [&](int k) { return (1.0 + k) * nominal_point_s(s, k); };
   double t = 0.0, n = 0.0;
   for (int k = 0; k < 3; ++k) {
-    t += ratio * nominal_point_s(s, k);
+    t += true_s(k);
     n += nominal_point_s(s, k);
+    eta.record_finished(t);  // three records finished between two polls: each has its own stamp
   }
-  eta.observe(3, t, t);
+  eta.observe(t + 0.004, t + 0.004);
   // measured over nominal, still pulled towards the prior 1.6 by its weight of 5 nominal seconds
   EXPECT_NEAR(eta.ratio(), (t + 1.6 * 5.0) / (n + 5.0), 1e-12);
-  EXPECT_GT(eta.ratio(), 1.6);
   // Time passes within point 3: time left falls by that time (until the point's prediction is used up).
   const double left = eta.rig_time_left_s();
-  eta.observe(3, t + 0.01, t + 0.01);
+  eta.observe(t + 0.014, t + 0.014);
   EXPECT_NEAR(eta.rig_time_left_s(), left - 0.01, 1e-9);
-  // After one whole input at 2.5x the rest is predicted from it exactly.
-  eta.observe(6, ratio * nominal_input, ratio * nominal_input);
-  EXPECT_NEAR(eta.planned_rig_s(), 4 * ratio * nominal_input, 1e-9);
+  for (int k = 3; k < s.point_count; ++k) {
+    t += true_s(k);
+    eta.record_finished(t);
+  }
+  eta.observe(t + 0.2, t + 0.2);  // the poll came late: 0.2 s into the next input's first point
+  double one_input = 0.0;
+  for (int k = 0; k < s.point_count; ++k) one_input += true_s(k);
+  EXPECT_NEAR(eta.planned_rig_s(), 4 * one_input, 1e-9) << "the rest is predicted from the exact durations";
+  EXPECT_EQ(eta.records_finished(), static_cast<std::uint32_t>(s.point_count));
+  // Records past the schedule are ignored.
+  for (int k = 0; k < 3 * s.point_count + 5; ++k) eta.record_finished(t += 0.1);
+  EXPECT_EQ(eta.records_finished(), static_cast<std::uint32_t>(4 * s.point_count));
+  EXPECT_DOUBLE_EQ(eta.rig_time_left_s(), 0.0);
 }
 
 TEST(IdentificationRequest, DefaultsAndFieldErrors) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -41,6 +42,9 @@ const char* to_string(AbortReason reason) {
 
 namespace {
 
+constexpr const char* kPositionChannel[5] = {"x_D", "y_D", "x_ND", "y_ND", "z"};
+constexpr const char* kCurrentChannel[5] = {"i_x_D", "i_y_D", "i_x_ND", "i_y_ND", "i_z"};
+
 [[noreturn]] void bad(const char* field, double value, const char* reason) {
   std::ostringstream os;
   os << field << " = " << value << ": " << reason;
@@ -63,6 +67,20 @@ constexpr double kTwoPi = 2.0 * std::numbers::pi;
 bool is_radial(ExcitationInput in) { return in != ExcitationInput::axial; }
 
 }  // namespace
+
+std::string describe(const AbortSnapshot& at, AbortReason reason) {
+  std::ostringstream os;
+  os.precision(3);
+  if (reason == AbortReason::displacement_envelope)
+    os << at.channel << ' ' << at.value * 1e6 << " um > " << at.limit * 1e6 << " um";
+  else if (reason == AbortReason::current_envelope)
+    os << at.channel << ' ' << at.value << " A > " << at.limit << " A";
+  else
+    os << to_string(reason);
+  os << " at " << to_string(at.input) << ' ' << std::fixed << std::setprecision(1) << at.frequency_hz << " Hz (point "
+     << at.point_index + 1 << ") during " << at.phase << ", excitation " << std::setprecision(3) << at.amplitude_a << " A";
+  return os.str();
+}
 
 SteppedSineSchedule compile_plan(const SteppedSinePlan& plan, double ts) {
   require_positive("sample_time_s", ts);
@@ -178,6 +196,7 @@ bool SteppedSine::load(const SteppedSineSchedule& schedule) {
   published_.store(0, std::memory_order_release);
   elapsed_.store(0, std::memory_order_relaxed);
   abort_reason_.store(AbortReason::none, std::memory_order_release);
+  abort_at_ = AbortSnapshot{};
   abort_requested_.store(false, std::memory_order_relaxed);
   status_.store(RunStatus::idle, std::memory_order_release);
   phase_ = Phase::done;
@@ -214,6 +233,25 @@ void SteppedSine::begin_point(int point, double amplitude_a) noexcept {
   begin_ramp(amplitude_a, schedule_.points[point].ramp_samples);
 }
 
+void SteppedSine::note_abort(const char* channel, double value, double limit) noexcept {
+  abort_at_.input = schedule_.inputs[input_slot_];
+  abort_at_.point_index = static_cast<std::uint16_t>(point_);
+  abort_at_.frequency_hz = schedule_.points[point_].frequency_hz;
+  switch (phase_) {
+    case Phase::ramp: abort_at_.phase = "ramp"; break;
+    case Phase::settle: abort_at_.phase = "settle"; break;
+    case Phase::measure: abort_at_.phase = "measure"; break;
+    case Phase::ramp_down_input: abort_at_.phase = "ramp between inputs"; break;
+    case Phase::stopping: abort_at_.phase = "stop"; break;
+    case Phase::done: abort_at_.phase = "done"; break;
+  }
+  abort_at_.channel = channel;
+  abort_at_.value = value;
+  abort_at_.limit = limit;
+  abort_at_.amplitude_a = amplitude_a_;
+  abort_at_.sample = elapsed_.load(std::memory_order_relaxed);
+}
+
 void SteppedSine::stop(AbortReason reason) noexcept {
   if (reason != AbortReason::none) abort_reason_.store(reason, std::memory_order_release);
   const std::uint32_t len = reason == AbortReason::none ? schedule_.points[point_].ramp_samples : schedule_.abort_ramp_samples;
@@ -221,7 +259,8 @@ void SteppedSine::stop(AbortReason reason) noexcept {
   begin_ramp(0.0, len);
 }
 
-double SteppedSine::adapted_amplitude(const LockInResult& r, double a, bool& limited) const noexcept {
+double SteppedSine::adapted_amplitude(const LockInResult& r, double a, bool& limited,
+                                      double response_growth) const noexcept {
   const bool radial = is_radial(schedule_.inputs[input_slot_]);
   double y = 0.0, u = 0.0;
   if (radial) {
@@ -241,13 +280,15 @@ double SteppedSine::adapted_amplitude(const LockInResult& r, double a, bool& lim
     limited = true;
   }
   // Peaks scale with the first harmonic, the rest (levitation current, noise) stays: keep the scaled
-  // peaks inside the guard band, so that the adaptation itself never walks into a back-off.
+  // peaks inside the guard band, so that the adaptation itself never walks into a back-off. For the
+  // next frequency the response may be up to `response_growth` times larger (a mode between them).
   const auto cap_peak = [&](double first_harmonic, double peak, double limit) {
     if (!(first_harmonic > 0.0)) return;
     const double rest = std::max(0.0, peak - first_harmonic);
     const double room = schedule_.envelope_guard * limit - rest;
-    if (rest + first_harmonic * next / a > schedule_.envelope_guard * limit) {
-      next = std::max(schedule_.min_amplitude_a, room > 0.0 ? a * room / first_harmonic : 0.0);
+    const double grown = response_growth * first_harmonic;
+    if (rest + grown * next / a > schedule_.envelope_guard * limit) {
+      next = std::max(schedule_.min_amplitude_a, room > 0.0 ? a * room / grown : 0.0);
       limited = true;
     }
   };
@@ -294,7 +335,10 @@ void SteppedSine::finish_measurement() noexcept {
     rec.lock_in = r;
     published_.store(idx + 1, std::memory_order_release);
   }
-  advance_after_point(next);
+  // The next frequency starts lower where this one came near the guard: a step of the grid towards a
+  // mode can double the response faster than a back-off ramps down (the twin's x_ND at 514 Hz did).
+  bool next_limited = false;
+  advance_after_point(std::min(next, adapted_amplitude(r, point_amplitude_a_, next_limited, kNextPointGrowth)));
 }
 
 bool SteppedSine::guard_armed(double envelope_used) const noexcept {
@@ -345,7 +389,10 @@ double SteppedSine::step(CycleSignals& sig) noexcept {
     begin_point(0, schedule_.initial_amplitude_a);
   }
   if (phase_ == Phase::done) return 0.0;
-  if (abort_requested_.load(std::memory_order_relaxed) && phase_ != Phase::stopping) stop(AbortReason::requested);
+  if (abort_requested_.load(std::memory_order_relaxed) && phase_ != Phase::stopping) {
+    note_abort("", 0.0, 0.0);
+    stop(AbortReason::requested);
+  }
 
   const PointTiming& pt = schedule_.points[point_];
   const double theta = phase_offset_rad_ + kTwoPi * static_cast<double>(pt.periods_per_block) *
@@ -361,13 +408,18 @@ double SteppedSine::step(CycleSignals& sig) noexcept {
 
   if (phase_ != Phase::stopping) {
     double peak_y = 0.0, peak_u = 0.0;
+    int peak_y_channel = 0, peak_u_channel = 0;
     for (int k = 0; k < 5; ++k) {
-      peak_y = std::max(peak_y, std::abs(sig.position_m[k]));
-      peak_u = std::max(peak_u, std::abs(sig.current_a[k]));
+      // a NaN sticks and leaves the envelope (no comparison with it holds)
+      const double y = std::abs(sig.position_m[k]), u = std::abs(sig.current_a[k]);
+      if (y > peak_y || std::isnan(y)) { peak_y = y; peak_y_channel = k; }
+      if (u > peak_u || std::isnan(u)) { peak_u = u; peak_u_channel = k; }
     }
     if (!(peak_y <= schedule_.displacement_limit_m)) {
+      note_abort(kPositionChannel[peak_y_channel], peak_y, schedule_.displacement_limit_m);
       stop(AbortReason::displacement_envelope);
     } else if (!(peak_u <= schedule_.current_limit_a)) {
+      note_abort(kCurrentChannel[peak_u_channel], peak_u, schedule_.current_limit_a);
       stop(AbortReason::current_envelope);
     } else if (const double used = std::max(peak_y / schedule_.displacement_limit_m, peak_u / schedule_.current_limit_a);
                guard_armed(used)) {

@@ -29,7 +29,7 @@
 ///           further capped so that A'/A·max_c |U_c| ≤ current_amplitude_limit_a and so that the
 ///           peaks scaled the same way (peak − |first harmonic| + |first harmonic|·A'/A) stay inside
 ///           the guard band below; ramp to A', settle, measure again. The next point starts from the
-///           same rule applied to this point's result.
+///           same rule applied to this point's result, its peaks allowed to grow kNextPointGrowth×.
 ///   guard   any cycle of ramp, settle or measure with |y_c| above envelope_guard·displacement_limit_m
 ///           or |u_c| above envelope_guard·current_limit_a halves the amplitude (ramped, as always),
 ///           then settles and measures afresh. A lightly damped mode can take the response far past
@@ -62,6 +62,9 @@ inline constexpr int kInputCount = 5;
 inline constexpr int kMaxPoints = 160;   ///< frequency points per input
 inline constexpr int kMaxRecords = kMaxPoints * kInputCount;
 inline constexpr int kMaxBackoffs = 6;   ///< guard back-offs per point (amplitude ÷ 64 at most)
+/// Growth of the response from one frequency point to the next that the starting amplitude allows
+/// for, inside the guard band (costs at most one more adaptation where the response does not grow).
+inline constexpr double kNextPointGrowth = 2.0;
 
 const char* to_string(ExcitationInput input);
 
@@ -152,6 +155,22 @@ enum class AbortReason : std::uint8_t { none = 0, displacement_envelope = 1, cur
 const char* to_string(RunStatus status);
 const char* to_string(AbortReason reason);
 
+/// Where a run left its envelope (or was asked to stop): what the operator needs to choose a lower
+/// target, a higher limit, or a band that avoids the trouble.
+struct AbortSnapshot {
+  ExcitationInput input = ExcitationInput::x_d;
+  std::uint16_t point_index = 0;
+  double frequency_hz = 0.0;
+  const char* phase = "";               ///< ramp, settle, measure, ramp between inputs
+  const char* channel = "";             ///< the sensor or current channel that left the envelope ("" if requested)
+  double value = 0.0;                   ///< its value in that cycle (m or A)
+  double limit = 0.0;                   ///< the envelope it left (m or A)
+  double amplitude_a = 0.0;             ///< excitation amplitude in that cycle
+  std::uint64_t sample = 0;             ///< generator samples elapsed
+};
+/// One line, e.g. "i_y_D 8.03 A > 8 A at x_ND 612.4 Hz (point 9) during settle, excitation 0.41 A".
+std::string describe(const AbortSnapshot& at, AbortReason reason);
+
 /// Measured values of one cycle (the loop's decoded inputs and the controller's demands).
 struct CycleSignals {
   std::array<double, 5> position_m{};   ///< x_D, y_D, x_ND, y_ND, z
@@ -175,6 +194,8 @@ class SteppedSine {
   // --- any thread ---
   RunStatus status() const noexcept { return status_.load(std::memory_order_acquire); }
   AbortReason abort_reason() const noexcept { return abort_reason_.load(std::memory_order_acquire); }
+  /// Valid once status() is aborted (written before the status is published).
+  const AbortSnapshot& abort_snapshot() const noexcept { return abort_at_; }
   /// Number of finished records; records [0, count) are immutable once published.
   std::uint32_t records_published() const noexcept { return published_.load(std::memory_order_acquire); }
   const PointRecord& record(std::uint32_t i) const noexcept { return records_[i]; }
@@ -187,8 +208,10 @@ class SteppedSine {
   void begin_ramp(double to_amplitude_a, std::uint32_t samples) noexcept;
   void finish_measurement() noexcept;
   void advance_after_point(double next_amplitude_a) noexcept;
-  double adapted_amplitude(const LockInResult& r, double amplitude_a, bool& limited) const noexcept;
+  double adapted_amplitude(const LockInResult& r, double amplitude_a, bool& limited,
+                           double response_growth = 1.0) const noexcept;
   void stop(AbortReason reason) noexcept;
+  void note_abort(const char* channel, double value, double limit) noexcept;
   /// `envelope_used`: this cycle's max(|y|/displacement limit, |u|/current limit).
   bool guard_armed(double envelope_used) const noexcept;
   void back_off(double envelope_used) noexcept;
@@ -198,6 +221,7 @@ class SteppedSine {
   std::atomic<std::uint32_t> published_{0};
   std::atomic<RunStatus> status_{RunStatus::idle};
   std::atomic<AbortReason> abort_reason_{AbortReason::none};
+  AbortSnapshot abort_at_{};
   std::atomic<bool> abort_requested_{false};
   std::atomic<std::uint64_t> elapsed_{0};
   bool armed_ = false;

@@ -108,6 +108,7 @@ IdentificationOutcome run_identification_virtual(rt::loop::RigLoop& loop, rt::lo
   out.started = seen_identifying;
   out.status = gen.status();
   out.abort_reason = gen.abort_reason();
+  out.abort_at = gen.abort_snapshot();
   out.records = collect_records(gen);
   out.rig_time_s = static_cast<double>(cycles) * ts;
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -148,6 +149,7 @@ IdentificationOutcome run_identification_runtime(rt::loop::RigRuntime& runtime, 
   runtime.set_excitation(nullptr);
   out.status = gen.status();
   out.abort_reason = gen.abort_reason();
+  out.abort_at = gen.abort_snapshot();
   out.records = collect_records(gen);
   out.rig_time_s = runtime.snapshot().time_s - t0;
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

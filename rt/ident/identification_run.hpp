@@ -60,6 +60,7 @@ struct IdentificationOutcome {
   std::string error;                          ///< why it did not start (loop state, command refused)
   excite::RunStatus status = excite::RunStatus::idle;
   excite::AbortReason abort_reason = excite::AbortReason::none;
+  excite::AbortSnapshot abort_at;             ///< where it stopped, when aborted
   std::string stop_detail;                    ///< e.g. "rig left identifying: tripped"
   std::vector<excite::PointRecord> records;   ///< every finished point
   double rig_time_s = 0.0;                    ///< time the run takes on the rig (cycles × T_s)

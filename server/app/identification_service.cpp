@@ -327,7 +327,7 @@ void IdentificationService::run_job(std::shared_ptr<Job> job) {
       }
       if (o.status == rt::excite::RunStatus::aborted) {
         final_status = "aborted";
-        detail = std::string("excitation aborted: ") + rt::excite::to_string(o.abort_reason);
+        detail = std::string("excitation aborted: ") + rt::excite::describe(o.abort_at, o.abort_reason);
         std::lock_guard lock(mutex_);
         job->abort_reason = abort_reason_name(o.abort_reason);
         return false;

@@ -200,12 +200,15 @@ def run_checks():
     check(st == 409 and str(run_id) in p["detail"], "second identification while one runs: 409")
     st, run, _, _ = req("GET", f"/api/runs/{run_id}", token=VIEW)
     check(st == 200 and run["kind"] == "identification" and run["status"] == "running", "run of kind identification exists at once")
-    estimates = []
+    estimates, late_estimates = [], []
 
     def note(p):
-        # the estimate once the first input is done (its points teach the estimator the real durations)
+        # the estimate once the first input is done (its points teach the estimator the real durations),
+        # and once three of the four are
         if p and p["status"] == "running" and p["records_published"] >= 13 and not estimates:
             estimates.append((time.time() - t_start, p["planned_s"], p["elapsed_s"], p["time_left_s"], p["planned_rig_s"]))
+        if p and p["status"] == "running" and p["records_published"] >= 39 and not late_estimates:
+            late_estimates.append(p["planned_rig_s"])
     messages = {"ident_point": [], "ident_progress": [], "ident_done": []}
     final = None
     deadline = time.time() + 90
@@ -242,10 +245,14 @@ def run_checks():
         real_rig = final["rig_elapsed_s"]
         # rig time does not depend on how fast the twin runs on this machine: the estimate made after
         # the first of four inputs must be within 25 % of what the run then really took (the inputs
-        # differ by up to ~20 % among themselves; the nominal plan is ~65 % short here)
+        # differ among themselves: x_D, first, takes 12-18 % longer than the mean here, in 14 runs;
+        # the nominal plan is ~70 % short), the one after three inputs within 10 %
         check(abs(planned_rig - real_rig) < 0.25 * real_rig,
               f"time left honest: {planned_rig:.2f} s rig predicted after one input vs {real_rig:.2f} s real "
               f"(the schedule's nominal {started['nominal_s']:.2f} s)")
+        if late_estimates:
+            check(abs(late_estimates[0] - real_rig) < 0.10 * real_rig,
+                  f"time left honest after three inputs: {late_estimates[0]:.2f} s rig predicted vs {real_rig:.2f} s real")
     pts = messages["ident_point"]
     check(len(pts) == 52 and [m["index"] for m in pts] == list(range(52)), f"52 ident_point messages in order ({len(pts)})")
     check(all(len(m["responses"]) == 4 and all(0 <= r["coherence"] <= 1 for r in m["responses"]) for m in pts),

@@ -168,6 +168,8 @@ TEST(SteppedSine, LeavingTheDisplacementEnvelopeAbortsCleanlyAndKeepsFinishedPoi
   EXPECT_GT(gen->records_published(), 0u);
   EXPECT_LT(gen->records_published(), 12u);
   EXPECT_EQ(cycles_after_abort, s.abort_ramp_samples + 1);  // detecting cycle + ramp over abort_ramp_s
+  EXPECT_STREQ(gen->abort_snapshot().channel, "x_D");
+  EXPECT_GT(gen->abort_snapshot().value, 20e-6);
   EXPECT_LT(max_jump, 0.1);
   CycleSignals sig;
   EXPECT_EQ(gen->step(sig), 0.0);
@@ -268,6 +270,15 @@ TEST(SteppedSine, GuardBacksOffAtALightlyDampedModeWhereTheEnvelopeWouldAbort) {
   EXPECT_EQ(bare.status, RunStatus::aborted);
   EXPECT_EQ(bare.reason, AbortReason::current_envelope);
   EXPECT_EQ(bare.backoffs_at_f0, -1) << "the 300 Hz point never finished";
+  const AbortSnapshot& at = gen->abort_snapshot();
+  EXPECT_STREQ(at.channel, "i_y_D");
+  EXPECT_GT(at.value, 8.0);
+  EXPECT_DOUBLE_EQ(at.limit, 8.0);
+  EXPECT_NEAR(at.frequency_hz, 300.0, 1.0);
+  EXPECT_EQ(at.input, ExcitationInput::x_d);
+  const std::string text = describe(at, AbortReason::current_envelope);
+  EXPECT_NE(text.find("i_y_D"), std::string::npos) << text;
+  EXPECT_NE(text.find("> 8 A at x_d 300."), std::string::npos) << text;
 
   const GuardRun guarded = run_with_resonance(0.8, gen);
   EXPECT_EQ(guarded.allocations, 0u);

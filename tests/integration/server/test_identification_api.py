@@ -245,7 +245,7 @@ def run_checks():
         real_rig = final["rig_elapsed_s"]
         # rig time does not depend on how fast the twin runs on this machine: the estimate made after
         # the first of four inputs must be within 25 % of what the run then really took (the inputs
-        # differ among themselves: x_D, first, takes 12-18 % longer than the mean here, in 14 runs;
+        # differ among themselves: x_D, first, takes 12-18 % longer than the mean here, in 17 runs;
         # the nominal plan is ~70 % short), the one after three inputs within 10 %
         check(abs(planned_rig - real_rig) < 0.25 * real_rig,
               f"time left honest: {planned_rig:.2f} s rig predicted after one input vs {real_rig:.2f} s real "

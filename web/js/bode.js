@@ -124,6 +124,8 @@ export function bodePlot({ slots, idPrefix = 'bode', height = 190 }) {
     coh.plot.setData(fill('coherence'));
     const measured = sorted[0] ? sorted[0].f_hz.length : 0;
     node.dataset.points = String(measured);
+    // Points drawn per slot ("7,7,7,7"): what each trace (e.g. run A and run B) really holds.
+    node.dataset.slotPoints = sorted.map(c => (c ? c.f_hz.length : 0)).join(',');
   }
   return { node, setCurves, destroy() { ro.disconnect(); for (const c of charts) c.plot.destroy(); } };
 }

@@ -25,6 +25,20 @@ async function openapiDoc() {
 export async function apiHasPath(path) {
   return Object.keys((await openapiDoc()).paths || {}).includes(path);
 }
+
+/** Rig states in which the server does not switch gain sets (RigService::activate_gain_set: 409). */
+const NO_GAIN_SWITCH = new Set(['lifting', 'landing', 'identifying']);
+
+/** Why gain set `id` cannot be activated now, or null: none chosen, already active, or a rig state
+ *  in which the server refuses the switch (so the button waits instead of drawing a 409). */
+export function activationBlocked(id) {
+  if (id == null || Number.isNaN(id)) return 'no gain set';
+  const rig = session.rig;
+  if (rig && rig.active_gainset_id === id) return 'already active';
+  if (rig && NO_GAIN_SWITCH.has(rig.state)) return `rig is ${rig.state}: gain sets are not switched while lifting, landing or identifying`;
+  return null;
+}
+
 /** The request example the API publishes for a route (OpenAPI requestBody example), or null. */
 export async function apiRequestExample(path, method = 'post') {
   const op = ((await openapiDoc()).paths || {})[path];

@@ -5,6 +5,7 @@ import { el, opButton, showProblem, clear, fmt, cplx, matrixView, problemView } 
 import { session, refreshRig } from '../session.js';
 import { zPlane } from '../plots.js';
 import { gainsetView } from './design.js';
+import { activationBlocked } from './common.js';
 
 export async function mount(main, params) {
   const listBox = el('div.card');
@@ -51,7 +52,7 @@ export async function mount(main, params) {
         await load();
       }
       catch (e) { refusal.append(el('h3', 'Activation refused by the server'), problemView(e)); }
-    }, { cls: 'primary', extra: () => session.rig && session.rig.active_gainset_id === g.id ? 'already active' : null });
+    }, { cls: 'primary', extra: () => activationBlocked(g.id) });
     act.querySelector('button').id = 'btn-activate';
     clear(detail, el('div.card', el('div.row', el('h2', `Gain set #${g.id}`), act), refusal), gainsetView(g));
   }

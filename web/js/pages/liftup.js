@@ -5,7 +5,7 @@ import { el, opButton, showProblem, clear } from '../ui.js';
 import { session, refreshRig } from '../session.js';
 import { liveView } from '../live.js';
 import { metricsTable } from '../traces.js';
-import { rigControls, rigCard, gainsetPicker, clearanceFromModel } from './common.js';
+import { rigControls, rigCard, gainsetPicker, clearanceFromModel, activationBlocked } from './common.js';
 import { rotationPanel } from './rotation.js';
 
 export async function mount(main) {
@@ -14,7 +14,7 @@ export async function mount(main) {
   const activate = opButton('Activate', async () => {
     await post(`/api/gainsets/${Number(sel.value)}/activate`, {});
     await refreshRig();
-  }, { extra: () => sel.value ? (Number(sel.value) === session.rig?.active_gainset_id ? 'already active' : null) : 'no gain set' });
+  }, { extra: () => activationBlocked(sel.value ? Number(sel.value) : null) });
   activate.querySelector('button').id = 'btn-activate-liftup';
   sel.addEventListener('change', () => session.changed());
   // Rotation (after the lift-up, as in the paper's section 5.2 at 150 and 300 r/min).

@@ -5,11 +5,12 @@
 // stability; Activate goes through POST /api/gainsets/{id}/activate (refusals shown as the server's
 // problem detail). A stored retune run (kind "retune", the same JSON as its metrics) opens the same view.
 import { get, post, qs } from '../api.js';
-import { el, opButton, guardInputs, progressBar, clear, showProblem, fmt, cplx } from '../ui.js';
-import { session, refreshRig } from '../session.js';
+import { el, opButton, guardInputs, progressBar, clear, showProblem, problemView, fmt, cplx } from '../ui.js';
+import { refreshRig } from '../session.js';
 import { zPlane } from '../plots.js';
 import { runJob } from './design.js';
 import { identificationRuns, zoneCell } from './ident.js';
+import { activationBlocked } from './common.js';
 
 const PARAM_LABELS = {
   position_stiffness_n_per_m: ['K_x (position stiffness)', 'N/m'],
@@ -55,11 +56,26 @@ function retuneView(r, { onActivated } = {}) {
   const meas = d.predicted_on_measured || null;
   const lim = d.limits;
   const gid = r.gainset_id;
+  // What the activation did, next to the button: the rig's answer, or the server's problem detail
+  // when it refused (the banner shows it too, with the field outlined).
+  const activateStatus = el('div#retune-activate-status', { dataset: { status: '' } });
   const activate = opButton(`Activate gain set #${gid}`, async () => {
-    await post(`/api/gainsets/${gid}/activate`, {});
-    await refreshRig();
+    activateStatus.dataset.status = 'sending';
+    clear(activateStatus, el('span.hint', `activating gain set #${gid}…`));
+    try {
+      await post(`/api/gainsets/${gid}/activate`, {});
+    } catch (e) {
+      activateStatus.dataset.status = 'refused';
+      clear(activateStatus, el('span.fail', `activation of gain set #${gid} refused:`), problemView(e));
+      throw e;
+    }
+    const rig = await refreshRig();
+    const active = rig && rig.active_gainset_id === gid;
+    activateStatus.dataset.status = active ? 'active' : 'unconfirmed';
+    clear(activateStatus, active ? el('span.pass', `gain set #${gid} is active on the rig (${rig.state})`)
+      : el('span.fail', `accepted, but the rig reports gain set #${rig && rig.active_gainset_id} active`));
     if (onActivated) onActivated();
-  }, { cls: 'primary', extra: () => (gid == null ? 'no gain set' : session.rig && session.rig.active_gainset_id === gid ? 'already active' : null) });
+  }, { cls: 'primary', extra: () => activationBlocked(gid) });
   activate.querySelector('button').id = 'btn-retune-activate';
   return el('div.grid2',
     el('div.card', el('h2', 'Fitted model', el('span.hint', `model #${r.model_id ?? '—'} from identification run #${r.identification_run_id ?? '—'}`)),
@@ -85,6 +101,7 @@ function retuneView(r, { onActivated } = {}) {
           el('td.num', fmt.g((d.sensitivity_peak_hz || [])[i], 4)), el('td.num', meas && meas.sensitivity_peak ? fmt.g(meas.sensitivity_peak[i], 4) : '—'))))),
       el('p.hint', `zone limits (peak |S|): ${lim ? `A/B ${lim.ab} · B/C ${lim.bc} · C/D ${lim.cd}` : '—'}. Source: ${d.source || '—'}`),
       el('div.row', activate, gid != null ? el('a', { href: `#/gainsets/${gid}` }, 'inspect the gain set') : null),
+      activateStatus,
       zp.node));
 }
 

@@ -7,6 +7,7 @@ import { session, refreshRig } from '../session.js';
 import { orbitPlot } from '../plots.js';
 import { orbitRings } from '../live.js';
 import { zoneCell } from './ident.js';
+import { apiRequestExample } from './common.js';
 
 const SPINNABLE = new Set(['levitating', 'rotating']);
 
@@ -16,7 +17,10 @@ export function rotationMetricsView(m) {
   const zones = new Map(((m.iso14839_2 && m.iso14839_2.ends) || []).map(e => [e.end, e.zone]));
   const lim = m.iso14839_2 && m.iso14839_2.limits;
   return el('div',
-    el('p', `speed ${fmt.g(m.speed_rpm, 4)} r/min (measured ${fmt.g(m.measured_speed_rpm, 5)} r/min) · ${fmt.g(m.revolutions, 4)} revolutions`),
+    el('p', `speed ${fmt.g(m.speed_rpm, 4)} r/min (measured ${fmt.g(m.measured_speed_rpm, 5)} r/min) · `,
+      el('span#rotation-turns', { dataset: { requested: String(m.revolutions_requested ?? ''), recorded: String(m.revolutions_recorded ?? '') } },
+        `${m.revolutions_recorded ?? '—'} of ${m.revolutions_requested ?? '—'} turns recorded`),
+      ` (rotor angle advanced ${fmt.g(m.revolutions, 6)} revolutions)`),
     el('table#rotation-metrics', el('thead', el('tr', el('th', 'end'), el('th.num', '1× amplitude (µm)'), el('th.num', 'orbit 0-peak (µm)'), el('th', 'ISO 14839-2 zone'))),
       el('tbody', ends.map(e => el('tr', { dataset: { end: e } }, el('td', e),
         el('td.num', fmt.um((m.sync_amplitude_m || {})[e], 3)), el('td.num', fmt.um((m.orbit_peak_m || {})[e], 3)), el('td', zoneCell(zones.get(e))))))),
@@ -49,12 +53,19 @@ export function rotationPanel({ clearance }) {
   const state = () => session.rig && session.rig.state;
   const maxRpm = () => (session.rig && Number.isFinite(session.rig.max_speed_rpm) ? session.rig.max_speed_rpm : null);
   const rpm = el('input', { type: 'number', step: 'any', min: '0', id: 'rotate-rpm', value: '150', dataset: { field: 'speed_rpm' } });
+  // Whole turns the run records once settled; empty = the server's default (placeholder from the
+  // OpenAPI request example). Every rotate button sends it.
+  const turns = el('input', { type: 'number', step: '1', min: '1', max: '1000', id: 'rotate-revolutions', placeholder: 'server default', dataset: { field: 'revolutions' } });
+  apiRequestExample('/api/rig/rotate').then((ex) => { if (ex && Number.isFinite(ex.revolutions)) turns.placeholder = String(ex.revolutions); }).catch(() => {});
   const result = el('div#rotation-result', el('span.hint', 'loading…'));
   let watching = null, timer = null;
   const needSpin = () => (SPINNABLE.has(state()) ? null : `rig is ${state() || 'unknown'}, rotation needs levitation`);
   async function rotate(speed) {
-    // The server records 20 whole turns once the speed has settled (docs/api.md).
-    const r = await post('/api/rig/rotate', { speed_rpm: speed });
+    // The server records `revolutions` whole turns once the speed has settled (docs/api.md); it
+    // refuses more than 120 s of recording at that speed (422 naming revolutions).
+    const body = { speed_rpm: speed };
+    if (turns.value !== '') body.revolutions = Number(turns.value);
+    const r = await post('/api/rig/rotate', body);
     await refreshRig();
     if (r && r.run_id != null) watch(r.run_id);
   }
@@ -75,12 +86,17 @@ export function rotationPanel({ clearance }) {
   renderMax();
   const offMax = session.onChange(renderMax);
   const row = el('div', el('div.row', mk('150 r/min', 'btn-rotate-150', 150), mk('300 r/min', 'btn-rotate-300', 300)),
-    el('div.row', el('label', 'speed ', rpm, ' r/min'), maxNote, mk('Rotate', 'btn-rotate', () => Number(rpm.value)), stop));
-  guardInputs(row, [rpm]);
+    el('div.row', el('label', 'speed ', rpm, ' r/min'), maxNote, mk('Rotate', 'btn-rotate', () => Number(rpm.value)), stop),
+    el('div.row', el('label', 'record ', turns, ' turns'), el('span.hint', 'once the speed has settled; 1–1000, at most 120 s of recording at the speed')));
+  guardInputs(row, [rpm, turns]);
 
   async function show(run) {
     const head = el('p', el('a', { href: `#/runs/${run.id}` }, `rotation run #${run.id}`), ` · ${run.status}${run.status_detail ? ' · ' + run.status_detail : ''}`);
-    if (run.status === 'running') { clear(result, head, el('span.hint', 'recording: waiting for the speed to settle (within 3 % for 1 s), then 20 turns…')); return; }
+    if (run.status === 'running') {
+      const n = (run.config && run.config.revolutions) || 'the requested';
+      clear(result, head, el('span.hint', `recording: waiting for the speed to settle (within 3 % for 1 s), then ${n} turns…`));
+      return;
+    }
     const m = run.metrics || {};
     clear(result, head, Object.keys(m).length ? rotationMetricsView(m) : el('span.hint', 'no metrics stored'), el('span.hint', 'loading the orbit…'));
     try { result.lastChild.replaceWith(await runOrbits(run.id, clearance.value)); } catch (e) { showProblem(e); }

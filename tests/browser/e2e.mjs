@@ -3,7 +3,9 @@
 //   operator: sign in → take control → step I → design LQR → simulated lift-up → activate →
 //             lift up the twin and see the orbit update with live data → step VI: a short
 //             identification (live Bode, progress), its FRF exports and stored run, retune →
-//             rotation at 300 r/min → TRIP → open the stored run
+//             activate the retuned gain set (the rig reports it, the rotor stays up) → a second
+//             short identification on it, compared with the first as run B (both traces drawn) →
+//             rotation at 300 r/min for 5 turns → TRIP → open the stored run
 //   viewer:   sign in → every control disabled, with the reason shown.
 // Fails on any browser console error or page error. Screenshots go to tests/browser/artifacts/.
 // Exit 77 (CTest SKIP) when the server binary does not exist yet.
@@ -61,6 +63,15 @@ async function tripText() {
 async function waitEnabled(page, sel, ms = 30000) {
   try { await page.waitForFunction((s) => !document.querySelector(s).disabled, sel, { timeout: ms }); }
   catch { throw new Error(`${step}: ${sel} stayed disabled: "${await page.$eval(sel, (b) => b.parentElement.querySelector('.why')?.textContent || '')}" (${await tripText()})`); }
+}
+/** The step VI page's run status once it has ended: failed/aborted at once (to fail fast with the
+ *  reason), finished/completed once the ISO 14839-3 zone of the stored estimate is shown. */
+async function identificationEnd(page) {
+  return page.waitForFunction(() => {
+    const s = document.querySelector('#ident-progress').dataset.status;
+    if (s === 'failed' || s === 'aborted') return s;
+    return ['finished', 'completed'].includes(s) && document.querySelector('#iso3-zone') ? s : false;
+  }, null, { timeout: 120000 }).then(h => h.jsonValue());
 }
 async function rigStateVia(server) { return (await api(server, 'viewer', 'GET', '/api/rig/state')).json; }
 async function waitRig(server, states, ms = 20000) {
@@ -206,11 +217,20 @@ try {
   }
   await waitEnabled(op, '#btn-ident-start');
   // Short plan: the four radial inputs (G needs all four), 4 log points over 100–750 Hz plus three at
-  // the bending mode, so the run takes seconds and the retune has the mode in band.
-  await op.fill('#ident-fmin', '100');
-  await op.fill('#ident-fmax', '750');
-  await op.fill('#ident-points', '4');
-  await op.fill('#ident-extra', '590, 600, 610');
+  // the bending mode, so the run takes seconds and the retune has the mode in band. The abort
+  // envelope at the drive's 10 A: near the 600 Hz bending mode the rigid LQR's demand can pass the
+  // 8 A default (tests/integration/server/test_identification_api.py saw 1 run in 4 abort there).
+  const fillShortPlan = async () => {
+    await op.fill('#ident-fmin', '100');
+    await op.fill('#ident-fmax', '750');
+    await op.fill('#ident-points', '4');
+    await op.fill('#ident-extra', '590, 600, 610');
+    await op.fill('#ident-current-limit', '10');
+  };
+  check(await op.getAttribute('#ident-current-limit', 'placeholder') === '8' && await op.getAttribute('#ident-displacement-limit', 'placeholder') === '60',
+    `abort envelope placeholders from the OpenAPI example (${await op.getAttribute('#ident-current-limit', 'placeholder')} A, ${await op.getAttribute('#ident-displacement-limit', 'placeholder')} µm)`);
+  await fillShortPlan();
+  await waitEnabled(op, '#btn-ident-start');   // a trip meanwhile is named, not a bare click timeout
   await op.click('#btn-ident-start');
   await op.waitForFunction(() => document.querySelector('#ident-progress').dataset.status === 'running', null, { timeout: 10000 });
   const identRun = Number((await op.textContent('#ident-progress-text')).match(/#(\d+)/)[1]);
@@ -221,11 +241,7 @@ try {
   const live = await op.$eval('#ident-progress', (n) => ({ f: Number(n.dataset.fraction), text: n.textContent }));
   log(`identification #${identRun} live: ${live.text}`);
   await shot(op, '13-step6-live');
-  const done = await op.waitForFunction(() => {
-    const s = document.querySelector('#ident-progress').dataset.status;
-    if (s === 'failed' || s === 'aborted') return s;   // fail fast, with the reason below
-    return ['finished', 'completed'].includes(s) && document.querySelector('#iso3-zone') ? s : false;
-  }, null, { timeout: 120000 }).then(h => h.jsonValue());
+  const done = await identificationEnd(op);
   const finalFraction = Number(await op.$eval('#ident-progress', (n) => n.dataset.fraction));
   if (done !== 'finished' && done !== 'completed') {
     check(false, `identification finished (status ${done}: ${await op.textContent('#ident-progress-text')}; ${await tripText()})`);
@@ -266,9 +282,95 @@ try {
   check(/^[ABCD]$/.test(zone) && /#\d+/.test(newGainset), `retune shows a new gain set with its predicted zone (${newGainset}, zone "${zone}")`);
   await shot(op, '16-retune');
 
+  step = 'activate the retuned gain set';
+  {
+    const retunedId = Number(newGainset.match(/#(\d+)/)[1]);
+    await waitEnabled(op, '#btn-retune-activate');
+    await op.click('#btn-retune-activate');
+    const outcome = await op.waitForFunction(() => {
+      const s = document.querySelector('#retune-activate-status').dataset.status;
+      return ['active', 'refused', 'unconfirmed'].includes(s) ? s : false;
+    }, null, { timeout: 15000 }).then(h => h.jsonValue());
+    check(outcome === 'active', `retuned gain set #${retunedId} activated (${outcome}: ${await op.textContent('#retune-activate-status')}; ${await tripText()})`);
+    await op.waitForFunction((id) => document.querySelector('#rig-gainset').textContent === `#${id}`, retunedId, { timeout: 10000 });
+    // The rotor must stay up on the new gains: the rig's own word a second later.
+    await op.waitForTimeout(1000);
+    const s = await rigStateVia(server);
+    check(s.active_gainset_id === retunedId && s.state === 'levitating',
+      `the rig reports the retuned gain set #${retunedId} active and levitates (active #${s.active_gainset_id}, ${await tripText()})`);
+    check(await op.isDisabled('#btn-retune-activate'), 'activate disabled once the set is active');
+    const why = await op.$eval('#btn-retune-activate', (b) => b.parentElement.querySelector('.why').textContent);
+    check(why.includes('already active'), `activate says why it is disabled ("${why}")`);
+    log(`retuned gain set #${retunedId} active: ${await op.textContent('#retune-activate-status')}`);
+    await shot(op, '16b-retune-activated');
+  }
+
+  step = 'step VI second identification (run B)';
+  await go(op, '#/step/6', '#btn-ident-start');
+  await fillShortPlan();
+  await waitEnabled(op, '#btn-ident-start');
+  await op.click('#btn-ident-start');
+  await op.waitForFunction((first) => document.querySelector('#ident-progress').dataset.status === 'running'
+    && !document.querySelector('#ident-progress-text').textContent.includes(`#${first} `), identRun, { timeout: 10000 });
+  const identRun2 = Number((await op.textContent('#ident-progress-text')).match(/#(\d+)/)[1]);
+  check(identRun2 !== identRun, `a second identification run (#${identRun2} after #${identRun})`);
+  {
+    // While it runs the server refuses gain-set switches (409): the activate button of another gain
+    // set waits, saying why, instead of drawing the refusal.
+    step = 'activate waits while identifying';
+    await go(op, `#/gainsets/${gainsetId}`, '#btn-activate');
+    // (the run measures the levitation orbit first, for up to 3 s, before the rig enters identifying)
+    const why = await op.waitForFunction(() => {
+      const w = document.querySelector('#btn-activate').parentElement.querySelector('.why').textContent;
+      return w.includes('identifying') ? w : false;
+    }, null, { timeout: 20000 }).then(h => h.jsonValue()).catch(() => null);
+    const job = (await api(server, 'viewer', 'GET', `/api/identifications/${identRun2}`)).json;
+    log(`gain set #${gainsetId} activate while run #${identRun2} runs (${job.status}): "${why}"`);
+    if (why === null) check(job.status !== 'running', `activate of gain set #${gainsetId} waits while identifying (rig ${await tripText()})`);
+    else {
+      check(await op.isDisabled('#btn-activate'), 'activate disabled while identifying');
+      await shot(op, '16c-activate-waits-identifying');
+    }
+    step = 'step VI second identification (run B)';
+    await go(op, '#/step/6', '#btn-ident-start');
+    await op.waitForFunction((id) => document.querySelector('#ident-run').value === String(id), identRun2, { timeout: 10000 });
+  }
+  {
+    const done2 = await identificationEnd(op);
+    if (done2 !== 'finished' && done2 !== 'completed')
+      check(false, `second identification finished (status ${done2}: ${await op.textContent('#ident-progress-text')}; ${await tripText()})`);
+    check(await op.inputValue('#ident-run') === String(identRun2), 'the new run is run A');
+    // Run B: the first identification (on the step II LQR), overlaid on run A (on the retuned set).
+    await op.selectOption('#ident-compare', String(identRun));
+    const slots = await op.waitForFunction(() => {
+      const b = document.querySelector('.bode');
+      const n = (b.dataset.slotPoints || '').split(',').map(Number);
+      return n.length === 4 && n.every(k => k > 0) && document.querySelector('#bode-note').textContent.includes('compared with run') ? n : false;
+    }, null, { timeout: 15000 }).then(h => h.jsonValue());
+    const note = await op.textContent('#bode-note');
+    log(`FRF overlay: run A #${identRun2}, run B #${identRun}; points per trace (A, A model, B, B model) ${slots.join(', ')}; ${note}`);
+    check(note.includes(`compared with run #${identRun}`) && slots[0] === 7 && slots[2] === 7,
+      `both runs' G traces drawn at their 7 frequencies (${slots.join(', ')}; "${note}")`);
+    await op.selectOption('#bode-output', 'y_ND');
+    await op.selectOption('#bode-input', 'y_ND');
+    await op.waitForTimeout(200);
+    await shot(op, '16d-step6-two-runs');
+    // G is the plant, the same in both runs; the input sensitivity S_i shows the two controllers
+    // (step II LQR in run B, the retuned set in run A) apart.
+    await op.selectOption('#bode-quantity', 'S_i');
+    const si = await op.waitForFunction(() => {
+      const n = (document.querySelector('.bode').dataset.slotPoints || '').split(',').map(Number);
+      return document.querySelector('#bode-note').textContent.startsWith('S_i') && n[0] > 0 && n[2] > 0 ? n : false;
+    }, null, { timeout: 10000 }).then(h => h.jsonValue());
+    log(`S_i overlay: points per trace ${si.join(', ')}`);
+    await shot(op, '16e-step6-two-runs-si');
+  }
+
   step = 'rotation';
   await go(op, '#/step/5', '#btn-rotate-300');
   await waitEnabled(op, '#btn-rotate-300');
+  check(await op.getAttribute('#rotate-revolutions', 'placeholder') === '20', 'revolutions placeholder from the OpenAPI example');
+  await op.fill('#rotate-revolutions', '5');
   await op.click('#btn-rotate-300');
   await op.waitForSelector('#rotation-metrics', { timeout: 30000 });
   await op.waitForSelector('#rotation-orbit-d', { timeout: 10000 });
@@ -279,6 +381,9 @@ try {
     // A trip of the wall-clock twin under load ends the run "failed"; the UI must say so (it does, in
     // the run's status line) — the rotation figures are then those recorded until the trip.
     check(/rotation run #\d+ · (completed|failed)/.test(head) && table.length === 2, `rotation run result shown (${head})`);
+    const turns = await op.$eval('#rotation-turns', (n) => ({ requested: n.dataset.requested, recorded: n.dataset.recorded, text: n.textContent }));
+    check(turns.requested === '5', `the rotate request carried 5 turns (${turns.text})`);
+    if (/completed/.test(head)) check(turns.recorded === '5', `5 turns recorded (${turns.text})`);
     if (!/completed/.test(head)) log(`WARNING rotation run did not complete: ${head} (rig ${JSON.stringify((await rigStateVia(server)).last_trip)})`);
   }
   await shot(op, '17-step5-rotation');
@@ -296,7 +401,7 @@ try {
   const runs = (await api(server, 'viewer', 'GET', '/api/runs?page_size=50')).json.runs;
   // The trip's own capture run (pre-trigger ring around the trip): bounded in size, so its full CSV
   // export stays quick; the open lift-up recording of a long levitation can be tens of MB.
-  // The rotation run first (bounded: 20 turns; its viewer shows the 1× table and αβ currents), else the
+  // The rotation run first (bounded: 5 turns; its viewer shows the 1× table and αβ currents), else the
   // trip's capture run.
   const stored = runs.find(r => r.kind === 'rotation' && r.status === 'completed') || runs.find(r => r.kind === 'trip') || runs.find(r => r.kind === 'liftup') || runs[0];
   check(stored, 'a stored run exists');

@@ -241,6 +241,7 @@ void SteppedSine::note_abort(const char* channel, double value, double limit) no
     case Phase::ramp: abort_at_.phase = "ramp"; break;
     case Phase::settle: abort_at_.phase = "settle"; break;
     case Phase::measure: abort_at_.phase = "measure"; break;
+    case Phase::ramp_down_point: abort_at_.phase = "ramp before the next frequency"; break;
     case Phase::ramp_down_input: abort_at_.phase = "ramp between inputs"; break;
     case Phase::stopping: abort_at_.phase = "stop"; break;
     case Phase::done: abort_at_.phase = "done"; break;
@@ -338,7 +339,8 @@ void SteppedSine::finish_measurement() noexcept {
   // The next frequency starts lower where this one came near the guard: a step of the grid towards a
   // mode can double the response faster than a back-off ramps down (the twin's x_ND at 514 Hz did).
   bool next_limited = false;
-  advance_after_point(std::min(next, adapted_amplitude(r, point_amplitude_a_, next_limited, kNextPointGrowth)));
+  const double cautious = adapted_amplitude(r, point_amplitude_a_, next_limited, kNextPointGrowth);
+  advance_after_point(std::min(next, cautious), cautious < next * (1.0 - 1e-9));
 }
 
 bool SteppedSine::guard_armed(double envelope_used) const noexcept {
@@ -366,9 +368,17 @@ void SteppedSine::back_off(double envelope_used) noexcept {
   guard_rest_samples_ = ramp + pt.settle_samples;
 }
 
-void SteppedSine::advance_after_point(double next_amplitude_a) noexcept {
+void SteppedSine::advance_after_point(double next_amplitude_a, bool near_guard) noexcept {
   if (point_ + 1 < schedule_.point_count) {
-    begin_point(point_ + 1, next_amplitude_a);
+    // Near the guard band, switch at half the amplitude and ramp up on the new frequency: the switch's
+    // transient is halved and the guard sees the response grow during the ramp.
+    if (near_guard) {
+      phase_ = Phase::ramp_down_point;  // lower first, on this frequency; switch afterwards
+      pending_amplitude_a_ = next_amplitude_a;
+      begin_ramp(0.5 * std::min(next_amplitude_a, amplitude_a_), schedule_.points[point_].ramp_samples);
+    } else {
+      begin_point(point_ + 1, next_amplitude_a);
+    }
   } else if (input_slot_ + 1 < schedule_.input_count) {
     phase_ = Phase::ramp_down_input;
     begin_ramp(0.0, schedule_.points[point_].ramp_samples);
@@ -472,6 +482,9 @@ double SteppedSine::step(CycleSignals& sig) noexcept {
           finish_measurement();
         }
       }
+      break;
+    case Phase::ramp_down_point:
+      if (ramp_pos_ >= ramp_length_) begin_point(point_ + 1, pending_amplitude_a_);
       break;
     case Phase::ramp_down_input:
       if (ramp_pos_ >= ramp_length_) {

@@ -38,6 +38,12 @@
 ///           settle after a back-off the mode's response is left to decay: only a response still
 ///           growing, half-way from the level that triggered to the envelope, backs off again. At the
 ///           minimum amplitude, or after kMaxBackoffs on one point, only the abort envelope remains.
+/// Where the next amplitude had to be lowered for a grown response to stay inside the guard band,
+/// the amplitude first ramps to half of it on the old frequency, the frequency switches there, and
+/// the amplitude ramps up on the new frequency under the guard: the switch's transient (the old
+/// response ringing out while the new one builds) starts from half the level. On the twin with the
+/// rigid LQR the switch from 425 to 514 Hz at full amplitude took i_y_D from 5.0 to 8.0 A peak within
+/// two periods. Elsewhere the frequency switches at once and the amplitude ramps on the new one.
 /// Between inputs the amplitude ramps to zero on the old input before ramping up on the new one.
 ///
 /// ## Abort envelope
@@ -203,11 +209,12 @@ class SteppedSine {
   const SteppedSineSchedule& schedule() const noexcept { return schedule_; }
 
  private:
-  enum class Phase : std::uint8_t { ramp, settle, measure, ramp_down_input, stopping, done };
+  enum class Phase : std::uint8_t { ramp, settle, measure, ramp_down_point, ramp_down_input, stopping, done };
   void begin_point(int point, double amplitude_a) noexcept;
   void begin_ramp(double to_amplitude_a, std::uint32_t samples) noexcept;
   void finish_measurement() noexcept;
-  void advance_after_point(double next_amplitude_a) noexcept;
+  /// `near_guard`: the next amplitude was lowered so that a grown response stays in the guard band.
+  void advance_after_point(double next_amplitude_a, bool near_guard) noexcept;
   double adapted_amplitude(const LockInResult& r, double amplitude_a, bool& limited,
                            double response_growth = 1.0) const noexcept;
   void stop(AbortReason reason) noexcept;
@@ -237,6 +244,7 @@ class SteppedSine {
   double ramp_from_a_ = 0.0, ramp_to_a_ = 0.0;
   std::uint32_t ramp_length_ = 1, ramp_pos_ = 0;
   double point_amplitude_a_ = 0.0;      // amplitude for this point's measurement
+  double pending_amplitude_a_ = 0.0;    // the next point's, while ramping down before the switch
   std::uint8_t adaptations_ = 0;
   std::uint8_t backoffs_ = 0;
   std::uint32_t guard_rest_samples_ = 0;  // after a back-off: only a still growing response re-triggers

@@ -99,10 +99,23 @@ void IdentificationService::stop() {
 
 json IdentificationService::start(const json& body, const std::string& actor) {
   IdentificationRequest request = parse_identification_request(body, rig_.machine);
+  const auto refuse_if_busy = [&] {
+    if (stopped_) throw ApiError(503, "the rig is shutting down");
+    if (job_ && job_->status == "running")
+      throw ApiError(409, "identification run " + std::to_string(job_->run_id) + " is still running (one at a time)");
+  };
+  std::thread finishing;
+  {
+    std::lock_guard lock(mutex_);
+    refuse_if_busy();
+    if (job_ && !job_->thread_finished) finishing = std::move(thread_);
+  }
+  // The previous run's status is final (a client polling it may start the next one at once); its
+  // thread is only storing and announcing the result, which takes milliseconds. Joined unlocked: it
+  // takes the mutex to announce.
+  if (finishing.joinable()) finishing.join();
   std::lock_guard lock(mutex_);
-  if (stopped_) throw ApiError(503, "the rig is shutting down");
-  if (job_ && (job_->status == "running" || !job_->thread_finished))
-    throw ApiError(409, "identification run " + std::to_string(job_->run_id) + " is still running (one at a time)");
+  refuse_if_busy();  // a concurrent start may have won meanwhile
   const auto snap = rig_.runtime->snapshot();
   if (snap.state != rt::control::RigState::levitating)
     throw ApiError(409, std::string("identification needs a levitating rotor (rig is ") + rt::control::to_string(snap.state) + ")");

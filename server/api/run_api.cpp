@@ -1,9 +1,15 @@
-// Runs: list (filters, cursor pagination), get, samples (min/max decimation), CSV export.
+// Runs: list (filters, cursor pagination), get, samples (min/max decimation), CSV and .mat export.
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
 #include <sstream>
 
 #include "db/csv_export.hpp"
 #include "db/errors.hpp"
 #include "db/store.hpp"
+#include "rt/ident/export/mat_export.hpp"
 #include "server/app/app_context.hpp"
 #include "server/http/json_body.hpp"
 #include "server/http/problem.hpp"
@@ -18,6 +24,10 @@ using http::ApiResponse;
 namespace {
 
 constexpr double kMaxRunOffsetS = 1e8;  // ~3 years: keeps started_ns + offset inside int64
+/// Samples per channel a .mat export takes (25 s at 20 kHz): the store reads a range raw into memory
+/// (about 40 MB for the 15 channels of a lift-up) and MAT level 5 caps a variable at 2 GiB; longer
+/// ranges go to the streamed CSV, or to several .mat windows.
+constexpr std::int64_t kMaxMatSamples = 500'000;
 
 bool in_list(const std::string& v, const auto& list) {
   for (const char* item : list)
@@ -34,6 +44,73 @@ std::vector<std::string> split_channels(const std::string& text) {
   return out;
 }
 
+/// Channels and [from, to] (query: names, seconds since the run start) of a run's sample range.
+void parse_sample_range(const ApiRequest& r, const db::RunRecord& run, db::SampleQuery& q) {
+  if (auto c = r.query_param("channels")) {
+    q.channels = split_channels(*c);
+    for (const auto& name : q.channels) {
+      bool known = false;
+      for (const auto& spec : run.channels) known = known || spec.name == name;
+      if (!known) throw ApiError(422, "run " + std::to_string(run.id) + " has no channel '" + name + "'", "channels");
+    }
+  }
+  // Bounded before the conversion to ns: a double outside int64 range is UB to cast.
+  auto seconds = [&r](const char* name) -> std::optional<std::int64_t> {
+    auto text = r.query_param(name);
+    if (!text) return std::nullopt;
+    const double s = http::parse_query_double(name, *text);
+    if (!(s >= -kMaxRunOffsetS && s <= kMaxRunOffsetS))
+      throw ApiError(422, std::string("query parameter '") + name + "' must be within ±1e8 s of the run start (got " + *text + ")", name);
+    return static_cast<std::int64_t>(s * 1e9);
+  };
+  if (auto f = seconds("from")) q.from_ns = run.started_ns + *f;
+  if (auto t = seconds("to")) q.to_ns = run.started_ns + *t;
+  if (q.from_ns && q.to_ns && *q.to_ns < *q.from_ns) throw ApiError(422, "query parameter 'to' must not be before 'from'", "to");
+}
+
+/// A .mat export of a sample range: read and written to a private temporary file on the first
+/// piece (off the I/O threads), then sent 1 MiB at a time; the file is removed at the end.
+class MatSamplesBody final : public http::BodySource {
+ public:
+  MatSamplesBody(const db::Store& store, db::RunRecord run, db::SampleQuery query)
+      : store_(store), run_(std::move(run)), query_(std::move(query)) {}
+  ~MatSamplesBody() override {
+    std::error_code ec;
+    if (!path_.empty()) std::filesystem::remove(path_, ec);
+  }
+  bool next(std::string& out) override {
+    if (path_.empty()) write_file();
+    out.resize(1 << 20);
+    in_.read(out.data(), static_cast<std::streamsize>(out.size()));
+    out.resize(static_cast<std::size_t>(in_.gcount()));
+    return !out.empty();
+  }
+
+ private:
+  void write_file() {
+    query_.max_points = static_cast<int>(kMaxMatSamples);
+    const db::SampleSeries s = store_.read_samples(run_.id, query_);
+    if (s.decimated) throw std::runtime_error("range holds more than " + std::to_string(kMaxMatSamples) + " samples");
+    rt::ident::SampleColumns cols;
+    cols.sample_rate_hz = s.sample_rate_hz;
+    cols.t_s.reserve(s.t_ns.size());
+    for (auto ns : s.t_ns) cols.t_s.push_back(static_cast<double>(ns - run_.started_ns) * 1e-9);
+    for (const auto& c : s.channels) cols.names.push_back(c.name);
+    cols.values = s.values;
+    std::random_device rd;
+    path_ = std::filesystem::temp_directory_path() / ("bc-run-" + std::to_string(run_.id) + "-" + std::to_string(rd()) + ".mat");
+    rt::ident::write_samples_mat(path_.string(), cols);
+    in_.open(path_, std::ios::binary);
+    if (!in_) throw std::runtime_error(path_.string() + ": cannot read back");
+  }
+
+  const db::Store& store_;
+  db::RunRecord run_;
+  db::SampleQuery query_;
+  std::filesystem::path path_;
+  std::ifstream in_;
+};
+
 /// The HTTP body of an export: the store's CSV cursor, one stored chunk per piece.
 class CsvBody final : public http::BodySource {
  public:
@@ -44,6 +121,37 @@ class CsvBody final : public http::BodySource {
  private:
   db::CsvExport cursor_;
 };
+
+}  // namespace
+
+namespace {
+
+/// format=mat: range checked here, on the I/O thread, before any byte is sent (from the run's
+/// sample count, without reading samples); the file is built by the body source.
+ApiResponse samples_mat_response(AppContext& ctx, const ApiRequest& r, std::int64_t id) {
+  auto run = ctx.store->get_run(id);
+  if (run.sample_count == 0 || run.sample_rate_hz <= 0.0)
+    throw ApiError(409, "run " + std::to_string(id) + " has no samples", "format");
+  db::SampleQuery q;
+  parse_sample_range(r, run, q);
+  const double period_ns = 1e9 / run.sample_rate_hz;
+  const std::int64_t first = q.from_ns ? std::max<std::int64_t>(0, static_cast<std::int64_t>(std::ceil((*q.from_ns - run.started_ns) / period_ns)))
+                                       : 0;
+  const std::int64_t last = q.to_ns ? std::min<std::int64_t>(run.sample_count - 1, static_cast<std::int64_t>(std::floor((*q.to_ns - run.started_ns) / period_ns)))
+                                    : run.sample_count - 1;
+  const std::int64_t n = std::max<std::int64_t>(0, last - first + 1);
+  if (n == 0) throw ApiError(422, "no samples of run " + std::to_string(id) + " in the range", q.to_ns ? "to" : "from");
+  if (n > kMaxMatSamples)
+    throw ApiError(422, "the range holds " + std::to_string(n) + " samples per channel; a .mat export takes at most " +
+                            std::to_string(kMaxMatSamples) + " (" + std::to_string(kMaxMatSamples / run.sample_rate_hz) +
+                            " s): narrow from/to, or use format=csv for the whole run", q.to_ns ? "to" : "from");
+  ApiResponse res;
+  res.status = 200;
+  res.content_type = "application/x-matlab-data";
+  res.stream = std::make_shared<MatSamplesBody>(*ctx.store, std::move(run), std::move(q));
+  res.headers.emplace_back("Content-Disposition", "attachment; filename=\"run-" + std::to_string(id) + ".mat\"");
+  return res;
+}
 
 }  // namespace
 
@@ -113,27 +221,7 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
                 const auto id = http::parse_path_id(r, "id");
                 const auto run = ctx.store->get_run(id);
                 db::SampleQuery q;
-                if (auto c = r.query_param("channels")) {
-                  q.channels = split_channels(*c);
-                  for (const auto& name : q.channels) {
-                    bool known = false;
-                    for (const auto& spec : run.channels) known = known || spec.name == name;
-                    if (!known) throw ApiError(422, "run " + std::to_string(id) + " has no channel '" + name + "'", "channels");
-                  }
-                }
-                // from/to in seconds relative to the run start.
-                // Bounded before the conversion to ns: a double outside int64 range is UB to cast.
-                auto seconds = [&r](const char* name) -> std::optional<std::int64_t> {
-                  auto text = r.query_param(name);
-                  if (!text) return std::nullopt;
-                  const double s = http::parse_query_double(name, *text);
-                  if (!(s >= -kMaxRunOffsetS && s <= kMaxRunOffsetS))
-                    throw ApiError(422, std::string("query parameter '") + name + "' must be within ±1e8 s of the run start (got " + *text + ")", name);
-                  return static_cast<std::int64_t>(s * 1e9);
-                };
-                if (auto f = seconds("from")) q.from_ns = run.started_ns + *f;
-                if (auto t = seconds("to")) q.to_ns = run.started_ns + *t;
-                if (q.from_ns && q.to_ns && *q.to_ns < *q.from_ns) throw ApiError(422, "query parameter 'to' must not be before 'from'", "to");
+                parse_sample_range(r, run, q);
                 if (auto m = r.query_param("max_points")) q.max_points = static_cast<int>(http::parse_query_int("max_points", *m, 2, 100000));
                 const auto s = ctx.store->read_samples(id, q);
                 json names = json::array();
@@ -161,10 +249,13 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
   // the rows are read chunk by chunk off the I/O threads as the client takes them (chunked body).
   router.add({"GET", "/api/runs/{id}/export", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
-                http::reject_unknown_query(r, {"format", "channels"});
+                http::reject_unknown_query(r, {"format", "channels", "from", "to"});
                 const auto id = http::parse_path_id(r, "id");
                 const auto format = r.query_param("format").value_or("csv");
-                if (format != "csv") throw ApiError(422, "query parameter 'format' must be csv (got '" + format + "')", "format");
+                if (format == "mat") return samples_mat_response(ctx, r, id);
+                if (format != "csv") throw ApiError(422, "query parameter 'format' must be csv or mat (got '" + format + "')", "format");
+                if (r.query_param("from") || r.query_param("to"))
+                  throw ApiError(400, "query parameters 'from'/'to' are for format=mat; the CSV export is the whole run", r.query_param("from") ? "from" : "to");
                 std::vector<std::string> channels;
                 if (auto c = r.query_param("channels")) channels = split_channels(*c);
                 ApiResponse res;
@@ -178,8 +269,10 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
                 res.headers.emplace_back("Content-Disposition", "attachment; filename=\"run-" + std::to_string(id) + ".csv\"");
                 return res;
               },
-              {"CSV export of a run's samples, streamed (chunked transfer encoding, one stored chunk at a time).", "",
-               {"format", "channels"}, {404, 422}}});
+              {"Export of a run's samples: CSV (default), streamed chunk by chunk, the whole run; or format=mat "
+               "(MATLAB level 5: t_s, sample_rate_hz, one single column per channel) of [from, to] s since the run start, "
+               "at most 500000 samples per channel.", "",
+               {"format", "channels", "from", "to"}, {400, 404, 422}}});
 }
 
 }  // namespace server::app

@@ -310,6 +310,31 @@ def run_checks():
     st, p, _, _ = req("GET", f"/api/runs/{lift['run_id']}/frf", token=VIEW)
     check(st == 404, "frf of a lift-up run: 404")
 
+    # samples of the lift-up run (it recorded the identification) as .mat: a window, read back and
+    # compared bit for bit (float32) with the samples endpoint
+    lift_samples = f"/api/runs/{lift['run_id']}"
+    chans = "x_d_m,i_ref_q_d_a"
+    st, _, ctype, data = req("GET", f"{lift_samples}/export?format=mat&channels={chans}&from=0.5&to=0.6", token=VIEW)
+    check(st == 200 and ctype == "application/x-matlab-data", f"samples .mat export ({st} {ctype})")
+    if st == 200:
+        mat = mat5_variables(data)
+        ref = req("GET", f"{lift_samples}/samples?channels={chans}&from=0.5&to=0.6&max_points=100000", token=VIEW)[1]
+        check(set(mat) == {"t_s", "sample_rate_hz", "x_d_m", "i_ref_q_d_a"}, f"samples .mat variables {sorted(mat)}")
+        if set(mat) >= {"t_s", "x_d_m", "i_ref_q_d_a"}:
+            n = len(ref["t_s"])
+            check(1999 <= n <= 2001 and list(mat["x_d_m"]["dims"]) == [n, 1] and mat["sample_rate_hz"]["values"] == [20000.0],
+                  f"0.1 s at 20 kHz: {n} samples, dims {mat['x_d_m']['dims']}")
+            f32 = lambda v: struct.unpack("<f", struct.pack("<f", v))[0]
+            check(all(abs(a - b) < 1e-9 for a, b in zip(mat["t_s"]["values"], ref["t_s"]))
+                  and [f32(v) for v in ref["values"][0]] == list(mat["x_d_m"]["values"])
+                  and [f32(v) for v in ref["values"][1]] == list(mat["i_ref_q_d_a"]["values"]),
+                  "samples .mat equals the samples endpoint (times, float32 values)")
+    for query, status, field in [("format=mat&from=0&to=1e5", 422, "to"), ("format=mat&channels=nope", 422, "channels"),
+                                 ("format=mat&from=0.6&to=0.5", 422, "to"), ("format=mat&from=x", 400, "from"),
+                                 ("from=0.5", 400, "from"), ("format=xls", 422, "format")]:
+        st, p, _, _ = req("GET", f"{lift_samples}/export?{query}", token=VIEW)
+        check(problem(st, p, status, field), f"samples export ?{query}: {status} naming {field} (got {st} {p and p.get('field')})")
+
     # retune
     for body, status, field in [({}, 400, "identification_run_id"), ({"identification_run_id": "1"}, 400, "identification_run_id"),
                                 ({"identification_run_id": 99999}, 404, "identification_run_id"),

@@ -47,6 +47,10 @@ export async function mount(main, params) {
   const figsHost = el('div#run-figures', el('span.hint', 'loading samples…'));
   let figs = null;
   const exportBtn = downloadButton('Export CSV', `/api/runs/${id}/export?format=csv`, `run-${id}.csv`, { id: 'btn-export' });
+  // .mat of the time window the plots show (the server takes at most 25 s at 20 kHz and says so).
+  let view = {};
+  const matBtn = downloadButton('Export .mat (window shown)', () => `/api/runs/${id}/export` + qs({ format: 'mat', from: view.from, to: view.to }),
+    () => `run-${id}${view.from != null ? `-${view.from.toFixed(3)}s` : ''}.mat`, { id: 'btn-export-mat' });
   main.append(
     el('div.grid2',
       el('div.card', el('h2', `Run #${run.id}`, el('span.hint', `${run.kind} · ${run.status}`)),
@@ -61,7 +65,7 @@ export async function mount(main, params) {
           el('dt', 'parent run'), el('dd', run.parent_run_id != null ? el('a', { href: `#/runs/${run.parent_run_id}` }, `#${run.parent_run_id}`) : '—'),
           el('dt', 'software'), el('dd', run.software_version || '—'),
           el('dt', 'channels'), el('dd', chNames.join(', ') || '—')),
-        el('div.row', exportBtn)),
+        el('div.row', exportBtn, run.sample_count ? matBtn : null)),
       el('div.card', el('h2', 'Metrics'), kindLinks(run),
         run.kind === 'rotation' && run.metrics && run.metrics.sync_amplitude_m ? rotationMetricsView(run.metrics) : null,
         run.metrics && Object.keys(run.metrics).length ? metricsTable(run.metrics, run.passed) : el('span.hint', 'no metrics for this run'))),
@@ -82,6 +86,7 @@ export async function mount(main, params) {
     figs = traceFigures(cols, {
       clearance_m: clearance.value, idPrefix: 'run',
       onRange: (from, to) => {
+        view = { from: Math.max(0, from), to };
         const ticket = ++pending;
         // A short pause lets the four synchronised panels settle before one request goes out.
         setTimeout(async () => {

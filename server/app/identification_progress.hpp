@@ -3,8 +3,9 @@
 /// Honest time left of a stepped-sine identification.
 ///
 /// The schedule's nominal length (ramp + settle + `blocks` lock-in blocks per point) leaves out the
-/// amplitude adaptation repeats and the coherence-driven measurement extensions, so a real run
-/// takes ~1.6× its nominal length (docs/ident.md: 271.7 s against 166 s for the default plan). This
+/// amplitude adaptation repeats, the coherence-driven measurement extensions and the envelope
+/// guard's back-offs, so a real run takes ~2.1× its nominal length (docs/ident.md: 352–357 s against
+/// 166 s for the default plan with the lift-up controller on the twin; 1.6× with a retuned one). This
 /// estimator learns the real durations while the run goes:
 ///   - point k of a later input is predicted to take the mean measured time of point k on the inputs
 ///     already finished (the same frequency behaves alike on every input);
@@ -25,7 +26,7 @@ namespace server::app {
 
 class IdentificationEta {
  public:
-  explicit IdentificationEta(const rt::excite::SteppedSineSchedule& schedule, double prior_ratio = 1.6,
+  explicit IdentificationEta(const rt::excite::SteppedSineSchedule& schedule, double prior_ratio = 2.1,
                              double prior_weight_s = 5.0);
 
   /// The next record in schedule order finished at `end_rig_s` (rig s since the excitation began,

@@ -85,7 +85,7 @@ TEST(IdentificationEta, PriorThenLearnsPerPointDurationsExactly) {
 
 TEST(IdentificationEta, CoarsePollingDoesNotBlurThePointDurations) {
   const auto s = small_schedule();
-  IdentificationEta eta(s);
+  IdentificationEta eta(s, 1.6, 5.0);
   // Point k takes (1 + k)x nominal: very unlike the nominal split, so sharing a poll interval among
   // the records it saw (what a poll-based estimator has to do) would mispredict every later input.
   auto true_s = [&](int k) { return (1.0 + k) * nominal_point_s(s, k); };

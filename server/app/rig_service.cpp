@@ -175,8 +175,8 @@ class RuntimeRigService final : public RigService {
     // with many turns from recording for minutes (identification_rotation.hpp).
     const double record_s = rotation_record_s(speed_rpm, request.revolutions);
     if (record_s > kMaxRotationRecordS)
-      throw ApiError(422, "field 'revolutions' = " + std::to_string(request.revolutions) + ": " + std::to_string(request.revolutions) +
-                              " turns at " + rotation_figure(speed_rpm) + " r/min take " + rotation_figure(record_s) +
+      throw ApiError(422, "field 'revolutions' = " + std::to_string(request.revolutions) + ": at " + rotation_figure(speed_rpm) +
+                              " r/min these turns take " + rotation_figure(record_s) +
                               " s to record, above the " + rotation_figure(kMaxRotationRecordS) + " s limit: at most " +
                               std::to_string(static_cast<int>(kMaxRotationRecordS * speed_rpm / 60.0)) + " turns at this speed",
                      "revolutions");

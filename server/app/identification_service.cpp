@@ -154,9 +154,10 @@ json IdentificationService::start(const json& body, const std::string& actor) {
   return out;
 }
 
-json IdentificationService::progress_json_locked(const Job& job) const {
+json IdentificationService::progress_json_locked(const Job& job, const std::string* final_status) const {
   const auto published = static_cast<std::uint32_t>(job.points.size());
-  const bool done = job.status != "running";
+  const std::string& status = final_status ? *final_status : job.status;
+  const bool done = status != "running";
   const double elapsed = job.wall_elapsed_before_s + job.eta.wall_elapsed_s();
   // Refinement pass still to come: 21 points per input near the mode (assumed at 0.8·f_max until the
   // sweep finds it), each as long as the sweep's measured points at that frequency.
@@ -169,7 +170,7 @@ json IdentificationService::progress_json_locked(const Job& job) const {
   const double rig_elapsed = job.rig_elapsed_before_s + job.eta.rig_elapsed_s();
   const double rig_left = done ? 0.0 : job.eta.rig_time_left_s() + refine_rig_s;
   return {{"run_id", job.run_id},
-          {"status", job.status},
+          {"status", status},
           {"phase", job.phase},
           {"fraction", done ? 1.0 : (elapsed + left > 0 ? elapsed / (elapsed + left) : 0.0)},
           {"elapsed_s", elapsed},
@@ -391,13 +392,17 @@ void IdentificationService::run_job(std::shared_ptr<Job> job) {
     json progress;
     {
       std::lock_guard lock(mutex_);
-      job->status = final_status;
       job->phase = "done";
       job->detail = detail;
-      progress = progress_json_locked(*job);
+      progress = progress_json_locked(*job, &final_status);  // as it reads once final
     }
     evaluation.metrics["progress"] = progress;
     ctx_.store->finish_run(job->run_id, final_status, evaluation.metrics, detail);
+    {
+      // Final only once stored: a client that sees it may use the stored run at once (retune).
+      std::lock_guard lock(mutex_);
+      job->status = final_status;
+    }
     ctx_.log_event("run", job->actor, {{"action", "identification_" + final_status}, {"points", records.size()}, {"detail", detail}},
                    job->run_id);
     broadcast_progress();
@@ -406,16 +411,16 @@ void IdentificationService::run_job(std::shared_ptr<Job> job) {
                          {"iso14839_2", evaluation.metrics["iso14839_2"]}});
   } catch (const std::exception& e) {
     std::cerr << "bc-server: identification run " << job->run_id << " failed: " << e.what() << "\n";
+    try {
+      ctx_.store->finish_run(job->run_id, "failed", {{"rig_time_s", rig_time_s}}, e.what());
+    } catch (const std::exception& e2) {
+      std::cerr << "bc-server: identification run " << job->run_id << " not closed: " << e2.what() << "\n";
+    }
     {
       std::lock_guard lock(mutex_);
       job->status = "failed";
       job->phase = "done";
       job->detail = e.what();
-    }
-    try {
-      ctx_.store->finish_run(job->run_id, "failed", {{"rig_time_s", rig_time_s}}, e.what());
-    } catch (const std::exception& e2) {
-      std::cerr << "bc-server: identification run " << job->run_id << " not closed: " << e2.what() << "\n";
     }
     broadcast_progress();
     ctx_.hub->broadcast({{"op", "ident_done"}, {"run_id", job->run_id}, {"status", "failed"}, {"detail", e.what()}});

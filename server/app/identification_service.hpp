@@ -64,7 +64,8 @@ class IdentificationService {
  private:
   struct Job;
   void run_job(std::shared_ptr<Job> job);
-  nlohmann::json progress_json_locked(const Job& job) const;
+  /// `final_status`: the status the job is about to take (the stored form is written before it is set).
+  nlohmann::json progress_json_locked(const Job& job, const std::string* final_status = nullptr) const;
 
   AppContext& ctx_;
   IdentificationRig rig_;

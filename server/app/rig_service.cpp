@@ -229,6 +229,10 @@ class RuntimeRigService final : public RigService {
     if (state == rt::control::RigState::lifting || state == rt::control::RigState::landing ||
         state == rt::control::RigState::identifying)
       throw ApiError(409, std::string("gain sets are not switched while ") + rt::control::to_string(state));
+    // Also in the identification's orbit window, before the rig is identifying: the run is stored
+    // with the gain set it started on.
+    if (identification_->running())
+      throw ApiError(409, "gain sets are not switched while an identification runs");
     load_gains_locked(gs);
     ctx_.log_event("command", actor, {{"command", "load_gains"}, {"gain_set_id", gs.id}});
   }

@@ -243,11 +243,12 @@ def run_checks():
     if estimates:
         at, planned, _, _, planned_rig = estimates[0]
         real_rig = final["rig_elapsed_s"]
-        # rig time does not depend on how fast the twin runs on this machine: the estimate made after
-        # the first of four inputs must be within 25 % of what the run then really took (the inputs
-        # differ among themselves: x_D, first, takes 12-18 % longer than the mean here, in 17 runs;
-        # the nominal plan is ~70 % short), the one after three inputs within 10 %
-        check(abs(planned_rig - real_rig) < 0.25 * real_rig,
+        # rig time does not depend on how fast the twin runs on this machine. After the first of four
+        # inputs every later point is predicted from its twin on that input, so the estimate is as good
+        # as the inputs are alike: x_D, measured first, took 9-25 % longer than the mean in 19 runs
+        # here (it adapts and backs off more near the mode), so within 35 %; after three inputs,
+        # within 10 % (measured 4-8 %). The nominal plan is ~70 % short.
+        check(abs(planned_rig - real_rig) < 0.35 * real_rig,
               f"time left honest: {planned_rig:.2f} s rig predicted after one input vs {real_rig:.2f} s real "
               f"(the schedule's nominal {started['nominal_s']:.2f} s)")
         if late_estimates:

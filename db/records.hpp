@@ -265,6 +265,7 @@ struct WriterStats {
   std::uint64_t chunks_committed{0};
   std::uint64_t async_failures{0};         ///< fire-and-forget writes that failed
   std::string last_async_error;
+  std::int64_t last_async_error_ns{0};     ///< wall clock (ns since the epoch) of the last one; 0: none
   std::size_t queue_depth{0};
 };
 

@@ -55,6 +55,8 @@ void Writer::record_async_failure(const std::string& what) {
   std::lock_guard lock(mutex_);
   ++stats_.async_failures;
   stats_.last_async_error = what;
+  stats_.last_async_error_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 void Writer::thread_main() {
@@ -100,10 +102,18 @@ void Writer::execute(std::vector<Task>& batch) {
       } catch (...) {
         // Tell the caller first: should the rollback itself fail, the whole batch is rolled
         // back below and this task must not be reported twice.
+        const std::exception_ptr task_error = std::current_exception();
         ok[i] = 2;
-        if (batch[i].on_fail) batch[i].on_fail(std::current_exception());
-        connection_->exec("ROLLBACK TO task");
-        connection_->exec("RELEASE task");
+        if (batch[i].on_fail) batch[i].on_fail(task_error);
+        try {
+          connection_->exec("ROLLBACK TO task");
+          connection_->exec("RELEASE task");
+        } catch (...) {
+          // SQLite rolled the whole transaction back by itself (a full database or disk, an I/O
+          // error): the savepoint is gone. The rest of the batch fails with the cause, not with
+          // the clean-up's "no such savepoint".
+          std::rethrow_exception(task_error);
+        }
       }
     }
     tx.commit();

@@ -1,13 +1,17 @@
 #include "db/errors.hpp"
 #include "db/sqlite.hpp"
 #include "db/store.hpp"
+#include "db/writer.hpp"
 #include "temp_db.hpp"
 
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
+#include <mutex>
+#include <string>
 #include <thread>
+#include <vector>
 
 namespace {
 
@@ -180,3 +184,54 @@ TEST(Writer, ClosingTheStoreCommitsWhatWasQueued) {
 }
 
 }  // namespace
+
+// A full database (disk full, quota, max_page_count) fails the write that needs a new page. SQLite
+// may then roll back the whole transaction by itself, so the batch's savepoint is gone: every task
+// of the batch must hear the cause ("database or disk is full"), not the failed clean-up
+// ("no such savepoint"), and the writer must go on once there is room again.
+TEST(Writer, FullDatabaseTellsEveryTaskOfTheBatchTheCause) {
+  db_test::TempDb tmp;
+  auto connection = std::make_unique<db::sql::Connection>(tmp.path().string(), false, 1000);
+  connection->exec("CREATE TABLE blobs(x BLOB)");
+  db::Writer::Options o;
+  o.batch_interval = std::chrono::milliseconds(300);
+  o.max_batch_tasks = 64;
+  db::Writer writer(std::move(connection), o);
+  writer.call([](db::sql::Connection& c) { c.exec("PRAGMA max_page_count = 24"); });  // ~96 KiB in all
+
+  std::mutex m;
+  std::vector<std::string> failures;
+  std::atomic<int> finished{0};
+  auto insert = [&](int bytes) {
+    db::Writer::Task t;
+    t.run = [bytes](db::sql::Connection& c) {
+      c.exec("INSERT INTO blobs VALUES (zeroblob(" + std::to_string(bytes) + "))");
+    };
+    t.on_commit = [&] { ++finished; };
+    t.on_fail = [&](std::exception_ptr e) {
+      try {
+        std::rethrow_exception(e);
+      } catch (const std::exception& ex) {
+        std::lock_guard lock(m);
+        failures.push_back(ex.what());
+      }
+      ++finished;
+    };
+    writer.push(std::move(t), true);
+  };
+  // One batch: a small write, one too big for the file, two more small ones.
+  insert(1000);
+  insert(400'000);
+  insert(1000);
+  insert(1000);
+  for (int i = 0; i < 500 && finished < 4; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_EQ(finished.load(), 4);
+  ASSERT_FALSE(failures.empty());
+  for (const auto& f : failures) {
+    EXPECT_NE(f.find("full"), std::string::npos) << f;
+    EXPECT_EQ(f.find("savepoint"), std::string::npos) << f;
+  }
+  // Room again: the writer still works.
+  writer.call([](db::sql::Connection& c) { c.exec("PRAGMA max_page_count = 100000"); });
+  EXPECT_NO_THROW(writer.call([](db::sql::Connection& c) { c.exec("INSERT INTO blobs VALUES (zeroblob(10))"); }));
+}

@@ -86,14 +86,26 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
   router.add({"GET", "/api/health", Access::public_, http::Execution::io_thread,
               [&ctx](ApiRequest&) {
                 const double uptime = std::chrono::duration<double>(std::chrono::steady_clock::now() - ctx.started).count();
-                json body = {{"status", "ok"},
+                // Background writes (recorded samples, events) fail without a caller to tell: a
+                // failure in the last minute (disk full, I/O error) makes the server "degraded".
+                const auto w = ctx.store->writer_stats();
+                const std::int64_t now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                std::chrono::system_clock::now().time_since_epoch()).count();
+                const bool recent = w.async_failures > 0 && now_ns - w.last_async_error_ns < 60'000'000'000LL;
+                json storage = {{"write_failures", w.async_failures},
+                                {"queue_depth", w.queue_depth},
+                                {"last_error", w.async_failures ? json(w.last_async_error) : json(nullptr)},
+                                {"last_error_time", w.async_failures ? json(iso_time(w.last_async_error_ns)) : json(nullptr)}};
+                json body = {{"status", recent ? "degraded" : "ok"},
                              {"version", kSoftwareVersion},
                              {"rig", ctx.config.rig},
                              {"rig_running", ctx.rig != nullptr},
-                             {"uptime_s", uptime}};
+                             {"uptime_s", uptime},
+                             {"storage", storage}};
                 return ApiResponse::json(200, body.dump());
               },
-              {"Liveness: version, rig selector, uptime. No token needed.", "", {}, {}}});
+              {"Liveness: version, rig selector, uptime, storage write failures (status degraded after one in the last "
+               "minute). No token needed.", "", {}, {}}});
 
   router.add({"GET", "/api/whoami", Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {

@@ -104,6 +104,10 @@ class RuntimeRigService final : public RigService {
     const auto rec = recorder_.recording_run_id();
     out["recording_run_id"] = rec ? json(*rec) : json(nullptr);
     out["recorder"] = recorder_.stats_json();
+    // Recorded samples are written in the background: a failed write (disk full) shows here.
+    const auto w = ctx_.store->writer_stats();
+    out["recorder"]["storage_write_failures"] = w.async_failures;
+    out["recorder"]["storage_last_error"] = w.async_failures ? json(w.last_async_error) : json(nullptr);
     return out;
   }
 

@@ -61,6 +61,12 @@ function renderTop() {
   $('rig-overruns').textContent = c.overruns ?? '—';
   $('rig-dropped').textContent = c.dropped_telemetry ?? '—';
   $('rig-trips').textContent = c.trips ?? '—';
+  // Recorded samples are stored in the background: a failed write (disk full) must not go unseen.
+  const rec = (r && r.recorder) || {};
+  const storage = $('rig-storage');
+  storage.hidden = !(rec.storage_write_failures > 0);
+  storage.textContent = storage.hidden ? '' : `storage ✖ ${rec.storage_write_failures} failed writes`;
+  storage.title = rec.storage_last_error || '';
   const w = session.who;
   $('session-role').textContent = w ? `${w.name} · ${w.role}` : 'not signed in';
   const trip = $('trip');

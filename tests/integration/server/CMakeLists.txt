@@ -28,3 +28,11 @@ if(TARGET bc-server)
             --server $<TARGET_FILE:bc-server> --repo ${PROJECT_SOURCE_DIR})
   set_tests_properties(server_rotation_revolutions_test PROPERTIES LABELS integration TIMEOUT 120)
 endif()
+if(TARGET bc-server)
+  # The database's disk fills up while a lift-up records: rotor stays up, health degraded, causes named.
+  # Mounts a 24 MiB tmpfs (root); skipped with a message where it cannot.
+  add_test(NAME server_storage_full_test
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_storage_full.py
+            --server $<TARGET_FILE:bc-server> --repo ${PROJECT_SOURCE_DIR})
+  set_tests_properties(server_storage_full_test PROPERTIES LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77)
+endif()

@@ -66,6 +66,25 @@ class Server:
 PORT = 0
 
 
+def parse_server_args():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--server", required=True)
+    ap.add_argument("--repo", required=True)
+    return ap.parse_args()
+
+
+def configured_server(args, tmp, control_lease_s=60):
+    """A Server (not started) on a free loopback port, with the test's operator and viewer tokens in
+    tmp/server.json; sets PORT for request()."""
+    global PORT
+    PORT = free_port()
+    with open(os.path.join(tmp, "server.json"), "w") as f:
+        json.dump({"bind": "127.0.0.1", "port": PORT, "control_lease_s": control_lease_s,
+                   "tokens": [{"name": "op", "role": "operator", "token": OP},
+                              {"name": "viewer", "role": "viewer", "token": VIEW}]}, f)
+    return Server(args.server, args.repo, tmp, PORT)
+
+
 def request(method, path, body=None, token=None, headers=None, port=None, raw=None):
     conn = http.client.HTTPConnection("127.0.0.1", port or PORT, timeout=60)
     h = dict(headers or {})

@@ -4,7 +4,6 @@ identification (happy path with a short plan, live stream messages, progress and
 bad inputs, wrong state, roles), abort (points kept, rotor stays up), FRF exports (CSV parsed,
 .mat parsed with a small MAT-5 reader from the standard library), retune (stable gain set that
 activates and keeps the rotor up) and a rotation run. Python standard library only."""
-import argparse
 import json
 import os
 import shutil
@@ -102,17 +101,9 @@ def mat5_matrix(body):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--server", required=True)
-    ap.add_argument("--repo", required=True)
-    args = ap.parse_args()
+    args = sp.parse_server_args()
     tmp = tempfile.mkdtemp(prefix="bc-ident-test-")
-    sp.PORT = sp.free_port()
-    with open(os.path.join(tmp, "server.json"), "w") as f:
-        json.dump({"bind": "127.0.0.1", "port": sp.PORT, "control_lease_s": 60,
-                   "tokens": [{"name": "op", "role": "operator", "token": OP},
-                              {"name": "viewer", "role": "viewer", "token": VIEW}]}, f)
-    server = sp.Server(args.server, args.repo, tmp, sp.PORT)
+    server = sp.configured_server(args, tmp)
     t0 = time.time()
     server.start()
     try:

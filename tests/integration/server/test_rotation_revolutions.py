@@ -4,7 +4,6 @@ rig clock): refused values (wrong type 400, out of range 422, too many turns for
 field 400) each name the field and change nothing (no run, no command, rotor still levitating); a
 rotation of 5 turns at 300 r/min stores a completed run whose metrics and config say 5 turns and whose
 samples cover 5 turns (angle and sample count). Python standard library only."""
-import argparse
 import json
 import math
 import os
@@ -118,17 +117,9 @@ def run_checks():
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--server", required=True)
-    ap.add_argument("--repo", required=True)
-    args = ap.parse_args()
+    args = sp.parse_server_args()
     tmp = tempfile.mkdtemp(prefix="bc-rotation-test-")
-    sp.PORT = sp.free_port()
-    with open(os.path.join(tmp, "server.json"), "w") as f:
-        json.dump({"bind": "127.0.0.1", "port": sp.PORT, "control_lease_s": 60,
-                   "tokens": [{"name": "op", "role": "operator", "token": OP},
-                              {"name": "viewer", "role": "viewer", "token": VIEW}]}, f)
-    server = sp.Server(args.server, args.repo, tmp, sp.PORT)
+    server = sp.configured_server(args, tmp)
     t0 = time.time()
     server.start()
     try:

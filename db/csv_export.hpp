@@ -10,9 +10,11 @@
 /// Each next() borrows a read connection only for the one chunk it reads (no long-held
 /// snapshot: a slow reader neither blocks the read pool nor stops WAL checkpoints). Chunks are
 /// append-only and never change once stored, so the rows of a finished run are exactly its stored
-/// samples; on a run still recording, the export ends at the chunks stored when it reaches them.
+/// samples (unless Store::delete_samples removes them meanwhile: then next() throws); on a run still
+/// recording, the export ends at the chunks stored when it reaches them.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +41,7 @@ class CsvExport {
   std::int64_t run_id_;
   std::string header_;
   std::vector<std::size_t> columns_;  ///< channel indexes to write, in order
+  std::optional<std::int64_t> expected_rows_;  ///< an ended run's sample count when the export began
   std::size_t stored_channels_ = 0;
   double period_ns_ = 0.0;
   bool header_sent_ = false;

@@ -110,6 +110,11 @@ class Store {
   /// chunks) and queues it; blocks while the queue is full. Throws db::Conflict if the run is
   /// not running in this process, db::InvalidArgument for bad data.
   void append_chunk(std::int64_t run_id, ChunkInput chunk);
+  /// Deletes the stored samples of an ended run to free space; the run itself, its metrics, FRF
+  /// points and events stay, and its metrics record the deletion under "samples_deleted"
+  /// ({samples, chunks, time, by}). Returns the samples removed (per channel). Throws db::NotFound,
+  /// db::Conflict while the run is running. The file keeps its size: new recordings reuse the pages.
+  std::int64_t delete_samples(std::int64_t run_id, const std::string& actor);
   /// Like append_chunk but returns false instead of blocking when the queue is full (nothing
   /// queued then).
   bool try_append_chunk(std::int64_t run_id, ChunkInput chunk);

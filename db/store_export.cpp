@@ -41,6 +41,7 @@ CsvExport::CsvExport(const Store& store, std::int64_t run_id, const std::vector<
     }
   }
   stored_channels_ = run.channels.size();
+  if (run.status != "running") expected_rows_ = run.sample_count;
   period_ns_ = run.sample_rate_hz > 0 ? 1e9 / run.sample_rate_hz : 0.0;
   header_ = "sample,t_ns";
   for (std::size_t c : columns_) {
@@ -69,6 +70,11 @@ bool CsvExport::next(std::string& out) {
     st->bind(2, next_first_sample_);
     if (!st->step()) {
       done_ = true;
+      // An ended run's samples only go away by Store::delete_samples: one that ran meanwhile must
+      // not leave a silently short file (the caller truncates the response visibly).
+      if (expected_rows_ && rows_ < *expected_rows_)
+        throw StorageError("the samples of run " + std::to_string(run_id_) + " were deleted during the export (" +
+                           std::to_string(rows_) + " of " + std::to_string(*expected_rows_) + " rows sent)");
       return false;
     }
     first = st->column_int(0);

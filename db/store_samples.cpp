@@ -393,4 +393,27 @@ std::vector<ChunkRecord> Store::read_chunks(std::int64_t run_id, std::int64_t fi
   return out;
 }
 
+std::int64_t Store::delete_samples(std::int64_t run_id, const std::string& actor) {
+  validate::text("actor", actor, 256, /*allow_empty=*/false);
+  return impl_->writer->call([&](sql::Connection& c) {
+    const RunRecord run = detail::load_run(c, run_id);
+    if (run.status == "running")
+      throw Conflict("run " + std::to_string(run_id) + " is still running: its samples are being recorded");
+    auto del = c.prepare("DELETE FROM sample_chunks WHERE run_id = ?");
+    del->bind(1, run_id);
+    del->exec();
+    // The totals trigger counts inserts only: the deleted chunks leave the totals here.
+    const nlohmann::json note = {{"samples_deleted",
+                                  {{"samples", run.sample_count}, {"chunks", run.chunk_count},
+                                   {"time_ns", now_ns()}, {"by", actor}}}};
+    auto upd = c.prepare(
+        "UPDATE runs SET sample_count = 0, chunk_count = 0, metrics_json = json_patch(metrics_json, ?) WHERE id = ?");
+    const std::string text = note.dump();
+    upd->bind(1, std::string_view(text));
+    upd->bind(2, run_id);
+    upd->exec();
+    return run.sample_count;
+  });
+}
+
 }  // namespace db

@@ -245,6 +245,29 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
               {"Samples of chosen channels in [from, to] (s since run start); min/max decimated to max_points per channel.",
                "", {"channels", "from", "to", "max_points"}, {400, 404, 422}}});
 
+  // Deleting an ended run's samples frees the bulk of the database (a full identification records
+  // ~0.8 GB) and keeps what was learned: the run, its metrics, FRF and events. One SQL DELETE of
+  // its chunks: quick enough for the I/O thread only for small runs, so it runs on the job pool.
+  router.add({"DELETE", "/api/runs/{id}/samples", http::Access::operator_role, http::Execution::job,
+              [&ctx](ApiRequest& r) {
+                http::reject_unknown_query(r, {});
+                const auto id = http::parse_path_id(r, "id");
+                const auto before = ctx.store->get_run(id);
+                if (before.status == "running")
+                  throw ApiError(409, "run " + std::to_string(id) + " is still recording: end it (land) first", "id");
+                const std::int64_t removed = ctx.store->delete_samples(id, r.principal->name);
+                ctx.log_event("run", r.principal->name,
+                              {{"action", "samples_deleted"}, {"samples", removed}, {"chunks", before.chunk_count}}, id);
+                return ApiResponse::json(200, json{{"run_id", id},
+                                                   {"samples_deleted", removed},
+                                                   {"chunks_deleted", before.chunk_count},
+                                                   {"run", run_json(ctx.store->get_run(id))}}
+                                                  .dump());
+              },
+              {"Delete an ended run's stored samples to free space; the run, its metrics (which record the "
+               "deletion under samples_deleted), FRF points and events stay. 409 while it records.",
+               "", {}, {404, 409}}});
+
   // Runs on the I/O thread: it only checks the run and channels (404/422 before any byte is sent);
   // the rows are read chunk by chunk off the I/O threads as the client takes them (chunked body).
   router.add({"GET", "/api/runs/{id}/export", http::Access::viewer, http::Execution::io_thread,

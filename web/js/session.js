@@ -18,7 +18,7 @@ export function disabledReason(kind) {
   const w = session.who;
   if (!w) return 'not signed in';
   if (w.role !== 'operator') return 'viewer session: read-only (operators only)';
-  if (kind === 'trip') return null;
+  if (kind === 'trip' || kind === 'operator') return null;   // operator role enough, no control needed
   if (!w.holds_control) {
     const h = session.control && session.control.holder;
     return h && h !== w.name ? `control held by ${h}` : 'take control first';

@@ -350,6 +350,7 @@ def run_checks(args):
         st, _, ctype, text = request("GET", f"/api/runs/{sim['run_id']}/export?format=csv&channels=y_d_m", token=VIEW)
         check(st == 200 and ctype.startswith("text/csv") and text.count(b"\n") > 1000, "CSV export")
         bad_input_sweep(gs["id"], sim["run_id"])
+        delete_samples_checks(sim["run_id"])
     # the README script, every step, on the twin
     steps = "model,design,simulate,liftup,land"
     r = subprocess.run([sys.executable, os.path.join(args.repo, "server/scripts/commission_twin.py"),
@@ -359,6 +360,31 @@ def run_checks(args):
     check(r.returncode == 0, f"commission_twin.py --steps {steps}")
     st, _, _, _ = request("POST", "/api/control/release", {}, token=OP)
     check(st == 200, "release control")
+
+
+def delete_samples_checks(run_id):
+    """DELETE /api/runs/{id}/samples on an ended run: roles and bad input first (nothing changes),
+    then the samples go and the run, its metrics and the record of the deletion stay."""
+    before = request("GET", f"/api/runs/{run_id}", token=VIEW)[1]
+    for token, path, status in [(VIEW, f"/api/runs/{run_id}/samples", 403), (OP, "/api/runs/99999/samples", 404),
+                                (OP, f"/api/runs/{run_id}/samples?all=1", 400)]:
+        st, _, _, _ = request("DELETE", path, token=token)
+        check(st == status, f"DELETE {path} as {'viewer' if token == VIEW else 'operator'}: {status} ({st})")
+    check(request("GET", f"/api/runs/{run_id}", token=VIEW)[1]["sample_count"] == before["sample_count"] > 1000,
+          "refused deletes changed nothing")
+    st, ans, _, _ = request("DELETE", f"/api/runs/{run_id}/samples", token=OP)
+    check(st == 200 and ans["samples_deleted"] == before["sample_count"] and ans["run"]["sample_count"] == 0,
+          f"samples of run {run_id} deleted ({st} {ans and ans.get('samples_deleted')})")
+    run = request("GET", f"/api/runs/{run_id}", token=VIEW)[1]
+    check(run["status"] == before["status"] and run["metrics"]["samples_deleted"]["by"] == "op"
+          and run["metrics"]["samples_deleted"]["samples"] == before["sample_count"]
+          and all(k in run["metrics"] for k in before["metrics"]),
+          "the run and its metrics stay; the metrics record the deletion")
+    smp = request("GET", f"/api/runs/{run_id}/samples?channels=y_d_m", token=VIEW)[1]
+    st, _, _, text = request("GET", f"/api/runs/{run_id}/export?format=csv&channels=y_d_m", token=VIEW)
+    check(smp["samples_in_range"] == 0 and st == 200 and text.count(b"\n") == 1, "no samples left: CSV is the header only")
+    st, p, _, _ = request("GET", f"/api/runs/{run_id}/export?format=mat", token=VIEW)
+    check(st == 409, f".mat export of a run without samples: 409 ({st})")
 
 
 def state_snapshot():

@@ -1,5 +1,6 @@
 #include "db/csv_export.hpp"
 #include "db/errors.hpp"
+#include "db/sqlite.hpp"
 #include "db/store.hpp"
 #include "temp_db.hpp"
 
@@ -553,3 +554,41 @@ TEST(Frf, PointsOfIdentificationRunsSortedByFrequency) {
 }
 
 }  // namespace
+
+TEST(Runs, DeletingSamplesFreesPagesAndKeepsTheRunRecord) {
+  db_test::TempDb tmp;
+  db::Store store(tmp.path());
+  const Signal s = make_signal(4, 40'000, 3);
+  const auto id = record(store, s, 2000);
+  EXPECT_THROW(store.delete_samples(id, "op"), db::Conflict) << "still recording";
+  EXPECT_EQ(store.get_run(id).sample_count, 40'000);
+  store.finish_run(id, "completed", {{"max_clearance_m", 1.2e-5}}, "", kT0 + 40'000 * kPeriodNs);
+  const auto other = record(store, make_signal(4, 4'000, 4), 2000);  // another run's samples stay
+
+  auto free_pages = [&] {
+    db::sql::Connection c(tmp.path().string(), true, 1000);
+    auto st = c.prepare("PRAGMA freelist_count");
+    st->step();
+    return static_cast<std::int64_t>(st->column_int(0));
+  };
+  const auto free_before = free_pages();
+  EXPECT_EQ(store.delete_samples(id, "op"), 40'000);
+  const auto run = store.get_run(id);
+  EXPECT_EQ(run.status, "completed");
+  EXPECT_EQ(run.sample_count, 0);
+  EXPECT_EQ(run.chunk_count, 0);
+  EXPECT_DOUBLE_EQ(run.metrics["max_clearance_m"].get<double>(), 1.2e-5) << "metrics kept";
+  EXPECT_EQ(run.metrics["samples_deleted"]["samples"].get<std::int64_t>(), 40'000);
+  EXPECT_EQ(run.metrics["samples_deleted"]["chunks"].get<std::int64_t>(), 20);
+  EXPECT_EQ(run.metrics["samples_deleted"]["by"].get<std::string>(), "op");
+  EXPECT_EQ(run.channels.size(), 4u) << "the channel list stays: the run says what it had";
+  EXPECT_TRUE(store.read_chunks(id).empty());
+  EXPECT_EQ(store.read_samples(id, {}).samples_in_range, 0);
+  // 40 000 samples × 4 channels of float32 = 640 kB: at least that much became free pages.
+  EXPECT_GE((free_pages() - free_before) * 4096, 600'000);
+  EXPECT_EQ(store.get_run(other).sample_count, 4'000);
+  EXPECT_EQ(store.read_chunks(other).size(), 2u);
+  EXPECT_EQ(store.delete_samples(id, "op"), 0) << "again: nothing left";
+  EXPECT_THROW(store.delete_samples(987654, "op"), db::NotFound);
+  EXPECT_THROW(store.delete_samples(id, ""), db::InvalidArgument);
+}

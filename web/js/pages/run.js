@@ -1,7 +1,7 @@
 // One stored run: metadata, metrics, traces (server-side min/max decimation to about half the window
 // width in points; drag to zoom within them), orbit, CSV export.
-import { get, qs } from '../api.js';
-import { el, clear, fmt, showProblem } from '../ui.js';
+import { get, qs, request } from '../api.js';
+import { el, clear, fmt, showProblem, opButton } from '../ui.js';
 import { traceFigures, metricsTable, currentKeys } from '../traces.js';
 import { clearanceFromModel, downloadButton } from './common.js';
 import { rotationMetricsView } from './rotation.js';
@@ -49,6 +49,14 @@ export async function mount(main, params) {
   const exportBtn = downloadButton('Export CSV', `/api/runs/${id}/export?format=csv`, `run-${id}.csv`, { id: 'btn-export' });
   // .mat of the time window the plots show (the server takes at most 25 s at 20 kHz and says so).
   let view = {};
+  // Frees the bulk of the database (a full identification records ~0.8 GB); the run record stays.
+  const deleteBtn = opButton('Delete samples…', async () => {
+    if (!window.confirm(`Delete the ${run.sample_count} stored samples of run #${id}? The run, its metrics, FRF and events stay. This cannot be undone.`)) return;
+    const ans = await request('DELETE', `/api/runs/${id}/samples`);
+    deleteBtn.remove();
+    matBtn.remove();
+    clear(figsHost, el('p.hint#run-samples-deleted', `${ans.samples_deleted} samples deleted; the run record stays`));
+  }, { kind: 'operator', title: 'operator role; the run must have ended' });
   const matBtn = downloadButton('Export .mat (window shown)', () => `/api/runs/${id}/export` + qs({ format: 'mat', from: view.from, to: view.to }),
     () => `run-${id}${view.from != null ? `-${view.from.toFixed(3)}s` : ''}.mat`, { id: 'btn-export-mat' });
   main.append(
@@ -65,7 +73,9 @@ export async function mount(main, params) {
           el('dt', 'parent run'), el('dd', run.parent_run_id != null ? el('a', { href: `#/runs/${run.parent_run_id}` }, `#${run.parent_run_id}`) : '—'),
           el('dt', 'software'), el('dd', run.software_version || '—'),
           el('dt', 'channels'), el('dd', chNames.join(', ') || '—')),
-        el('div.row', exportBtn, run.sample_count ? matBtn : null)),
+        el('div.row', exportBtn, run.sample_count ? matBtn : null, run.sample_count && run.status !== 'running' ? deleteBtn : null),
+        run.metrics && run.metrics.samples_deleted
+          ? el('p.hint#run-samples-deleted', `${run.metrics.samples_deleted.samples} samples deleted by ${run.metrics.samples_deleted.by}`) : null),
       el('div.card', el('h2', 'Metrics'), kindLinks(run),
         run.kind === 'rotation' && run.metrics && run.metrics.sync_amplitude_m ? rotationMetricsView(run.metrics) : null,
         run.metrics && Object.keys(run.metrics).length ? metricsTable(run.metrics, run.passed) : el('span.hint', 'no metrics for this run'))),

@@ -2,8 +2,9 @@
 """The database's disk fills up while a lift-up records at full rate (bc-server on the twin, virtual
 rig clock, database on a 24 MiB tmpfs the test mounts). Nothing may crash and the rotor must stay
 up; the failure must be visible: /api/health "degraded" with the storage error, the rig state's
-recorder counting failed writes, and a request that needs storage answered 503 naming the cause
-("database or disk is full", not SQLite's clean-up error). Landing still works. Needs root (mount);
+recorder counting failed writes; a request that needs storage is stored if a small row still fits,
+else answered 503 naming the cause ("database or disk is full", not SQLite's clean-up error; the
+unit test Writer.FullDatabaseTellsEveryTaskOfTheBatchTheCause pins that case). Landing still works. Needs root (mount);
 without it the test says so and is skipped (exit 77). Python standard library only."""
 import os
 import shutil
@@ -68,10 +69,12 @@ def main():
         check(state["state"] == "levitating", f"the rotor stays up ({state['state']})")
         check(state["recorder"]["storage_write_failures"] > 0 and "full" in (state["recorder"]["storage_last_error"] or ""),
               f"rig state: recorder counts the failed writes ({state['recorder'].get('storage_write_failures')})")
+        # A small row may still fit in pages the rolled-back chunks left free (201); if it does not,
+        # the answer is 503 naming the cause, never SQLite's clean-up error or a 500.
         st, p, _, _ = req("POST", "/api/designs", {"method": "lqr", "m_n": 25e-6, "u_max_a": 2.0, "integral_weight": 1e6})
         detail = (p or {}).get("detail", "")
-        check(st == 503 and "full" in detail and "savepoint" not in detail,
-              f"a request needing storage: 503 naming the cause ({st} {detail[:120]})")
+        check(st == 201 or (st == 503 and "full" in detail and "savepoint" not in detail),
+              f"a request needing storage: stored, or 503 naming the cause ({st} {detail[:120]})")
         st, _, _, _ = req("POST", "/api/rig/land", {})
         landed = wait_for(lambda: (lambda s: s if s["state"] == "landed" else None)(req("GET", "/api/rig/state", token=VIEW)[1]), 30)
         check(st in (200, 202) and bool(landed), f"landing still works ({st})")

@@ -182,7 +182,10 @@ export async function mount(main, _params, query) {
   // ---- results ---------------------------------------------------------------------------------------
   const results = el('div#ident-results', el('span.hint', 'no run selected'));
   const exports = el('div.row#ident-exports');
-  const pointsText = () => `${livePoints.length} finished${frfA && frfA.frf ? ` · G at ${(frfA.frf.frequency_hz || []).length} frequencies` : ''}`;
+  // Back-offs: the envelope guard halved the amplitude near the abort envelope (docs/ident.md).
+  const backoffs = () => livePoints.reduce((n, p) => n + (p.backoffs || 0), 0);
+  const pointsText = () => `${livePoints.length} finished${frfA && frfA.frf ? ` · G at ${(frfA.frf.frequency_hz || []).length} frequencies` : ''}` +
+    (backoffs() ? ` · ${backoffs()} back-offs near the envelope` : '');
   function renderResults() {
     const r = frfA;
     if (!r) { clear(results, el('span.hint', 'no run selected')); clear(exports); return; }

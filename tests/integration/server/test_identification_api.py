@@ -50,6 +50,20 @@ def wait_identification(run_id, timeout_s=60.0, on_progress=None):
     return p
 
 
+def levitate_twin():
+    """Designs the LQR that lifts the twin (4x observer: docs/realtime.md), activates it and lifts
+    (control held); returns the lift-up answer, or None if the rotor did not levitate."""
+    st, gs, _, _ = req("POST", "/api/designs", {"method": "lqr", "m_n": 25e-6, "u_max_a": 2.0, "integral_weight": 1e6,
+                                                "observer_factor": 4})
+    check(st == 201 and gs["stable"], "LQR designed")
+    req("POST", f"/api/gainsets/{gs['id']}/activate", {})
+    st, lift, _, _ = req("POST", "/api/rig/liftup", {"gainset_id": gs["id"], "profile": "ramp", "ramp_s": 0.2})
+    check(st == 202, "lift-up accepted")
+    state = wait_state({"levitating", "tripped"})
+    check(state["state"] == "levitating", f"levitating ({state['state']})")
+    return lift if state["state"] == "levitating" else None
+
+
 def problem(st, p, status, field):
     return st == status and isinstance(p, dict) and (field is None or p.get("field") == field)
 
@@ -161,16 +175,8 @@ def run_checks():
     runs = req("GET", "/api/runs?kind=identification", token=VIEW)[1]
     check(runs["runs"] == [], "refused requests created no run")
 
-    # levitate the twin (LQR, 4x observer: docs/realtime.md)
-    st, gs, _, _ = req("POST", "/api/designs", {"method": "lqr", "m_n": 25e-6, "u_max_a": 2.0, "integral_weight": 1e6,
-                                                "observer_factor": 4})
-    check(st == 201 and gs["stable"], "LQR designed")
-    req("POST", f"/api/gainsets/{gs['id']}/activate", {})
-    st, lift, _, _ = req("POST", "/api/rig/liftup", {"gainset_id": gs["id"], "profile": "ramp", "ramp_s": 0.2})
-    check(st == 202, "lift-up accepted")
-    state = wait_state({"levitating", "tripped"})
-    check(state["state"] == "levitating", f"levitating ({state['state']})")
-    if state["state"] != "levitating":
+    lift = levitate_twin()
+    if lift is None:
         return
 
     # WebSocket: collect ident_* messages

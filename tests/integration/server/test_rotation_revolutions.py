@@ -14,7 +14,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import server_process_test as sp  # noqa: E402  (Server, request helpers)
-from test_identification_api import req, wait_state  # noqa: E402  (operator request, rig-state wait)
+from test_identification_api import levitate_twin, req, wait_state  # noqa: E402  (operator request, lift, rig-state wait)
 
 OP, VIEW = sp.OP, sp.VIEW
 check = sp.check
@@ -43,15 +43,7 @@ def what_must_not_change():
 def run_checks():
     st, _, _, _ = req("POST", "/api/control/take", {})
     check(st == 200, "control taken")
-    st, gs, _, _ = req("POST", "/api/designs", {"method": "lqr", "m_n": 25e-6, "u_max_a": 2.0, "integral_weight": 1e6,
-                                                "observer_factor": 4})
-    check(st == 201 and gs["stable"], "LQR designed")
-    req("POST", f"/api/gainsets/{gs['id']}/activate", {})
-    st, _, _, _ = req("POST", "/api/rig/liftup", {"gainset_id": gs["id"], "profile": "ramp", "ramp_s": 0.2})
-    check(st == 202, "lift-up accepted")
-    state = wait_state({"levitating", "tripped"})
-    check(state["state"] == "levitating", f"levitating ({state['state']})")
-    if state["state"] != "levitating":
+    if levitate_twin() is None:
         return
 
     # refused: each names `revolutions` (or the unknown field) and changes nothing

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <utility>
 
 #include "db/csv_export.hpp"
 #include "db/errors.hpp"
@@ -89,14 +90,14 @@ class MatSamplesBody final : public http::BodySource {
  private:
   void write_file() {
     query_.max_points = static_cast<int>(kMaxMatSamples);
-    const db::SampleSeries s = store_.read_samples(run_.id, query_);
+    db::SampleSeries s = store_.read_samples(run_.id, query_);
     if (s.decimated) throw std::runtime_error("range holds more than " + std::to_string(kMaxMatSamples) + " samples");
     rt::ident::SampleColumns cols;
     cols.sample_rate_hz = s.sample_rate_hz;
     cols.t_s.reserve(s.t_ns.size());
     for (auto ns : s.t_ns) cols.t_s.push_back(static_cast<double>(ns - run_.started_ns) * 1e-9);
     for (const auto& c : s.channels) cols.names.push_back(c.name);
-    cols.values = s.values;
+    cols.values = std::move(s.values);  // the largest part: not copied (up to ~56 MB)
     std::random_device rd;
     path_ = std::filesystem::temp_directory_path() / ("bc-run-" + std::to_string(run_.id) + "-" + std::to_string(rd()) + ".mat");
     rt::ident::write_samples_mat(path_.string(), cols);

@@ -12,11 +12,9 @@ elseif(TARGET bc-server)
 else()
   set(bc_server_bin "${CMAKE_SOURCE_DIR}/build/release/server/bc-server")
 endif()
-add_test(NAME browser_e2e
-  COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e.mjs
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(browser_e2e PROPERTIES
-  LABELS browser
+bc_add_script_test(${NODE_EXECUTABLE} test_e2e.mjs)
+set_tests_properties(${BC_TEST_NAME} PROPERTIES
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
   TIMEOUT 300
   SKIP_RETURN_CODE 77
   ENVIRONMENT "BC_SERVER_BIN=${bc_server_bin};PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1"
@@ -24,10 +22,8 @@ set_tests_properties(browser_e2e PROPERTIES
 
 # The UI's pure functions (telemetry decoder, decimation, pole parser, samples adapter) in the same
 # headless Chromium; needs no server.
-add_test(NAME browser_units
-  COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/units.mjs
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(browser_units PROPERTIES
-  LABELS browser
+bc_add_script_test(${NODE_EXECUTABLE} test_units.mjs)
+set_tests_properties(${BC_TEST_NAME} PROPERTIES
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
   TIMEOUT 120
   ENVIRONMENT "PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")

@@ -1,5 +1,5 @@
 // Reading the identification answers of docs/api.md ("Identification, retune, rotation") into Bode
-// curves and progress text. Pure functions (no DOM), checked by tests/browser/units.mjs. The UI draws
+// curves and progress text. Pure functions (no DOM), checked by tests/browser/test_units.mjs. The UI draws
 // what the server computed: magnitudes and phases come from the API's *_magnitude_db / *_phase_deg
 // fields; only S_i's phase (the API sends S_i complex and in dB) is taken from its [re, im] value.
 import { dbDeg } from './bode.js';

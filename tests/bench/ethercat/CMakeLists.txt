@@ -1,4 +1,3 @@
 # Per-cycle CPU cost of the EtherCAT master (and, separately, of the emulated slaves).
-add_executable(ethercat_bench ethercat_bench.cpp ${CMAKE_CURRENT_SOURCE_DIR}/../../unit/ethercat/test_config.cpp)
-target_include_directories(ethercat_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../../unit/ethercat)
-target_link_libraries(ethercat_bench PRIVATE bc_project_options rt_bus_ethercat benchmark::benchmark)
+add_executable(bench_ethercat bench_ethercat.cpp)
+target_link_libraries(bench_ethercat PRIVATE bc_project_options test_ethercat_machine_config rt_bus_ethercat benchmark::benchmark)

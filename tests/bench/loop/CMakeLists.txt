@@ -1,10 +1,10 @@
 add_executable(bench_loop bench_loop.cpp)
 target_link_libraries(bench_loop PRIVATE bc_project_options rt_loop rt_bus_sim rt_twin rt_bus_design_model rt_design
   rt_model benchmark::benchmark)
-add_executable(bench_wall_loop wall_loop.cpp)
+add_executable(bench_wall_loop bench_wall_loop.cpp)
 target_link_libraries(bench_wall_loop PRIVATE bc_project_options rt_loop rt_bus_sim rt_twin rt_design rt_model)
 # Instruction counts per cycle under callgrind (docs/realtime.md, Benchmarks); needs valgrind's header.
 if(EXISTS /usr/include/valgrind/callgrind.h)
-  add_executable(bench_cycle_instructions cycle_instructions.cpp)
+  add_executable(bench_cycle_instructions bench_cycle_instructions.cpp)
   target_link_libraries(bench_cycle_instructions PRIVATE bc_project_options rt_loop rt_bus_sim rt_twin rt_design rt_model)
 endif()

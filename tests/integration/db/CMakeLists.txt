@@ -1,1 +1,1 @@
-bc_add_gtest(test_db_crash_recovery SOURCES test_crash_recovery.cpp DEPS bc_db LABELS integration)
+bc_add_area_gtest(SOURCES test_crash_recovery.cpp DEPS bc_db)

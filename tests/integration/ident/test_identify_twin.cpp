@@ -14,7 +14,7 @@
 #include "rt/ident/mode_estimate.hpp"
 #include "rt/ident/parameter_fit.hpp"
 #include "rt/ident/retune.hpp"
-#include "tests/integration/ident/twin_rig.hpp"
+#include "tests/support/twin_rig.hpp"
 
 using namespace rt;
 

@@ -16,7 +16,7 @@ import time
 import zlib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import server_process_test as sp  # noqa: E402  (Server, request, ws_* helpers)
+import test_process as sp  # noqa: E402  (Server, request, ws_* helpers)
 
 OP, VIEW = sp.OP, sp.VIEW
 check = sp.check

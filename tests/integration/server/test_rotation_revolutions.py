@@ -13,7 +13,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import server_process_test as sp  # noqa: E402  (Server, request helpers)
+import test_process as sp  # noqa: E402  (Server, request helpers)
 from test_identification_api import levitate_twin, req, wait_state  # noqa: E402  (operator request, lift, rig-state wait)
 
 OP, VIEW = sp.OP, sp.VIEW

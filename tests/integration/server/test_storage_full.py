@@ -14,7 +14,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import server_process_test as sp  # noqa: E402  (Server, request, check)
+import test_process as sp  # noqa: E402  (Server, request, check)
 
 OP, VIEW = sp.OP, sp.VIEW
 check = sp.check

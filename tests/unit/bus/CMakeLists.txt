@@ -1,1 +1,1 @@
-bc_add_gtest(test_process_image SOURCES test_process_image.cpp DEPS rt_bus LABELS unit)
+bc_add_area_gtest(SOURCES test_process_image.cpp DEPS rt_bus)

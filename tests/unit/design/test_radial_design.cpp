@@ -4,7 +4,7 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
-#include "reference_cases.hpp"
+#include "tests/support/reference_cases.hpp"
 #include "rt/design/design_error.hpp"
 #include "rt/design/gain_set_conversion.hpp"
 #include "rt/design/radial_design.hpp"

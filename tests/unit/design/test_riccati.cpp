@@ -5,7 +5,7 @@
 #include <Eigen/LU>
 #include <cmath>
 
-#include "reference_cases.hpp"
+#include "tests/support/reference_cases.hpp"
 #include "rt/design/design_error.hpp"
 #include "rt/design/riccati.hpp"
 

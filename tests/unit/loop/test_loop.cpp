@@ -13,7 +13,7 @@
 #include "rt/loop/rig_loop.hpp"
 #include "rt/loop/rig_runtime.hpp"
 #include "tests/support/allocation_counter.hpp"
-#include "tests/unit/loop/design_fixture.hpp"
+#include "tests/support/design_fixture.hpp"
 
 
 using namespace rt;

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "../design/reference_cases.hpp"
+#include "tests/support/reference_cases.hpp"
 #include "rt/model/discretisation.hpp"
 #include "rt/model/radial_model.hpp"
 

@@ -14,18 +14,18 @@ else()
     DEPS rt_telemetry rt_loop OpenSSL::Crypto nlohmann_json::nlohmann_json Threads::Threads)
   set(server_unit_deps bc_server_unit_core)
 endif()
-bc_add_gtest(server_unit_tests SOURCES server_unit_test.cpp DEPS ${server_unit_deps} LABELS unit)
+bc_add_area_gtest(SOURCES test_server_components.cpp DEPS ${server_unit_deps})
 # Identification pieces of the server (plan parsing, time-left estimator, indirect FRF estimate).
 if(TARGET bc_server_core)
-  bc_add_gtest(server_identification_unit_tests SOURCES test_identification_units.cpp DEPS bc_server_core LABELS unit)
+  bc_add_area_gtest(VARIANT identification SOURCES test_identification.cpp DEPS bc_server_core)
 else()
-  bc_add_gtest(server_identification_unit_tests SOURCES test_identification_units.cpp
+  bc_add_area_gtest(VARIANT identification SOURCES test_identification.cpp
     ${PROJECT_SOURCE_DIR}/server/app/identification_progress.cpp ${PROJECT_SOURCE_DIR}/server/app/identification_plan.cpp
     ${PROJECT_SOURCE_DIR}/server/app/identification_results.cpp
-    DEPS bc_server_unit_core rt_ident rt_excite LABELS unit)
+    DEPS bc_server_unit_core rt_ident rt_excite)
 endif()
 # Rotation runs (identification_rotation.*): turns, samples and 1× amplitude against closed forms,
 # dropped samples, the recording timeout. Needs the server library (not in the sanitizer build).
 if(TARGET bc_server_core)
-  bc_add_gtest(server_rotation_run_tests SOURCES test_rotation_run.cpp DEPS bc_server_core LABELS unit)
+  bc_add_area_gtest(VARIANT rotation SOURCES test_rotation_run.cpp DEPS bc_server_core)
 endif()

@@ -1,1 +1,1 @@
-bc_add_gtest(test_rt_telemetry SOURCES test_telemetry.cpp DEPS rt_telemetry Threads::Threads LABELS unit)
+bc_add_area_gtest(SOURCES test_telemetry.cpp DEPS rt_telemetry Threads::Threads)

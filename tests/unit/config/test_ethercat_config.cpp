@@ -5,16 +5,16 @@
 #include <nlohmann/json.hpp>
 
 #include "config/loader/ethercat_config.hpp"
-#include "test_config.hpp"
+#include "tests/support/ethercat_machine_config.hpp"
 
 using nlohmann::json;
 
 namespace {
-json document() {
+json ethercat_document() {
   std::ifstream in(ECAT_CONFIG_FILE);
   return json::parse(in);
 }
-std::string error_key(const json& doc) {
+std::string ethercat_error_key(const json& doc) {
   try {
     cfg::parse_ethercat_config(doc);
   } catch (const cfg::EthercatConfigError& e) {
@@ -44,26 +44,26 @@ TEST(EthercatConfigLoader, ShippedFileMatchesTheMachineSegment) {
 }
 
 TEST(EthercatConfigLoader, BadInputNamesKeyAndValue) {
-  json d = document();
+  json d = ethercat_document();
   d["slaves"][2]["vendor_id"] = "0xZZ";
-  EXPECT_EQ(error_key(d), "slaves[2].vendor_id | slaves[2].vendor_id = \"0xZZ\": not an unsigned integer");
-  d = document();
+  EXPECT_EQ(ethercat_error_key(d), "slaves[2].vendor_id | slaves[2].vendor_id = \"0xZZ\": not an unsigned integer");
+  d = ethercat_document();
   d["slaves"][1]["role"] = "radial";
-  EXPECT_NE(error_key(d).find("slaves[1].role | slaves[1].role = \"radial\": must be sensor"), std::string::npos);
-  d = document();
+  EXPECT_NE(ethercat_error_key(d).find("slaves[1].role | slaves[1].role = \"radial\": must be sensor"), std::string::npos);
+  d = ethercat_document();
   d["cycle_usec"] = 50;
-  EXPECT_EQ(error_key(d), "cycle_usec | unknown key 'cycle_usec' in ethercat config");
-  d = document();
+  EXPECT_EQ(ethercat_error_key(d), "cycle_usec | unknown key 'cycle_usec' in ethercat config");
+  d = ethercat_document();
   d["slaves"][0]["input_bytes"] = 70000;
-  EXPECT_EQ(error_key(d), "slaves[0].input_bytes | slaves[0].input_bytes = 70000: larger than 65535");
-  d = document();
+  EXPECT_EQ(ethercat_error_key(d), "slaves[0].input_bytes | slaves[0].input_bytes = 70000: larger than 65535");
+  d = ethercat_document();
   d["slaves"][3]["output_bytes"] = 12;
-  EXPECT_EQ(error_key(d), "slaves[3] (levitation_nd_drive).output_bytes | ethercat config: slaves[3] (levitation_nd_drive)"
+  EXPECT_EQ(ethercat_error_key(d), "slaves[3] (levitation_nd_drive).output_bytes | ethercat config: slaves[3] (levitation_nd_drive)"
                           ".output_bytes: 12 does not match the process image (10)");
-  d = document();
+  d = ethercat_document();
   d["slaves"][4].erase("revision");
-  EXPECT_EQ(error_key(d), "slaves[4].revision | slaves[4].revision is missing");
-  d = document();
+  EXPECT_EQ(ethercat_error_key(d), "slaves[4].revision | slaves[4].revision is missing");
+  d = ethercat_document();
   d["consecutive_failures_to_trip"] = -1;
-  EXPECT_NE(error_key(d).find("consecutive_failures_to_trip = -1"), std::string::npos);
+  EXPECT_NE(ethercat_error_key(d).find("consecutive_failures_to_trip = -1"), std::string::npos);
 }

@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "rt/bus/ethercat/config.hpp"
-#include "test_config.hpp"
+#include "tests/support/ethercat_machine_config.hpp"
 
 using namespace rt::bus::ethercat;
 

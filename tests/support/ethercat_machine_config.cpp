@@ -1,4 +1,4 @@
-#include "test_config.hpp"
+#include "tests/support/ethercat_machine_config.hpp"
 
 namespace ecat_test {
 using namespace rt::bus::ethercat;

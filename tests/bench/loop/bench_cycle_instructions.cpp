@@ -12,7 +12,7 @@
 
 #include "rt/bus/sim/sim_bus.hpp"
 #include "rt/loop/rig_loop.hpp"
-#include "tests/unit/loop/design_fixture.hpp"
+#include "tests/support/design_fixture.hpp"
 
 int main(int argc, char** argv) {
   using namespace rt;

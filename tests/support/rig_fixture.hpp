@@ -8,7 +8,7 @@
 #include "rt/bus/sim/sim_bus.hpp"
 #include "rt/loop/rig_loop.hpp"
 #include "rt/twin/rig_sim_parameters.hpp"
-#include "tests/unit/loop/design_fixture.hpp"
+#include "tests/support/design_fixture.hpp"
 
 namespace rt_test {
 

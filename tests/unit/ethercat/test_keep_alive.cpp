@@ -10,7 +10,7 @@
 #include "rt/bus/ethercat/ethercat_bus.hpp"
 #include "rt/bus/ethercat/in_process_link.hpp"
 #include "rt/bus/ethercat/keep_alive.hpp"
-#include "test_config.hpp"
+#include "tests/support/ethercat_machine_config.hpp"
 
 using namespace rt::bus;
 using namespace rt::bus::ethercat;

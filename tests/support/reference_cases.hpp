@@ -1,5 +1,5 @@
 #pragma once
-// Reads the Octave reference cases (tests/unit/design/data/octave-design-cases.json).
+// Reads the Octave reference cases (tests/support/data/octave-design-cases.json).
 #include <Eigen/Core>
 #include <fstream>
 #include <nlohmann/json.hpp>

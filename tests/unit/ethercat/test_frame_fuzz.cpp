@@ -9,7 +9,7 @@
 
 #include "rt/bus/ethercat/frame.hpp"
 #include "rt/bus/ethercat/slave_segment.hpp"
-#include "test_config.hpp"
+#include "tests/support/ethercat_machine_config.hpp"
 
 using namespace rt::bus::ethercat;
 

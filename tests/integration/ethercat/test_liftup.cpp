@@ -13,8 +13,8 @@
 #include "rt/bus/ethercat/in_process_link.hpp"
 #include "rt/bus/ethercat/slave_segment.hpp"
 #include "rt/loop/liftup.hpp"
-#include "tests/integration/rt/rig_fixture.hpp"
-#include "tests/unit/ethercat/test_config.hpp"
+#include "tests/support/rig_fixture.hpp"
+#include "tests/support/ethercat_machine_config.hpp"
 
 using namespace rt;
 
@@ -83,7 +83,7 @@ TEST(EthercatLiftUp, LqrLiftUpOnTheDesignModelBehindTheSlavesMatchesTheDirectBus
 
 // The twin has a non-collocated ~600 Hz bending mode that the rigid-model LQR with the paper's
 // 10x observer destabilises (currents chatter at the limit on SimBus as well); with a 4x observer,
-// the low end of the paper's 4-10x and what the server and tests/integration/rt use on the twin,
+// the low end of the paper's 4-10x and what the server and tests/integration/loop use on the twin,
 // the same Bryson design lifts and holds it.
 constexpr double kTwinObserverFactor = 4.0;
 

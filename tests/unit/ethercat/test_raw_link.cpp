@@ -7,7 +7,7 @@
 
 #include "rt/bus/ethercat/ethercat_rig.hpp"
 #include "rt/bus/ethercat/raw_socket_link.hpp"
-#include "test_config.hpp"
+#include "tests/support/ethercat_machine_config.hpp"
 
 using namespace rt::bus::ethercat;
 

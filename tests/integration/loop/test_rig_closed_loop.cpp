@@ -13,7 +13,7 @@
 
 #include "rt/loop/liftup.hpp"
 #include "rt/loop/rig_runtime.hpp"
-#include "tests/integration/rt/rig_fixture.hpp"
+#include "tests/support/rig_fixture.hpp"
 
 using namespace rt;
 using control::RigState;

@@ -3,7 +3,7 @@
 #include "rt/bus/ethercat/bench_rig.hpp"
 #include "rt/bus/ethercat/in_process_link.hpp"
 #include "rt/bus/ethercat/master.hpp"
-#include "test_config.hpp"
+#include "tests/support/ethercat_machine_config.hpp"
 
 using namespace rt::bus::ethercat;
 

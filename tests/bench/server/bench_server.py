@@ -9,12 +9,12 @@ otherwise), designs an LQR gain set, lifts the twin, then alternates --rounds ti
           reading in threads)   : same duration and counters, wrk at the same time
 A and B alternate (A B A B ...) so a change in the machine's background load hits both alike; the
 load average is recorded per phase. Per client: frames, samples, sequence gaps, drop notices.
-usage: server_bench.py --server build/release/server/bc-server --repo . [--phase-s 5] [--rounds 2]
+usage: bench_server.py --server build/release/server/bc-server --repo . [--phase-s 5] [--rounds 2]
 """
 import argparse, json, os, re, shutil, socket, struct, subprocess, sys, tempfile, threading, time
 os.environ.setdefault("BC_RIG_CLOCK", "wall")  # the loop on its 50 µs wall clock (overruns are the point)
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "integration", "server"))
-import server_process_test as t  # noqa: E402  (reuses its HTTP and WebSocket helpers)
+import test_process as t  # noqa: E402  (reuses its HTTP and WebSocket helpers)
 
 
 def reader(sock, stats, stop):

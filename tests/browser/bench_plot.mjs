@@ -2,7 +2,7 @@
 // dashboard rate (2 kHz) into a 10 s ring, drawn as three uPlot rolling plots of 8 channels (2 s
 // window, min/max-decimated per pixel column) plus two orbit canvases, for 5 s of wall time.
 // Reports frames per second and the per-frame cost of decimation + setData. A measurement, not a
-// test: run by hand (`node tests/browser/plot_bench.mjs`); numbers go to docs/ui.md.
+// test: run by hand (`node tests/browser/bench_plot.mjs`); numbers go to docs/ui.md.
 // The web/ files are served to the page from disk through a Playwright route; no server is involved.
 import { createRequire } from 'node:module';
 import { readFileSync, mkdtempSync, rmSync } from 'node:fs';

@@ -6,7 +6,7 @@ overrun and dropped-telemetry counters and the recorder are unaffected, and the 
 stays bounded. (2) The CSV export of a long recorded run streams (chunked) with bounded server
 memory, and its rows equal the stored samples read through /samples.
 
-Helpers (HTTP, WebSocket framing, the server process) come from server_process_test.py."""
+Helpers (HTTP, WebSocket framing, the server process) come from test_process.py."""
 import argparse
 import json
 import os
@@ -20,7 +20,7 @@ import time
 import http.client
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import server_process_test as spt  # noqa: E402
+import test_process as spt  # noqa: E402
 
 OP, VIEW = spt.OP, spt.VIEW
 check = spt.check

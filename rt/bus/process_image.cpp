@@ -40,4 +40,23 @@ const char* to_string(BusStatus status) {
   return "unknown";
 }
 
+const char* to_string(DriveIndex drive) {
+  switch (drive) {
+    case DriveIndex::axial: return "axial";
+    case DriveIndex::levitation_d: return "levitation_d";
+    case DriveIndex::levitation_nd: return "levitation_nd";
+    case DriveIndex::torque_d: return "torque_d";
+    case DriveIndex::torque_nd: return "torque_nd";
+  }
+  return "unknown";
+}
+
+const char* to_string(PlantTime time) {
+  switch (time) {
+    case PlantTime::continuous: return "continuous";
+    case PlantTime::per_exchange: return "per_exchange";
+  }
+  return "unknown";
+}
+
 }  // namespace rt::bus

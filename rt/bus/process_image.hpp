@@ -34,6 +34,15 @@ enum class DriveIndex : std::uint8_t {
   torque_nd = 4,
 };
 inline constexpr std::size_t kDriveCount = 5;
+/// "axial", "levitation_d", "levitation_nd", "torque_d", "torque_nd".
+const char* to_string(DriveIndex drive);
+/// The drives that hold the rotor up (axial bearing, both levitation windings). A fault of one of
+/// them while currents flow means the rotor cannot be held; the torque drives only spin it.
+constexpr bool carries_rotor(DriveIndex drive) {
+  return drive == DriveIndex::axial || drive == DriveIndex::levitation_d || drive == DriveIndex::levitation_nd;
+}
+/// Marks "no drive" where a drive index is optional (events, trips).
+inline constexpr std::uint8_t kNoDrive = 0xFF;
 
 /// Index of each position channel of the sensor terminal.
 enum class PositionChannel : std::uint8_t { x_d = 0, y_d = 1, x_nd = 2, y_nd = 3, z = 4 };
@@ -60,6 +69,11 @@ inline constexpr std::uint16_t operation_enabled = 0x0027;   // & mask_long
 inline constexpr std::uint16_t quick_stop_active = 0x0007;   // & mask_long
 inline constexpr std::uint16_t fault = 0x0008;               // & mask_short
 }  // namespace statusword
+
+/// A drive reports a fault: the statusword's fault state, or a non-zero error code (0x603F).
+constexpr bool drive_in_fault(std::uint16_t statusword_value, std::uint16_t error_code) {
+  return (statusword_value & statusword::mask_short) == statusword::fault || error_code != 0;
+}
 
 #pragma pack(push, 1)
 /// RxPDO of one drive (master -> drive), 10 bytes.

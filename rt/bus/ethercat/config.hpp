@@ -52,7 +52,10 @@ struct EthercatConfig {
   std::vector<SlaveConfig> slaves;
   std::uint32_t cycle_us = 50;                   ///< cycle period, µs
   std::uint32_t receive_timeout_us = 20;         ///< how long `exchange` waits for the previous reply, µs
-  std::uint32_t consecutive_failures_to_trip = 10;  ///< N failed cycles in a row -> safe outputs + trip
+  /// N failed cycles in a row -> safe outputs + trip. The backstop for a loop that does not react:
+  /// longer than the loop's own tolerance (rt::control::SupervisorConfig::bus_errors_to_trip, 40),
+  /// so a burst the loop rides through does not cut the drives.
+  std::uint32_t consecutive_failures_to_trip = 100;
   std::uint32_t bring_up_timeout_ms = 2000;      ///< per AL state transition during bring-up, ms
   std::uint32_t frame_timeout_us = 10000;        ///< reply timeout for acyclic (bring-up) frames, µs (10 retries)
   std::uint32_t watchdog_ms = 100;               ///< slave SM watchdog: OP -> SAFEOP+ERR without outputs, ms

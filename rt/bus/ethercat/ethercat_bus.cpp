@@ -1,6 +1,9 @@
 #include "rt/bus/ethercat/ethercat_bus.hpp"
 
+#include <time.h>
+
 #include <bit>
+#include <cerrno>
 #include <cstring>
 
 #include "rt/bus/ethercat/cia402.hpp"
@@ -18,10 +21,24 @@ constexpr std::size_t kFixedDatagrams = 3;
 constexpr auto relaxed = std::memory_order_relaxed;
 
 void bump(std::atomic<std::uint64_t>& c) { c.fetch_add(1, relaxed); }
+
+void sleep_until_ns(std::int64_t deadline_ns) {
+  if (monotonic_ns() >= deadline_ns) return;
+  const timespec at{static_cast<time_t>(deadline_ns / 1000000000LL), static_cast<long>(deadline_ns % 1000000000LL)};
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, nullptr) == EINTR) {
+  }
+}
 }  // namespace
 
-EthercatBus::EthercatBus(Link& link, const EthercatConfig& config)
-    : link_(link), config_(config), master_(link, config), slave_count_(config.slaves.size()) {
+EthercatBus::EthercatBus(Link& link, const EthercatConfig& config, CycleTiming timing)
+    : link_(link),
+      config_(config),
+      timing_(timing),
+      receive_timeout_ns_(static_cast<std::int64_t>(timing == CycleTiming::lockstep ? config.frame_timeout_us
+                                                                                    : config.receive_timeout_us) *
+                          1000),
+      master_(link, config),
+      slave_count_(config.slaves.size()) {
   for (std::size_t p = 0; p < slave_count_ && p < kMaxSlaves; ++p) {
     const SlaveConfig& s = config.slaves[p];
     mappings_[p] = slave_mapping(s, config.logical_base);
@@ -61,7 +78,7 @@ FaultSnapshot EthercatBus::snapshot() const {
 }
 
 EthercatBus::ReplyStatus EthercatBus::receive_reply() {
-  const std::int64_t deadline = monotonic_ns() + static_cast<std::int64_t>(config_.receive_timeout_us) * 1000;
+  const std::int64_t deadline = monotonic_ns() + receive_timeout_ns_;
   for (;;) {
     const int n = link_.receive(rx_, deadline);
     if (n < 0) return ReplyStatus::link_down;
@@ -83,7 +100,7 @@ EthercatBus::ReplyStatus EthercatBus::receive_reply() {
   }
 }
 
-BusStatus EthercatBus::evaluate_reply(ProcessInputs& inputs, bool& any_drive_fault) {
+BusStatus EthercatBus::evaluate_reply(ProcessInputs& inputs) {
   const std::size_t status_first = kFixedDatagrams + recovery_action_datagrams_;
   if (reply_.count < status_first + status_datagrams_ ||
       reply_.datagrams[kLrwDatagram].command != Command::lrw ||
@@ -105,7 +122,6 @@ BusStatus EthercatBus::evaluate_reply(ProcessInputs& inputs, bool& any_drive_fau
       const bool fault = cia402::decode(inputs.drives[k].statusword) == cia402::State::fault;
       if (fault && !drive_fault_[k]) bump(counters_.drive_faults);
       drive_fault_[k] = fault;
-      any_drive_fault = any_drive_fault || fault;
     }
   }
   for (std::size_t i = 0; i < status_datagrams_; ++i) {
@@ -211,12 +227,13 @@ bool EthercatBus::send_frame(const ProcessOutputs& outputs) {
 BusStatus EthercatBus::exchange(const ProcessOutputs& outputs, ProcessInputs& inputs) {
   if (!started_) return BusStatus::slave_not_op;
   bump(counters_.cycles);
+  const std::int64_t began_ns = monotonic_ns();
+  const bool waits_for_reply = in_flight_;
   BusStatus status = BusStatus::ok;
-  bool drive_fault = false;
   if (in_flight_) {
     switch (receive_reply()) {
       case ReplyStatus::ok:
-        status = evaluate_reply(inputs, drive_fault);
+        status = evaluate_reply(inputs);
         break;
       case ReplyStatus::lost:
         status = BusStatus::frame_lost;
@@ -252,7 +269,9 @@ BusStatus EthercatBus::exchange(const ProcessOutputs& outputs, ProcessInputs& in
   if (!send_frame(tripped_before ? safe_outputs_ : outputs)) status = BusStatus::link_down;
   if (status == BusStatus::link_down) bump(counters_.link_down);
 
-  const bool failed = status != BusStatus::ok || drive_fault;
+  // A drive's fault word is not a bus failure: the frame passed, and what a faulted drive means
+  // (trip, or stop only the torque) is the loop's per-drive policy. Only the bus's own faults count.
+  const bool failed = status != BusStatus::ok;
   const std::uint32_t consecutive = failed ? counters_.consecutive_failures.load(relaxed) + 1 : 0;
   counters_.consecutive_failures.store(consecutive, relaxed);
   if (!tripped_before && consecutive >= config_.consecutive_failures_to_trip) {
@@ -261,6 +280,11 @@ BusStatus EthercatBus::exchange(const ProcessOutputs& outputs, ProcessInputs& in
   } else if (tripped_before && !failed) {
     if (commanded_safe || clear_trip_requested_.exchange(false, relaxed)) counters_.tripped.store(false, relaxed);
   }
+  // Lockstep: a cycle is one round trip. With the link down there is nothing to wait for, so the
+  // exchange itself keeps the cycle rate (the loop's clock is virtual and would otherwise race).
+  if (timing_ == CycleTiming::lockstep && !link_.virtual_time() &&
+      (!waits_for_reply || status == BusStatus::link_down))
+    sleep_until_ns(began_ns + static_cast<std::int64_t>(config_.cycle_us) * 1000);
   return status;
 }
 

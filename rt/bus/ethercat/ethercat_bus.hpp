@@ -19,8 +19,9 @@
 ///
 /// Faults (each counted in `FaultCounters`, readable from any thread): lost frame, short working
 /// counter, slave out of OP, link down, drive fault statusword. After
-/// `consecutive_failures_to_trip` failed cycles in a row (a drive in FAULT counts as failed) the bus
-/// latches `tripped`: it sends safe outputs regardless of what the loop writes — zero current, and
+/// `consecutive_failures_to_trip` failed cycles in a row (lost, short, not OP or link down; a drive
+/// in FAULT is counted but is not a failed cycle: the frames pass, and the loop's per-drive policy
+/// decides what the fault means) the bus latches `tripped`: it sends safe outputs regardless of what the loop writes — zero current, and
 /// the loop's controlword only if it is not "enable operation" (so shutdown and fault reset still
 /// reach the drives), otherwise "disable voltage". The latch releases when the bus is healthy again and either the loop
 /// has itself commanded every drive out of "enable operation", or `clear_trip()` was called.
@@ -41,6 +42,20 @@
 namespace rt::bus::ethercat {
 
 inline constexpr std::size_t kMaxSlaves = kDriveCount + 1;
+
+/// How the cyclic exchange waits for the previous cycle's reply.
+enum class CycleTiming : std::uint8_t {
+  /// At most `receive_timeout_us` (< one cycle): the loop runs on the wall clock, a late reply is a
+  /// lost frame. The mode for hardware; the plant's time is `continuous`.
+  real_time,
+  /// Up to `frame_timeout_us` (10 ms by default): for a loop on virtual time (cycles back to back)
+  /// against `ecat-virtual-rig --lockstep`, whose plant steps once per frame (`per_exchange`). Every
+  /// cycle is one round trip over the real link, whatever the machine's load; only a reply later
+  /// than the frame timeout counts as lost. An exchange that has nothing to wait for (the link is
+  /// down) sleeps out the rest of one cycle, so an outage passes at the cycle rate instead of
+  /// spinning the loop's clock ahead. Meaningless on hardware, whose physics does not wait.
+  lockstep,
+};
 
 /// Fault and traffic counters (monotonic; relaxed atomics so the server can read them any time).
 struct FaultCounters {
@@ -77,7 +92,7 @@ struct FaultSnapshot {
 class EthercatBus final : public Bus {
  public:
   /// `config` must pass validate(). Does not talk to the bus until `start()`.
-  EthercatBus(Link& link, const EthercatConfig& config);
+  EthercatBus(Link& link, const EthercatConfig& config, CycleTiming timing = CycleTiming::real_time);
 
   /// Bring-up to OP (blocking, not real-time). The bus is usable for `exchange` only after success.
   BringUpResult start();
@@ -85,6 +100,10 @@ class EthercatBus final : public Bus {
   BusStatus exchange(const ProcessOutputs& outputs, ProcessInputs& inputs) override;
   void advance_virtual_time(double dt_s) override { link_.advance_virtual_time(dt_s); }
   int latency_cycles() const override { return 2; }
+  PlantTime plant_time() const override {
+    return timing_ == CycleTiming::lockstep ? PlantTime::per_exchange : PlantTime::continuous;
+  }
+  CycleTiming timing() const { return timing_; }
 
   /// Requests release of a latched trip (any thread); honoured at the next healthy cycle.
   void clear_trip() { clear_trip_requested_.store(true, std::memory_order_relaxed); }
@@ -99,12 +118,14 @@ class EthercatBus final : public Bus {
  private:
   enum class ReplyStatus : std::uint8_t { ok, lost, link_down };
   ReplyStatus receive_reply();
-  BusStatus evaluate_reply(ProcessInputs& inputs, bool& any_drive_fault);
+  BusStatus evaluate_reply(ProcessInputs& inputs);
   bool send_frame(const ProcessOutputs& outputs);
   void add_recovery_datagrams();
 
   Link& link_;
   EthercatConfig config_;
+  CycleTiming timing_;
+  std::int64_t receive_timeout_ns_;
   Master master_;
   std::size_t slave_count_;
   std::uint16_t expected_lrw_wkc_ = 0;

@@ -12,10 +12,8 @@ std::unique_ptr<EthercatRig> EthercatRig::open(const std::string& interface_name
   std::unique_ptr<EthercatRig> rig(new EthercatRig());
   rig->config_ = config;
   rig->timing_ = timing;
-  EthercatConfig bus_config = config;
-  if (timing == CycleTiming::lockstep) bus_config.receive_timeout_us = config.frame_timeout_us;
   rig->link_ = std::make_unique<RawSocketLink>(interface_name, busy_poll);
-  rig->bus_ = std::make_unique<EthercatBus>(*rig->link_, bus_config);
+  rig->bus_ = std::make_unique<EthercatBus>(*rig->link_, config, timing);
   rig->bring_up_ = rig->bus_->start();
   if (!rig->bring_up_.ok) {
     throw std::runtime_error("ethercat bring-up on \"" + interface_name + "\" failed: " + rig->bring_up_.error);

@@ -19,18 +19,6 @@
 
 namespace rt::bus::ethercat {
 
-/// How the cyclic exchange waits for the previous cycle's reply.
-enum class CycleTiming : std::uint8_t {
-  /// At most `receive_timeout_us` (< one cycle): the loop runs on the wall clock, a late reply is a
-  /// lost frame. The mode for hardware.
-  real_time,
-  /// Up to `frame_timeout_us` (10 ms by default): for a loop on virtual time (cycles back to back)
-  /// against a virtual rig whose plant steps once per frame (ecat-virtual-rig). Every cycle is one
-  /// round trip over the real link, whatever the machine's load; only a reply later than the frame
-  /// timeout counts as lost. Meaningless on hardware, whose physics does not wait.
-  lockstep,
-};
-
 class EthercatRig {
  public:
   /// Validates `config`, opens `interface_name`, brings the segment to OP. Throws

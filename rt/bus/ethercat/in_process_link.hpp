@@ -21,6 +21,7 @@ class InProcessLink final : public Link {
   int receive(std::span<std::uint8_t> buffer, std::int64_t deadline_ns) override;
   bool is_up() override { return up_; }
   void advance_virtual_time(double dt_s) override { segment_.advance_time(dt_s); }
+  bool virtual_time() const override { return true; }
   std::array<std::uint8_t, 6> mac() const override { return {0x02, 0, 0, 0, 0, 0x01}; }
 
   /// The next `count` frames are lost on the wire (never reach the slaves).

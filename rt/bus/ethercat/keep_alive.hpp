@@ -36,6 +36,7 @@ class KeepAliveBus final : public Bus {
   BusStatus exchange(const ProcessOutputs& outputs, ProcessInputs& inputs) override;
   void advance_virtual_time(double dt_s) override { bus_.advance_virtual_time(dt_s); }
   int latency_cycles() const override { return bus_.latency_cycles(); }
+  PlantTime plant_time() const override { return bus_.plant_time(); }
 
   /// Exchanges the keep-alive thread made (for tests and the start-up report).
   std::uint64_t keep_alive_cycles() const { return keep_alive_cycles_.load(std::memory_order_relaxed); }

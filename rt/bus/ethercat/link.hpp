@@ -25,6 +25,8 @@ class Link {
   virtual bool is_up() = 0;
   /// Virtual-time links advance the emulated slaves; real links ignore it.
   virtual void advance_virtual_time(double /*dt_s*/) {}
+  /// True for links whose time is `advance_virtual_time` (deadlines are not waited for).
+  virtual bool virtual_time() const { return false; }
   /// Arrival time (CLOCK_MONOTONIC ns) of the frame last returned by `receive`, as stamped by the
   /// kernel when available; -1 when the link cannot tell (then the caller uses the time it read it).
   virtual std::int64_t last_receive_timestamp_ns() const { return -1; }

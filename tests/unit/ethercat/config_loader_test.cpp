@@ -40,7 +40,7 @@ TEST(EthercatConfigLoader, ShippedFileMatchesTheMachineSegment) {
   }
   EXPECT_EQ(c.cycle_us, 50u);
   EXPECT_EQ(c.logical_base, 0x00010000u);
-  EXPECT_EQ(c.consecutive_failures_to_trip, 10u);
+  EXPECT_EQ(c.consecutive_failures_to_trip, 100u);
 }
 
 TEST(EthercatConfigLoader, BadInputNamesKeyAndValue) {

@@ -202,31 +202,56 @@ TEST(EthercatBus, LinkDownTripsThenRecoversAfterWatchdog) {
   EXPECT_EQ(value(r.segment.last_applied_outputs().drives[1].current_ref_b_ma), 2000);
 }
 
-TEST(EthercatBus, DriveFaultIsCountedTripsAndClearsWhenTheLoopDisables) {
+TEST(EthercatBus, DriveFaultIsCountedButIsNotAFailedCycleSoTheOtherDrivesKeepTheirOutputs) {
+  // A drive's fault word is the drive's business (the loop's per-drive policy decides what it means),
+  // not the bus's: the frames still pass. Counting it as a failed cycle made the bus cut every
+  // drive's outputs after a few cycles, dropping a levitated rotor for an idle torque drive's fault.
+  Rig r;
+  r.enable_drives();
+  r.out.drives[1].current_ref_b_ma = 1970;  // levitation_d carries the rotor
+  r.out.drives[3].current_ref_b_ma = 500;
+  r.bench.inject_drive_fault(DriveIndex::torque_d, 0x2310);
+  for (int i = 0; i < 10 * static_cast<int>(r.config.consecutive_failures_to_trip); ++i)
+    ASSERT_EQ(r.cycle(), BusStatus::ok) << "cycle " << i;
+  FaultSnapshot s = r.bus.snapshot();
+  EXPECT_EQ(s.drive_faults, 1u);  // one fault event, however many cycles it lasts
+  EXPECT_EQ(s.consecutive_failures, 0u);
+  EXPECT_FALSE(s.tripped);
+  EXPECT_EQ(s.trips, 0u);
+  EXPECT_EQ(value(r.in.drives[3].error_code), 0x2310);
+  EXPECT_EQ(value(r.segment.last_applied_outputs().drives[1].current_ref_b_ma), 1970);
+  EXPECT_EQ(value(r.segment.last_applied_outputs().drives[1].controlword), controlword::enable_operation);
+  // The loop fault-resets the drive (rising edge of bit 7) while the others stay enabled.
+  r.out.drives[3] = {controlword::disable_voltage, 0, 0};
+  r.cycle();
+  r.out.drives[3].controlword = controlword::fault_reset;
+  for (int i = 0; i < 4; ++i) r.cycle();
+  EXPECT_EQ(r.bench.drive(DriveIndex::torque_d).state(), cia402::State::switch_on_disabled);
+  EXPECT_EQ(value(r.in.drives[3].error_code), 0);
+  r.out.drives[3].controlword = controlword::disable_voltage;
+  r.bench.inject_drive_fault(DriveIndex::torque_d, 0x2310);
+  for (int i = 0; i < 4; ++i) r.cycle();
+  EXPECT_EQ(r.bus.snapshot().drive_faults, 2u);
+  EXPECT_FALSE(r.bus.tripped());
+}
+
+TEST(EthercatBus, SafeOutputsAfterATripReleaseWhenTheLoopDisablesEveryDrive) {
   Rig r;
   r.enable_drives();
   r.out.drives[3].current_ref_b_ma = 500;
-  r.bench.inject_drive_fault(DriveIndex::torque_d, 0x2310);
-  for (int i = 0; i < 8; ++i) r.cycle();
-  FaultSnapshot s = r.bus.snapshot();
-  EXPECT_EQ(s.drive_faults, 1u);  // one fault event, however many cycles it lasts
-  EXPECT_TRUE(s.tripped);
-  EXPECT_EQ(value(r.in.drives[3].error_code), 0x2310);
+  r.link.drop_next_replies(r.config.consecutive_failures_to_trip + 2);
+  for (std::uint32_t i = 0; i < r.config.consecutive_failures_to_trip + 2; ++i) r.cycle();
+  ASSERT_TRUE(r.bus.tripped());
+  r.cycle();
   // While tripped every drive receives the safe outputs, whatever the loop writes.
   for (const DriveOutputs& d : r.segment.last_applied_outputs().drives) {
     EXPECT_EQ(value(d.controlword), 0);
     EXPECT_EQ(value(d.current_ref_b_ma), 0);
   }
-  // The loop reacts as a supervisor would: disable everything, then fault-reset the drive (rising
-  // edge of bit 7). The reset passes the trip's safe outputs; enabling does not.
-  for (auto& d : r.out.drives) d.controlword = controlword::disable_voltage;
-  r.out.drives[3].current_ref_b_ma = 0;
+  // The loop reacts as its supervisor would: disable everything. A fault reset or shutdown passes the
+  // safe outputs; enabling does not.
+  for (auto& d : r.out.drives) d = {controlword::shutdown, 0, 0};
   r.cycle();
-  r.cycle();
-  EXPECT_TRUE(r.bus.tripped());  // drive still in FAULT: not a healthy cycle
-  r.out.drives[3].controlword = controlword::fault_reset;
-  for (int i = 0; i < 4; ++i) r.cycle();
-  EXPECT_EQ(r.bench.drive(DriveIndex::torque_d).state(), cia402::State::switch_on_disabled);
   EXPECT_FALSE(r.bus.tripped());  // healthy and the loop commands nothing that energises a drive
   r.enable_drives();
   r.out.drives[3].current_ref_b_ma = 500;

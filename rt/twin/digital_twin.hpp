@@ -94,6 +94,8 @@ class DigitalTwin {
 
   // --- fault injection -------------------------------------------------------------------------
   void inject_drive_fault(bus::DriveIndex drive, std::uint16_t error_code);
+  /// The drive's current control runs away (DriveModel::inject_current_runaway): an overcurrent.
+  void inject_overcurrent(bus::DriveIndex drive) { drives_[index(drive)].inject_current_runaway(); }
   /// Marks sensor channels invalid (bit n = PositionChannel n) in SensorInputs::status.
   void set_sensor_invalid_mask(std::uint16_t mask) { sensor_invalid_mask_ = mask; }
 

@@ -35,6 +35,7 @@ void DriveModel::collapse_currents() {
 void DriveModel::update(double omega_e) {
   const Cia402State state = state_machine_.state();
   if (state != Cia402State::operation_enabled && state != Cia402State::quick_stop_active) {
+    runaway_ = false;  // the inverter stopped modulating
     collapse_currents();
     return;
   }
@@ -65,6 +66,10 @@ void DriveModel::update(double omega_e) {
   if (!single_axis_) {
     v_a += -omega_e * l_hat * current_b_;
     v_b += omega_e * (l_hat * current_a_ + psi);
+  }
+  if (runaway_) {
+    v_a = parameters_.voltage_limit_v;
+    v_b = 0.0;
   }
   const double v_norm_sq = v_a * v_a + v_b * v_b;
   const double v_max = parameters_.voltage_limit_v;
@@ -103,6 +108,7 @@ void DriveModel::update(double omega_e) {
   const double trip = parameters_.overcurrent_trip_a;
   if (current_a_ * current_a_ + current_b_ * current_b_ > trip * trip) {
     state_machine_.raise_fault(kErrorOvercurrent);
+    runaway_ = false;
   }
 }
 

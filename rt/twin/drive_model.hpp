@@ -37,6 +37,11 @@ class DriveModel {
   /// Advances one current sample; `electrical_speed_rad_s` = p·Ω.
   void update(double electrical_speed_rad_s);
   void inject_fault(std::uint16_t error_code) { state_machine_.raise_fault(error_code); }
+  /// A current-control failure (a current sensor that reads zero): while the inverter modulates,
+  /// the full voltage U_max drives the a (d) axis, so the current rises at ≈ U_max/L until the
+  /// drive's own overcurrent protection faults it (0x2310) or the inverter is switched off. The
+  /// reported current is the true one, so the master sees the overcurrent on its way up.
+  void inject_current_runaway() { runaway_ = true; }
 
   double current_a() const { return current_a_; }
   double current_b() const { return current_b_; }
@@ -58,6 +63,7 @@ class DriveModel {
 
   DriveParameters parameters_{};
   bool single_axis_ = false;
+  bool runaway_ = false;
   Cia402StateMachine state_machine_{};
   double kp_v_per_a_ = 0.0;
   double ki_v_per_as_ = 0.0;

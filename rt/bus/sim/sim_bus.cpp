@@ -11,28 +11,49 @@ SimBus::SimBus(const twin::RigSimParameters& parameters, StepMode mode, int extr
     throw std::invalid_argument("SimBus: extra_pipeline_cycles must be 0..4, got " +
                                 std::to_string(extra_pipeline_cycles));
   }
+  set_output_watchdog_s(0.1);
+}
+
+void SimBus::set_output_watchdog_s(double seconds) {
+  const double cycle_s = twin_.true_parameters().simulation.cycle_time_s;
+  watchdog_cycles_ = seconds > 0.0 ? std::lround(seconds / cycle_s) : 0;
 }
 
 BusStatus SimBus::exchange(const ProcessOutputs& outputs, ProcessInputs& inputs) {
   BusStatus status = BusStatus::ok;
+  bool deliver_outputs = true;
+  ProcessOutputs delivered = outputs;
   if (link_down_) {
     status = BusStatus::link_down;
+    deliver_outputs = false;
   } else if (frames_to_drop_ > 0) {
     --frames_to_drop_;
     status = BusStatus::frame_lost;
+    deliver_outputs = false;
+  } else if (not_op_exchanges_ > 0) {
+    --not_op_exchanges_;
+    status = BusStatus::slave_not_op;
+    delivered.drives[not_op_drive_] = DriveOutputs{};  // the slave's application gets the safe outputs
+  } else if (short_wkc_exchanges_ > 0) {
+    --short_wkc_exchanges_;
+    status = BusStatus::working_counter_low;
   }
-  if (status == BusStatus::ok) {
-    inputs = twin_.inputs();
+  if (status == BusStatus::ok) inputs = twin_.inputs();
+  if (status == BusStatus::frame_lost || status == BusStatus::link_down) ++frames_lost_;
+  if (deliver_outputs) {
+    cycles_without_outputs_ = 0;
     // Pipeline: the slot written now is applied extra_pipeline_cycles exchanges later.
-    pipeline_[static_cast<std::size_t>(pipeline_head_)] = outputs;
+    pipeline_[static_cast<std::size_t>(pipeline_head_)] = delivered;
     const int depth = extra_pipeline_cycles_ + 1;
     const int apply_index = (pipeline_head_ + 1) % depth;
     twin_.apply_outputs(pipeline_[static_cast<std::size_t>(extra_pipeline_cycles_ == 0 ? pipeline_head_ : apply_index)]);
     pipeline_head_ = apply_index;
   } else {
-    ++frames_lost_;
+    // The drives keep their last references until the watchdog gives them the safe outputs.
+    ++cycles_without_outputs_;
+    if (watchdog_cycles_ > 0 && cycles_without_outputs_ > watchdog_cycles_) twin_.apply_outputs(ProcessOutputs{});
   }
-  // Time passes whether or not the frame arrived; the drives keep their last references.
+  // Time passes whether or not the frame arrived.
   if (mode_ == StepMode::on_exchange) twin_.step();
   return status;
 }

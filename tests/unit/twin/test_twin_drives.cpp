@@ -1,6 +1,8 @@
 // CiA 402 state machine and drive behaviour of the twin.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "rt/twin/cia402_state_machine.hpp"
 #include "rt/twin/digital_twin.hpp"
 #include "tests/unit/twin/twin_test_support.hpp"
@@ -113,4 +115,60 @@ TEST(TwinDrives, AxialDriveMovesTheAxialPointMass) {
   EXPECT_EQ(s.current_b_a[0], 0.0);
   EXPECT_GT(s.axial_position_m, 0.0);  // pushed towards +z by K_i,ax·i
   EXPECT_EQ(twin.inputs().drives[0].current_b_ma, 0);
+}
+
+TEST(TwinDrives, CurrentRunawayRisesAtTheVoltageLimitThroughTheOvercurrentWindowUntilTheDriveTrips) {
+  auto p = twin_test::quiet_parameters();
+  rt::twin::DigitalTwin twin(p);
+  twin.set_rotor_clamped(true);
+  rt::bus::ProcessOutputs out{};
+  out.drives[1].current_ref_a_ma = 2000;
+  twin_test::enable_drives(twin, {DriveIndex::levitation_d}, out);
+  for (int k = 0; k < 40; ++k) twin.step();
+  ASSERT_NEAR(twin.inputs().drives[1].current_a_ma, 2000, 20);
+  twin.inject_overcurrent(DriveIndex::levitation_d);
+  double expected = twin.inputs().drives[1].current_a_ma * 1e-3;
+  int cycles_seen_above_12a = 0;
+  for (int k = 0; k < 10 && (twin.inputs().drives[1].statusword & sw::mask_short) != sw::fault; ++k) {
+    twin.step();
+    const double i = twin.inputs().drives[1].current_a_ma * 1e-3;
+    if ((twin.inputs().drives[1].statusword & sw::mask_short) != sw::fault) {
+      EXPECT_GT(i, expected) << "cycle " << k;  // rises every cycle
+      if (i > 12.0) ++cycles_seen_above_12a;
+    }
+    expected = i;
+  }
+  EXPECT_EQ(twin.inputs().drives[1].statusword & sw::mask_short, sw::fault);
+  EXPECT_EQ(twin.inputs().drives[1].error_code, rt::twin::DriveModel::kErrorOvercurrent);
+  // Rising ≈ 4.5 A per cycle, the current is seen above a 12 A supervisor threshold for at least one
+  // cycle before the drive's own 20 A protection trips.
+  EXPECT_GE(cycles_seen_above_12a, 1);
+  for (int k = 0; k < 4; ++k) twin.step();
+  EXPECT_EQ(twin.inputs().drives[1].current_a_ma, 0);
+}
+
+TEST(TwinDrives, CurrentRunawayEndsWhenTheInverterIsSwitchedOff) {
+  auto p = twin_test::quiet_parameters();
+  rt::twin::DigitalTwin twin(p);
+  twin.set_rotor_clamped(true);
+  rt::bus::ProcessOutputs out{};
+  twin_test::enable_drives(twin, {DriveIndex::torque_d}, out);
+  twin.inject_overcurrent(DriveIndex::torque_d);
+  twin.step();
+  EXPECT_GT(std::abs(twin.inputs().drives[3].current_a_ma), 5000);
+  out.drives[3].controlword = rt::bus::controlword::shutdown;
+  twin.apply_outputs(out);
+  for (int k = 0; k < 10; ++k) twin.step();
+  EXPECT_EQ(twin.inputs().drives[3].current_a_ma, 0);
+  EXPECT_NE(twin.inputs().drives[3].statusword & sw::mask_short, sw::fault);
+  // enabled again, the drive regulates normally: the runaway was a one-off
+  out.drives[3].controlword = rt::bus::controlword::switch_on;
+  twin.apply_outputs(out);
+  twin.step();
+  out.drives[3].controlword = rt::bus::controlword::enable_operation;
+  out.drives[3].current_ref_b_ma = 1000;
+  twin.apply_outputs(out);
+  for (int k = 0; k < 40; ++k) twin.step();
+  EXPECT_NEAR(twin.inputs().drives[3].current_b_ma, 1000, 30);
+  EXPECT_NEAR(twin.inputs().drives[3].current_a_ma, 0, 30);
 }

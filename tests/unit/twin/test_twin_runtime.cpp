@@ -219,3 +219,55 @@ TEST(DigitalTwin, RejectsBadParametersNamingTheField) {
   q.rotor.mass_kg = -1.0;
   EXPECT_THROW(rt::twin::DigitalTwin{q}, std::invalid_argument);
 }
+
+TEST(SimBus, ShortWorkingCounterDeliversOutputsButNotInputs) {
+  SimBus bus(twin_test::quiet_parameters());
+  rt::bus::ProcessOutputs out{};
+  rt::bus::ProcessInputs in{};
+  bus.exchange(out, in);
+  rt::bus::ProcessInputs sentinel{};
+  sentinel.sensors.position_nm[0] = 123456789;
+  out.drives[1].controlword = rt::bus::controlword::shutdown;
+  bus.short_working_counter(1);
+  EXPECT_EQ(bus.exchange(out, sentinel), rt::bus::BusStatus::working_counter_low);
+  EXPECT_EQ(sentinel.sensors.position_nm[0], 123456789);
+  EXPECT_EQ(bus.exchange(out, in), rt::bus::BusStatus::ok);
+  EXPECT_EQ(in.drives[1].statusword & sw::mask_long, sw::ready_to_switch_on);  // the shutdown arrived
+}
+
+TEST(SimBus, SlaveOutOfOpGivesItsDriveTheSafeOutputs) {
+  SimBus bus(twin_test::quiet_parameters());
+  rt::bus::ProcessOutputs out{};
+  rt::bus::ProcessInputs in{};
+  for (std::uint16_t cw : {rt::bus::controlword::shutdown, rt::bus::controlword::switch_on,
+                           rt::bus::controlword::enable_operation, rt::bus::controlword::enable_operation}) {
+    out.drives[1].controlword = out.drives[2].controlword = cw;
+    bus.exchange(out, in);
+  }
+  ASSERT_EQ(in.drives[1].statusword & sw::mask_long, sw::operation_enabled);
+  bus.slave_out_of_op(DriveIndex::levitation_d, 2);
+  EXPECT_EQ(bus.exchange(out, in), rt::bus::BusStatus::slave_not_op);
+  EXPECT_EQ(bus.exchange(out, in), rt::bus::BusStatus::slave_not_op);
+  EXPECT_EQ(bus.exchange(out, in), rt::bus::BusStatus::ok);
+  EXPECT_EQ(in.drives[1].statusword & sw::mask_short, sw::switch_on_disabled);  // disable voltage reached it
+  EXPECT_EQ(in.drives[2].statusword & sw::mask_long, sw::operation_enabled);    // the others kept theirs
+}
+
+TEST(SimBus, DrivesApplyTheSafeOutputsAfterTheWatchdogWithoutFrames) {
+  SimBus bus(twin_test::quiet_parameters());
+  rt::bus::ProcessOutputs out{};
+  rt::bus::ProcessInputs in{};
+  for (std::uint16_t cw : {rt::bus::controlword::shutdown, rt::bus::controlword::switch_on,
+                           rt::bus::controlword::enable_operation, rt::bus::controlword::enable_operation}) {
+    out.drives[1].controlword = cw;
+    bus.exchange(out, in);
+  }
+  bus.set_link_down(true);
+  const int watchdog_cycles = 2000;  // 100 ms at 50 µs
+  for (int k = 0; k < watchdog_cycles; ++k) bus.exchange(out, in);
+  EXPECT_EQ(bus.twin().drive_state(DriveIndex::levitation_d), rt::twin::Cia402State::operation_enabled);
+  for (int k = 0; k < 3; ++k) bus.exchange(out, in);
+  EXPECT_EQ(bus.twin().drive_state(DriveIndex::levitation_d), rt::twin::Cia402State::switch_on_disabled);
+  EXPECT_EQ(bus.plant_time(), rt::bus::PlantTime::per_exchange);
+  EXPECT_EQ(SimBus(twin_test::quiet_parameters(), StepMode::on_advance).plant_time(), rt::bus::PlantTime::continuous);
+}

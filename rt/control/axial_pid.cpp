@@ -28,6 +28,7 @@ void AxialPid::reset() {
   u_ = 0.0;
   first_ = true;
   saturated_ = false;
+  held_cycles_ = 0;
 }
 
 const char* AxialPid::switch_gains(const AxialPidGains& gains) {
@@ -42,7 +43,8 @@ const char* AxialPid::switch_gains(const AxialPidGains& gains) {
 }
 
 double AxialPid::update(double z_m, double z_ref_m) {
-  const double ts = gains_.sample_time_s;
+  const double ts = gains_.sample_time_s * (1 + held_cycles_);  // time since the last measurement
+  held_cycles_ = 0;
   const double e = z_m - z_ref_m;
   if (first_) {
     prev_error_m_ = e;

@@ -25,6 +25,12 @@ class AxialPid {
   void reset();
   /// One cycle: position z (m) and reference (m) → current reference (A).
   double update(double z_m, double z_ref_m);
+  /// One cycle without a measurement (the bus lost the inputs): the output holds, and the next
+  /// `update` takes the derivative and the integral over the whole time since the last measurement.
+  double hold() {
+    ++held_cycles_;
+    return u_;
+  }
   /// Bumpless gain change: adjusts the integrator so the output is continuous.
   const char* switch_gains(const AxialPidGains& gains);
 
@@ -42,6 +48,7 @@ class AxialPid {
   double u_ = 0.0;
   bool first_ = true;
   bool saturated_ = false;
+  int held_cycles_ = 0;
 };
 
 }  // namespace rt::control

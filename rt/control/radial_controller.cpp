@@ -128,7 +128,24 @@ const RadialVector& RadialController::update(const RadialVector& y_m, const Radi
   const RadialVector feedback = gains_.n_states == kRigidStates
                                     ? predict<kRigidStates>(gains_, x_hat_, scratch_, applied_a, innovation)
                                     : predict<Eigen::Dynamic>(gains_, x_hat_, scratch_, applied_a, innovation);
-  RadialVector u = feedback - gains_.k_i * x_i_;
+  saturate_output(feedback - gains_.k_i * x_i_);
+  return u_;
+}
+
+const RadialVector& RadialController::predict_without_measurement(const RadialVector& applied_a) {
+  if (!loaded()) {
+    u_.setZero();
+    return u_;
+  }
+  const RadialVector no_innovation = RadialVector::Zero();
+  const RadialVector feedback = gains_.n_states == kRigidStates
+                                    ? predict<kRigidStates>(gains_, x_hat_, scratch_, applied_a, no_innovation)
+                                    : predict<Eigen::Dynamic>(gains_, x_hat_, scratch_, applied_a, no_innovation);
+  saturate_output(feedback - gains_.k_i * x_i_);
+  return u_;
+}
+
+void RadialController::saturate_output(RadialVector u) {
   saturated_ = false;
   for (int end = 0; end < 2; ++end) {
     const double ix = u(2 * end), iy = u(2 * end + 1);
@@ -141,7 +158,6 @@ const RadialVector& RadialController::update(const RadialVector& y_m, const Radi
     }
   }
   u_ = u;
-  return u_;
 }
 
 bool RadialController::finite() const { return x_hat_.allFinite() && x_i_.allFinite() && u_.allFinite(); }

@@ -66,6 +66,12 @@ class RadialController {
   /// One cycle (see file comment). `y_m`: sensor positions (m); `r_m`: reference (m);
   /// `applied_a`: the current applied during this cycle (A). Returns the next current reference.
   const RadialVector& update(const RadialVector& y_m, const RadialVector& r_m, const RadialVector& applied_a);
+  /// One cycle without a measurement (the bus lost this cycle's inputs): the estimator predicts
+  /// x̂(k+1) = Φ x̂(k) + Γ u(k) with no correction, the integrator holds, and the output is
+  /// −K x̂(k+1) − K_I x_I as usual. The model keeps the loop closed on the estimate while the
+  /// estimation error grows with the plant's unstable modes, so a burst of a few cycles costs the
+  /// rotor little where holding the last current, or correcting on stale positions, would not.
+  const RadialVector& predict_without_measurement(const RadialVector& applied_a);
 
   /// Per-end magnitude limit of the current reference, A.
   void set_current_limit(double limit_a) { current_limit_a_ = limit_a; }
@@ -82,6 +88,8 @@ class RadialController {
   bool finite() const;
 
  private:
+  void saturate_output(RadialVector u);
+
   RadialGainSet gains_{};
   BoundedVector x_hat_;
   BoundedVector scratch_;

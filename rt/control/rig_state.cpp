@@ -28,6 +28,7 @@ const char* to_string(TripCause cause) {
     case TripCause::lift_timeout: return "lift_timeout";
     case TripCause::commanded: return "commanded";
     case TripCause::speed_limit: return "speed_limit";
+    case TripCause::drive_lost: return "drive_lost";
   }
   return "unknown";
 }

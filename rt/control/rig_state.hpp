@@ -40,6 +40,7 @@ enum class TripCause : std::uint8_t {
   lift_timeout = 8,     ///< the lift-up did not reach the reference band in time
   commanded = 9,        ///< operator trip command
   speed_limit = 10,     ///< measured speed above the configured maximum
+  drive_lost = 11,      ///< a drive carrying the rotor left "operation enabled" without a fault for too long
 };
 const char* to_string(TripCause cause);
 

@@ -6,6 +6,7 @@
 namespace rt::control {
 
 void Sequencer::enter(RigState s) {
+  if (s != RigState::rotating) coasting_ = false;
   state_ = s;
   time_in_state_s_ = 0.0;
   in_band_s_ = 0.0;
@@ -49,6 +50,7 @@ const char* Sequencer::request_rotate(double speed_rad_s) {
   if (state_ == RigState::rotating) {
     speed_ref_rad_s_ = speed_rad_s;
     stopping_ = false;
+    coasting_ = false;
     return nullptr;
   }
   if (state_ != RigState::levitating) {
@@ -66,7 +68,15 @@ const char* Sequencer::request_stop_rotation() {
   if (state_ != RigState::rotating) return "not rotating";
   speed_ref_rad_s_ = 0.0;
   stopping_ = true;
+  coasting_ = false;
   return nullptr;
+}
+
+void Sequencer::coast() {
+  if (state_ != RigState::rotating) return;
+  speed_ref_rad_s_ = 0.0;
+  stopping_ = true;
+  coasting_ = true;
 }
 
 const char* Sequencer::request_identify_begin() {
@@ -92,6 +102,7 @@ const char* Sequencer::request_reset() {
 void Sequencer::trip() {
   speed_ref_rad_s_ = 0.0;
   stopping_ = false;
+  coasting_ = false;
   enter(RigState::tripped);
 }
 

@@ -48,6 +48,11 @@ class Sequencer {
   const char* request_rotate(double speed_rad_s);
   /// rotating: speed reference to 0; returns to levitating when the speed is below stop_speed_rad_s.
   const char* request_stop_rotation();
+  /// rotating: as stop_rotation, but without torque: the rotor coasts down (the torque drive is
+  /// unavailable). A later rotate or stop_rotation request takes the speed loop back.
+  void coast();
+  /// True while a rotation coasts down without torque.
+  bool coasting() const { return coasting_; }
   /// levitating → identifying.
   const char* request_identify_begin();
   /// identifying → levitating.
@@ -80,6 +85,7 @@ class Sequencer {
   double in_band_s_ = 0.0;
   double speed_ref_rad_s_ = 0.0;
   bool stopping_ = false;
+  bool coasting_ = false;
   RadialVector resting_m_ = RadialVector::Zero();
   RadialVector target_m_ = RadialVector::Zero();
   RadialVector reference_ = RadialVector::Zero();

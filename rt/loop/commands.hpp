@@ -5,6 +5,7 @@
 
 #include <cstdint>
 
+#include "rt/bus/process_image.hpp"
 #include "rt/control/gain_set.hpp"
 #include "rt/control/rig_state.hpp"
 #include "rt/control/sequencer.hpp"
@@ -19,7 +20,8 @@ enum class CommandType : std::uint8_t {
   stop_rotation = 4,   ///< rotating: speed to 0, then levitating
   identify_begin = 5,  ///< levitating → identifying (the excitation hook runs)
   identify_end = 6,    ///< identifying → levitating
-  reset = 7,           ///< tripped → landed (also resets faulted drives)
+  reset = 7,           ///< tripped → landed, and a fault reset of every drive in fault (also
+                       ///< accepted without a trip while a drive is in fault: landed, or a torque drive)
   load_gains = 8,      ///< new radial (+ axial) gain set; bumpless when levitated, else loaded fresh
 };
 const char* to_string(CommandType type);
@@ -49,6 +51,8 @@ enum class EventKind : std::uint8_t {
   touchdown = 2,
   gains_switched = 3,
   capture_frozen = 4,
+  drive_fault = 5,   ///< a drive entered its fault state (drive, error_code), whatever the reaction
+  torque_off = 6,    ///< the torque stopped while rotating (cause drive_fault or overcurrent, drive): coasting
 };
 const char* to_string(EventKind kind);
 
@@ -58,8 +62,11 @@ struct Event {
   double time_s = 0.0;
   control::RigState state = control::RigState::landed;   ///< state after the event
   control::RigState previous = control::RigState::landed;
-  control::TripCause cause = control::TripCause::none;    ///< for trip
+  control::TripCause cause = control::TripCause::none;    ///< for trip and torque_off
   std::uint32_t gain_set_id = 0;                          ///< for gains_switched
+  std::uint8_t drive = bus::kNoDrive;                     ///< rt::bus::DriveIndex for drive_fault, torque_off and
+                                                          ///< trips caused by a drive (drive_fault, overcurrent)
+  std::uint16_t error_code = 0;                           ///< the drive's error code (0x603F) for drive_fault
 };
 
 }  // namespace rt::loop

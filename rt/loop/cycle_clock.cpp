@@ -58,6 +58,37 @@ CycleTiming WallClock::wait_next() {
   return t;
 }
 
+void PacedClock::start() {
+  anchor_ns_ = monotonic_ns() + period_ns_;
+  anchor_cycle_ = 0;
+  cycle_ = 0;
+}
+
+CycleTiming PacedClock::wait_next() {
+  CycleTiming t;
+  const std::int64_t deadline = anchor_ns_ + static_cast<std::int64_t>(cycle_ - anchor_cycle_) * period_ns_;
+  std::int64_t now = monotonic_ns();
+  if (now < deadline) {
+    // Ahead of the wall: sleep until this batch's last cycle is due, then run the batch back to back.
+    const std::int64_t batch_due = deadline + static_cast<std::int64_t>(batch_cycles_ - 1) * period_ns_;
+    const timespec ts = to_timespec(batch_due);
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    }
+    now = monotonic_ns();
+    t.wake_latency_ns = now - batch_due;
+    t.late = t.wake_latency_ns > late_ns_;
+  } else if (now - deadline > max_lag_ns_) {
+    // A host stall: give the time up (the plant waited with the loop) and restart the schedule.
+    t.overruns = static_cast<std::uint32_t>((now - deadline) / period_ns_);
+    anchor_ns_ = now;
+    anchor_cycle_ = cycle_;
+  }
+  t.cycle = cycle_;
+  t.time_s = static_cast<double>(cycle_) * static_cast<double>(period_ns_) * 1e-9;
+  ++cycle_;
+  return t;
+}
+
 RealtimeReport apply_realtime_settings(const RealtimeOptions& o) {
   RealtimeReport r;
   auto warn = [&r](const char* what, int err) {

@@ -11,6 +11,16 @@
 ///   cycle's work overran), the missed deadlines are skipped, counted as overruns, and the schedule
 ///   moves to the next future deadline (no burst of catch-up cycles).
 ///
+/// - `PacedClock`: for a plant that advances one cycle per exchange (rt::bus::PlantTime::per_exchange,
+///   the twin). Cycle k's deadline is t_0 + k·T, as for the wall clock, but cycles are never
+///   skipped: the cycle index and the loop time are the plant's, and the wall clock only paces them.
+///   The clock sleeps only when the loop is ahead of the wall, and then until `batch` cycles are due,
+///   which it runs back to back: 20 kHz of control at 1 kHz of wake-ups and no spinning, so a landed
+///   twin costs a few per cent of a core instead of half of one. A loop that fell behind catches up
+///   at full speed; behind by more than `max_lag_ns` (a host stall) it gives that time up instead: the
+///   schedule restarts from now, the experiment simply paused, and the deadlines given up are
+///   reported as overruns.
+///
 /// `apply_realtime_settings` (called once by the loop thread, never in the cycle) asks for SCHED_FIFO,
 /// mlockall, CPU affinity and 1 ns timer slack, and reports which were refused as warnings.
 
@@ -74,6 +84,30 @@ class WallClock final : public CycleClock {
   std::int64_t late_ns_;
   std::int64_t start_ns_ = 0;
   std::uint64_t next_index_ = 0;
+};
+
+class PacedClock final : public CycleClock {
+ public:
+  /// @param period_ns cycle period; @param batch_cycles cycles run per wake-up when the loop is on
+  /// time; @param max_lag_ns lag beyond which a stall is given up rather than caught up;
+  /// @param late_ns wake-up latency (behind the batch's deadline) that counts as a late wake-up.
+  explicit PacedClock(std::int64_t period_ns = 50'000, std::uint32_t batch_cycles = 20,
+                      std::int64_t max_lag_ns = 100'000'000, std::int64_t late_ns = 1'000'000)
+      : period_ns_(period_ns), batch_cycles_(batch_cycles < 1 ? 1 : batch_cycles), max_lag_ns_(max_lag_ns),
+        late_ns_(late_ns) {}
+  void start() override;
+  CycleTiming wait_next() override;
+  bool is_virtual() const override { return false; }
+  double period_s() const override { return static_cast<double>(period_ns_) * 1e-9; }
+
+ private:
+  std::int64_t period_ns_;
+  std::uint32_t batch_cycles_;
+  std::int64_t max_lag_ns_;
+  std::int64_t late_ns_;
+  std::int64_t anchor_ns_ = 0;        // wall time of cycle anchor_cycle_'s deadline
+  std::uint64_t anchor_cycle_ = 0;
+  std::uint64_t cycle_ = 0;
 };
 
 /// Monotonic time in ns (CLOCK_MONOTONIC).

@@ -27,6 +27,13 @@ double wrap_pi(double a) {
   while (a < -kPi) a += 2.0 * kPi;
   return a;
 }
+
+/// Into [0, 2π), the encoder's range.
+double wrap_turn(double a) {
+  while (a >= 2.0 * kPi) a -= 2.0 * kPi;
+  while (a < 0.0) a += 2.0 * kPi;
+  return a;
+}
 }  // namespace
 
 const char* to_string(CommandType type) {
@@ -51,6 +58,17 @@ const char* to_string(EventKind kind) {
     case EventKind::touchdown: return "touchdown";
     case EventKind::gains_switched: return "gains_switched";
     case EventKind::capture_frozen: return "capture_frozen";
+    case EventKind::drive_fault: return "drive_fault";
+    case EventKind::torque_off: return "torque_off";
+  }
+  return "unknown";
+}
+
+const char* to_string(OverrunPolicy policy) {
+  switch (policy) {
+    case OverrunPolicy::by_plant_time: return "by_plant_time";
+    case OverrunPolicy::trip: return "trip";
+    case OverrunPolicy::count_only: return "count_only";
   }
   return "unknown";
 }
@@ -66,6 +84,9 @@ RigLoop::RigLoop(const LoopConfig& config, bus::Bus& bus)
       events_(config.event_capacity),
       telemetry_(config.telemetry_capacity),
       recorder_(config.pretrigger_samples, config.posttrigger_samples, config.capture_slots) {
+  overruns_trip_ = config.overrun_policy == OverrunPolicy::trip ||
+                   (config.overrun_policy == OverrunPolicy::by_plant_time &&
+                    bus.plant_time() == bus::PlantTime::continuous);
   radial_.set_current_limit(config.radial_current_limit_a);
   axial_.set_current_limit(config.axial_current_limit_a);
   for (auto& a : a_sync_amp_) a.store(0.0);
@@ -123,7 +144,34 @@ void RigLoop::decode_inputs() {
   axial_meas_a_ = bus::milliamps_to_amps(inputs_.drives[kAxial].current_a_ma);
 }
 
-void RigLoop::push_event(EventKind kind, RigState previous, TripCause cause) {
+bool RigLoop::any_drive_faulted() const {
+  for (std::size_t d = 0; d < bus::kDriveCount; ++d)
+    if (drive_faulted(d)) return true;
+  return false;
+}
+
+bool RigLoop::carrying_drive_faulted() const {
+  for (std::size_t d = 0; d < bus::kDriveCount; ++d)
+    if (bus::carries_rotor(static_cast<DriveIndex>(d)) && drive_faulted(d)) return true;
+  return false;
+}
+
+void RigLoop::track_drive_faults() {
+  for (std::size_t d = 0; d < bus::kDriveCount; ++d) {
+    const bus::DriveInputs& in = inputs_.drives[d];
+    const bool fault = bus::drive_in_fault(in.statusword, in.error_code);
+    // A fault state without an error code reads as CiA 301's generic error 0x1000.
+    const std::uint16_t code = fault ? (in.error_code != 0 ? in.error_code : std::uint16_t{0x1000}) : std::uint16_t{0};
+    const bool rising = fault && !drive_faulted(d);
+    fault_bit_[d] = fault;
+    fault_code_[d] = code;
+    a_drive_error_codes_[d].store(code, std::memory_order_relaxed);
+    if (rising) push_event(EventKind::drive_fault, sequencer_.state(), TripCause::none, static_cast<std::uint8_t>(d), code);
+  }
+}
+
+void RigLoop::push_event(EventKind kind, RigState previous, TripCause cause, std::uint8_t drive,
+                         std::uint16_t error_code) {
   Event e;
   e.kind = kind;
   e.cycle = sample_.cycle;
@@ -132,10 +180,12 @@ void RigLoop::push_event(EventKind kind, RigState previous, TripCause cause) {
   e.previous = previous;
   e.cause = cause;
   e.gain_set_id = a_gain_set_id_.load(std::memory_order_relaxed);
+  e.drive = drive;
+  e.error_code = error_code;
   events_.try_push(e);
 }
 
-void RigLoop::trip(TripCause cause, std::uint64_t cycle) {
+void RigLoop::trip(TripCause cause, std::uint64_t cycle, std::uint8_t drive) {
   const RigState previous = sequencer_.state();
   sequencer_.trip();
   radial_.reset();
@@ -147,7 +197,20 @@ void RigLoop::trip(TripCause cause, std::uint64_t cycle) {
   a_trips_.fetch_add(1, std::memory_order_relaxed);
   a_last_cause_.store(static_cast<std::uint8_t>(cause), std::memory_order_relaxed);
   a_last_trip_cycle_.store(cycle, std::memory_order_relaxed);
-  push_event(EventKind::trip, previous, cause);
+  a_last_trip_drive_.store(drive, std::memory_order_relaxed);
+  push_event(EventKind::trip, previous, cause, drive, drive != bus::kNoDrive ? fault_code_[drive] : std::uint16_t{0});
+}
+
+const char* RigLoop::apply_reset() {
+  if (sequencer_.state() == RigState::tripped) {
+    const char* why = sequencer_.request_reset();
+    if (why) return why;
+    supervisor_.reset_counters();
+  } else if (!any_drive_faulted()) {
+    return "nothing to reset: not tripped and no drive in fault";
+  }
+  fault_reset_cycles_ = 3;  // a rising edge of bit 7 to every drive in fault (controlword_for)
+  return nullptr;
 }
 
 void RigLoop::apply_command(const Command& c, std::uint64_t cycle) {
@@ -157,23 +220,27 @@ void RigLoop::apply_command(const Command& c, std::uint64_t cycle) {
     case CommandType::lift:
       if (!radial_.loaded()) why = "no radial gain set loaded";
       else if (!axial_loaded_) why = "no axial gains loaded";
+      else if (before == RigState::landed && carrying_drive_faulted())
+        why = "a drive that carries the rotor is in fault: reset first";
       else why = sequencer_.request_lift(c.profile, c.ramp_time_s, y_m_);
       break;
     case CommandType::land: why = sequencer_.request_land(); break;
     case CommandType::trip:
       trip(TripCause::commanded, cycle);
       break;
-    case CommandType::rotate: why = sequencer_.request_rotate(c.speed_rad_s); break;
-    case CommandType::stop_rotation: why = sequencer_.request_stop_rotation(); break;
+    case CommandType::rotate:
+      if ((before == RigState::levitating || before == RigState::rotating) && drive_faulted(kTorqueD))
+        why = "torque_d drive in fault: reset it first";
+      else why = sequencer_.request_rotate(c.speed_rad_s);
+      break;
+    case CommandType::stop_rotation:
+      if (before == RigState::rotating && drive_faulted(kTorqueD))
+        why = "torque_d drive in fault: the rotor coasts down (reset the drive to brake it)";
+      else why = sequencer_.request_stop_rotation();
+      break;
     case CommandType::identify_begin: why = sequencer_.request_identify_begin(); break;
     case CommandType::identify_end: why = sequencer_.request_identify_end(); break;
-    case CommandType::reset:
-      why = sequencer_.request_reset();
-      if (!why) {
-        supervisor_.reset_counters();
-        fault_reset_cycles_ = 3;
-      }
-      break;
+    case CommandType::reset: why = apply_reset(); break;
     case CommandType::load_gains: {
       if (c.has_axial) {
         if (const char* a = control::validate(c.axial)) {
@@ -262,27 +329,37 @@ void RigLoop::cycle(const CycleTiming& timing) {
   const double dt = config_.sample_time_s;
   std::uint32_t flags = 0;
 
-  // 1. read (and write last cycle's outputs)
+  // 1. read (and write last cycle's outputs). Inputs are new only when the exchange is ok; on a bad
+  // exchange the loop rides on its last measurement and its model (below) instead of on stale data.
   bus_status_ = bus_.exchange(outputs_, inputs_);
-  if (bus_status_ != bus::BusStatus::ok) flags |= telemetry::flag::bus_error;
-  decode_inputs();
+  inputs_fresh_ = bus_status_ == bus::BusStatus::ok;
+  if (inputs_fresh_) {
+    decode_inputs();
+    track_drive_faults();
+  } else {
+    flags |= telemetry::flag::bus_error;
+    angle_rad_ = wrap_turn(angle_rad_ + speed_rad_s_ * dt);  // dead reckoning until the encoder is back
+  }
   sample_.cycle = timing.cycle;
   sample_.time_s = timing.time_s;
 
-  // backup-bearing contact with hysteresis; a rising edge is a touchdown
+  // backup-bearing contact with hysteresis; a rising edge is a touchdown (judged on new inputs only:
+  // before the first ones arrive the loop knows no position)
   double max_radius = 0.0;
   for (int e = 0; e < 2; ++e) max_radius = std::max(max_radius, magnitude(y_m_(2 * e), y_m_(2 * e + 1)));
   const double clearance = config_.supervisor.clearance_m;
   bool touchdown = false;
-  if (!contact_known_) {
-    // a rotor already resting on the backup bearings at start is not a touchdown
-    in_contact_ = max_radius >= config_.contact_fraction * clearance;
-    contact_known_ = true;
-  } else if (!in_contact_ && max_radius >= config_.contact_fraction * clearance) {
-    in_contact_ = true;
-    touchdown = true;
-  } else if (in_contact_ && max_radius < config_.contact_release_fraction * clearance) {
-    in_contact_ = false;
+  if (inputs_fresh_) {
+    if (!contact_known_) {
+      // a rotor already resting on the backup bearings at start is not a touchdown
+      in_contact_ = max_radius >= config_.contact_fraction * clearance;
+      contact_known_ = true;
+    } else if (!in_contact_ && max_radius >= config_.contact_fraction * clearance) {
+      in_contact_ = true;
+      touchdown = true;
+    } else if (in_contact_ && max_radius < config_.contact_release_fraction * clearance) {
+      in_contact_ = false;
+    }
   }
   if (in_contact_) flags |= telemetry::flag::backup_contact;
   if (touchdown) a_touchdowns_.fetch_add(1, std::memory_order_relaxed);
@@ -308,22 +385,38 @@ void RigLoop::cycle(const CycleTiming& timing) {
     for (int i = 0; i < 4; ++i) in.position_m[i] = y_m_(i);
     in.axial_position_m = z_m_ - config_.axial_reference_m;
     in.current_magnitude_a = current_mag_a_;
+    // Per-drive policy: a fault of a drive that carries the rotor trips while currents flow; the
+    // torque drives never trip (their fault stops the torque below and the rotor coasts).
     const bool on = control::currents_enabled(state);
-    in.drive_enabled = {on, on, on, state == RigState::rotating, false};
+    in.drive_enabled = {on, on, on, false, false};
     for (std::size_t d = 0; d < bus::kDriveCount; ++d) {
       in.statusword[d] = inputs_.drives[d].statusword;
       in.error_code[d] = inputs_.drives[d].error_code;
+      in.drive_operational[d] = drive_enabled(d);
     }
+    in.controllers_running = controllers_running_;
     in.sensor_status = inputs_.sensors.status;
     in.overrun = timing.overruns > 0;
     in.missed_deadlines = timing.overruns;
+    in.overruns_can_trip = overruns_trip_;
     in.all_finite = y_m_.allFinite() && std::isfinite(z_m_) && radial_.finite() && axial_.finite() &&
                     std::isfinite(speed_rad_s_);
     in.speed_rad_s = speed_rad_s_;
     const TripCause cause = supervisor_.check(in);
     if (cause != TripCause::none) {
-      trip(cause, timing.cycle);
+      trip(cause, timing.cycle, supervisor_.tripping_drive());
       tripped_now = true;
+    }
+  }
+
+  // Torque drive unavailable while rotating (fault, or an overcurrent the drive did not catch):
+  // stop the torque and let the rotor coast down, levitated.
+  if (sequencer_.state() == RigState::rotating && !sequencer_.coasting()) {
+    const bool fault = drive_faulted(kTorqueD);
+    if (fault || current_mag_a_[kTorqueD] > config_.supervisor.overcurrent_a) {
+      sequencer_.coast();
+      push_event(EventKind::torque_off, RigState::rotating, fault ? TripCause::drive_fault : TripCause::overcurrent,
+                 static_cast<std::uint8_t>(kTorqueD), fault_code_[kTorqueD]);
     }
   }
 
@@ -338,41 +431,48 @@ void RigLoop::cycle(const CycleTiming& timing) {
   }
   state = sequencer_.state();
 
-  // 4. control
+  // 4. control. The controllers start once the axial and both levitation drives are enabled, and
+  // keep running through a short dropout of one of them (a slave out of OP: the drive is re-enabled
+  // by the handshake below; the supervisor trips with drive_lost if it stays out).
   const bool want_on = control::currents_enabled(state);
-  const bool drives_ready = drive_enabled(kAxial) && drive_enabled(kLevD) && drive_enabled(kLevNd);
   control::RadialVector u = control::RadialVector::Zero();
   double axial_a = 0.0;
-  if (want_on && drives_ready) {
-    if (!controllers_running_) {
+  if (want_on) {
+    if (!controllers_running_ && drive_enabled(kAxial) && drive_enabled(kLevD) && drive_enabled(kLevNd)) {
       radial_.initialise_from_measurement(y_m_);
       axial_.reset();
       sent_u_.setZero();
       controllers_running_ = true;
     }
-    u = radial_.update(y_m_, sequencer_.reference(), sent_u_);
-    axial_a = axial_.update(z_m_, config_.axial_reference_m);
-    if (radial_.saturated()) flags |= telemetry::flag::saturated;
+    if (controllers_running_) {
+      u = inputs_fresh_ ? radial_.update(y_m_, sequencer_.reference(), sent_u_)
+                        : radial_.predict_without_measurement(sent_u_);
+      axial_a = inputs_fresh_ ? axial_.update(z_m_, config_.axial_reference_m) : axial_.hold();
+      if (radial_.saturated()) flags |= telemetry::flag::saturated;
+    }
   } else {
     controllers_running_ = false;
   }
 
   // speed loop of the D-end torque drive
-  const bool torque_on = state == RigState::rotating;
+  const bool torque_on = state == RigState::rotating && !sequencer_.coasting();
   if (torque_on) {
     const double target = sequencer_.speed_reference();
     const double step = config_.speed_accel_rad_s2 * dt;
     speed_ref_ramped_rad_s_ += std::clamp(target - speed_ref_ramped_rad_s_, -step, step);
-    const double e = speed_ref_ramped_rad_s_ - speed_rad_s_;
-    const double raw = config_.speed_kp_a_per_rad_s * e + config_.speed_ki_a_per_rad * speed_integral_a_;
-    torque_q_a_ = std::clamp(raw, -config_.torque_current_limit_a, config_.torque_current_limit_a);
-    if (torque_q_a_ == raw || (raw > torque_q_a_) != (e > 0.0)) speed_integral_a_ += e * dt;
+    if (inputs_fresh_) {  // without a new speed measurement the torque holds
+      const double e = speed_ref_ramped_rad_s_ - speed_rad_s_;
+      const double raw = config_.speed_kp_a_per_rad_s * e + config_.speed_ki_a_per_rad * speed_integral_a_;
+      torque_q_a_ = std::clamp(raw, -config_.torque_current_limit_a, config_.torque_current_limit_a);
+      if (torque_q_a_ == raw || (raw > torque_q_a_) != (e > 0.0)) speed_integral_a_ += e * dt;
+    }
   } else {
-    speed_ref_ramped_rad_s_ = 0.0;
+    speed_ref_ramped_rad_s_ = state == RigState::rotating ? speed_rad_s_ : 0.0;  // coasting: resume from here
     speed_integral_a_ = 0.0;
     torque_q_a_ = 0.0;
   }
-  update_sync(angle_rad_);
+  if (inputs_fresh_) update_sync(angle_rad_);
+  else sync_rev_valid_ = false;  // a revolution with missing samples is not averaged
 
   // 5. excite
   if (state == RigState::identifying && controllers_running_) {
@@ -406,17 +506,26 @@ void RigLoop::cycle(const CycleTiming& timing) {
   const double theta_e = electrical_angle(config_.frame, angle_rad_ + speed_rad_s_ * dt);
   std::array<DqPair, 2> ref_dq{};
   for (int e = 0; e < 2; ++e) ref_dq[e] = xy_to_dq({u(2 * e), u(2 * e + 1)}, theta_e);
-  const bool on_now = control::currents_enabled(state);
+  const bool on_now = control::currents_enabled(state) && controllers_running_;
+  const bool want_drives = control::currents_enabled(state);
   if (fault_reset_cycles_ > 0) --fault_reset_cycles_;
-  outputs_.drives[kAxial] = {controlword_for(kAxial, on_now), bus::amps_to_milliamps(on_now ? axial_a : 0.0), 0};
-  outputs_.drives[kLevD] = {controlword_for(kLevD, on_now), bus::amps_to_milliamps(on_now ? ref_dq[0].d : 0.0),
+  outputs_.drives[kAxial] = {controlword_for(kAxial, want_drives), bus::amps_to_milliamps(on_now ? axial_a : 0.0), 0};
+  outputs_.drives[kLevD] = {controlword_for(kLevD, want_drives), bus::amps_to_milliamps(on_now ? ref_dq[0].d : 0.0),
                             bus::amps_to_milliamps(on_now ? ref_dq[0].q : 0.0)};
-  outputs_.drives[kLevNd] = {controlword_for(kLevNd, on_now), bus::amps_to_milliamps(on_now ? ref_dq[1].d : 0.0),
+  outputs_.drives[kLevNd] = {controlword_for(kLevNd, want_drives), bus::amps_to_milliamps(on_now ? ref_dq[1].d : 0.0),
                              bus::amps_to_milliamps(on_now ? ref_dq[1].q : 0.0)};
-  outputs_.drives[kTorqueD] = {controlword_for(kTorqueD, torque_on && on_now), 0,
+  outputs_.drives[kTorqueD] = {controlword_for(kTorqueD, torque_on && want_drives), 0,
                                bus::amps_to_milliamps(torque_on && on_now ? torque_q_a_ : 0.0)};
   outputs_.drives[idx(DriveIndex::torque_nd)] = {controlword_for(idx(DriveIndex::torque_nd), false), 0, 0};
-  sent_u_ = on_now ? u : control::RadialVector::Zero();
+  // What the drives apply during the next cycle, as the estimator must see it: an end whose drive
+  // is out of operation (a dropout being ridden through) carries no current.
+  if (on_now) {
+    sent_u_ = u;
+    if (!drive_enabled(kLevD)) sent_u_.segment<2>(0).setZero();
+    if (!drive_enabled(kLevNd)) sent_u_.segment<2>(2).setZero();
+  } else {
+    sent_u_.setZero();
+  }
   sent_axial_a_ = on_now ? axial_a : 0.0;
 
   // 7. publish
@@ -459,10 +568,12 @@ void RigLoop::cycle(const CycleTiming& timing) {
   a_state_.store(static_cast<std::uint8_t>(sequencer_.state()), std::memory_order_relaxed);
   a_time_s_.store(timing.time_s, std::memory_order_relaxed);
   a_speed_.store(speed_rad_s_, std::memory_order_relaxed);
+  a_coasting_.store(sequencer_.coasting(), std::memory_order_relaxed);
   a_cycles_.store(timing.cycle + 1, std::memory_order_release);
   prev_angle_rad_ = angle_rad_;
 
-  bus_.advance_virtual_time(dt);
+  // A plant on its own time moves through deadlines the loop missed as well.
+  bus_.advance_virtual_time(dt * (1.0 + static_cast<double>(timing.overruns)));
 }
 
 RuntimeSnapshot RigLoop::snapshot() const {
@@ -480,6 +591,11 @@ RuntimeSnapshot RigLoop::snapshot() const {
   s.captures = recorder_.captures();
   s.last_trip_cause = static_cast<TripCause>(a_last_cause_.load(std::memory_order_relaxed));
   s.last_trip_cycle = a_last_trip_cycle_.load(std::memory_order_relaxed);
+  s.last_trip_drive = a_last_trip_drive_.load(std::memory_order_relaxed);
+  for (std::size_t d = 0; d < bus::kDriveCount; ++d)
+    s.drive_error_codes[d] = a_drive_error_codes_[d].load(std::memory_order_relaxed);
+  s.coasting = a_coasting_.load(std::memory_order_relaxed);
+  s.overruns_trip = overruns_trip_;
   s.speed_rad_s = a_speed_.load(std::memory_order_relaxed);
   for (int i = 0; i < 4; ++i) s.sync.amplitude_m[i] = a_sync_amp_[i].load(std::memory_order_relaxed);
   for (int e = 0; e < 2; ++e) s.sync.radius_m[e] = a_sync_radius_[e].load(std::memory_order_relaxed);

@@ -39,10 +39,23 @@
 
 namespace rt::loop {
 
+/// Whether missed deadlines (overruns) may trip the rig.
+enum class OverrunPolicy : std::uint8_t {
+  /// Trip where the plant runs on its own time (rt::bus::PlantTime::continuous: hardware, where a
+  /// missed deadline is time without control); count and show them but never trip where the plant
+  /// advances one cycle per exchange (`per_exchange`: the twin, where a late cycle changes nothing
+  /// physical and a busy desktop must not end an experiment).
+  by_plant_time = 0,
+  trip = 1,        ///< always apply the supervisor's overrun rules
+  count_only = 2,  ///< never trip on overruns
+};
+const char* to_string(OverrunPolicy policy);
+
 /// Everything the loop needs besides the gain sets. Defaults follow config/machine.json and the twin.
 struct LoopConfig {
   double sample_time_s = 50e-6;
   control::SupervisorConfig supervisor{};
+  OverrunPolicy overrun_policy = OverrunPolicy::by_plant_time;
   control::SequencerConfig sequencer{};
   LevitationFrame frame{};                 ///< xy ↔ dq convention of the levitation drives
   double radial_current_limit_a = 10.0;    ///< per-end |i_dq| limit of the levitation drives
@@ -109,8 +122,13 @@ struct RuntimeSnapshot {
   std::uint64_t captures = 0;
   control::TripCause last_trip_cause = control::TripCause::none;
   std::uint64_t last_trip_cycle = 0;
+  std::uint8_t last_trip_drive = bus::kNoDrive;  ///< rt::bus::DriveIndex of a drive_fault / overcurrent / drive_lost trip
   double speed_rad_s = 0.0;
   SyncOrbit sync{};
+  /// Error code (0x603F) of each drive now in fault, 0 for the others (rt::bus::DriveIndex order).
+  std::array<std::uint16_t, bus::kDriveCount> drive_error_codes{};
+  bool coasting = false;       ///< rotating without torque (the torque drive faulted): coasting down
+  bool overruns_trip = true;   ///< the resolved OverrunPolicy: overruns can trip this rig
 };
 
 class RigLoop {
@@ -137,6 +155,11 @@ class RigLoop {
 
   RuntimeSnapshot snapshot() const;
 
+  /// The overrun policy resolved for this bus (true: overruns can trip).
+  bool overruns_trip() const { return overruns_trip_; }
+  /// Whose clock the rig's plant runs on (the bus's).
+  bus::PlantTime plant_time() const { return bus_.plant_time(); }
+
   // Loop-thread views (tests, step IV runner).
   control::RigState state() const { return sequencer_.state(); }
   const telemetry::Sample& last_sample() const { return sample_; }
@@ -145,12 +168,18 @@ class RigLoop {
 
  private:
   void decode_inputs();
-  void trip(control::TripCause cause, std::uint64_t cycle);
+  void track_drive_faults();
+  void trip(control::TripCause cause, std::uint64_t cycle, std::uint8_t drive = bus::kNoDrive);
   void apply_command(const Command& c, std::uint64_t cycle);
-  void push_event(EventKind kind, control::RigState previous, control::TripCause cause);
+  const char* apply_reset();
+  void push_event(EventKind kind, control::RigState previous, control::TripCause cause,
+                  std::uint8_t drive = bus::kNoDrive, std::uint16_t error_code = 0);
   void update_sync(double angle_rad);
   std::uint16_t controlword_for(std::size_t drive, bool want_enabled) const;
   bool drive_enabled(std::size_t drive) const;
+  bool drive_faulted(std::size_t drive) const { return fault_code_[drive] != 0 || fault_bit_[drive]; }
+  bool any_drive_faulted() const;
+  bool carrying_drive_faulted() const;
 
   LoopConfig config_;
   bus::Bus& bus_;
@@ -159,10 +188,14 @@ class RigLoop {
   bool axial_loaded_ = false;
   control::Sequencer sequencer_;
   control::Supervisor supervisor_;
+  bool overruns_trip_ = true;
 
   bus::ProcessOutputs outputs_{};
   bus::ProcessInputs inputs_{};
   bus::BusStatus bus_status_ = bus::BusStatus::ok;
+  bool inputs_fresh_ = false;  // this cycle's exchange delivered new inputs (status ok)
+  std::array<std::uint16_t, bus::kDriveCount> fault_code_{};  // last known error code per drive
+  std::array<bool, bus::kDriveCount> fault_bit_{};            // last known fault state per drive
 
   // decoded inputs
   control::RadialVector y_m_ = control::RadialVector::Zero();
@@ -216,6 +249,9 @@ class RigLoop {
   std::atomic<std::uint64_t> a_touchdowns_{0};
   std::atomic<std::uint8_t> a_last_cause_{0};
   std::atomic<std::uint64_t> a_last_trip_cycle_{0};
+  std::atomic<std::uint8_t> a_last_trip_drive_{bus::kNoDrive};
+  std::array<std::atomic<std::uint16_t>, bus::kDriveCount> a_drive_error_codes_{};
+  std::atomic<bool> a_coasting_{false};
   std::atomic<double> a_speed_{0.0};
   std::array<std::atomic<double>, 4> a_sync_amp_{};
   std::array<std::atomic<double>, 2> a_sync_radius_{};

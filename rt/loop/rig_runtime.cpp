@@ -4,6 +4,20 @@
 
 namespace rt::loop {
 
+const char* to_string(WallPacing pacing) {
+  switch (pacing) {
+    case WallPacing::by_plant_time: return "by_plant_time";
+    case WallPacing::deadlines: return "deadlines";
+    case WallPacing::batched: return "batched";
+  }
+  return "unknown";
+}
+
+WallPacing resolve_pacing(WallPacing requested, bus::PlantTime plant) {
+  if (requested != WallPacing::by_plant_time) return requested;
+  return plant == bus::PlantTime::per_exchange ? WallPacing::batched : WallPacing::deadlines;
+}
+
 RigRuntime::RigRuntime(const LoopConfig& config, bus::Bus& bus) : loop_(config, bus) {}
 
 RigRuntime::~RigRuntime() { stop(); }
@@ -35,8 +49,12 @@ void RigRuntime::run(StartOptions options, std::atomic<int>* ready) {
   if (options.clock == ClockKind::wall) {
     r.realtime = apply_realtime_settings(options.realtime);
     r.warnings = r.realtime.warnings;
-    clock = std::make_unique<WallClock>(static_cast<std::int64_t>(period_s * 1e9 + 0.5), options.spin_ns,
-                                        options.late_ns);
+    r.pacing = resolve_pacing(options.pacing, loop_.plant_time());
+    const auto period_ns = static_cast<std::int64_t>(period_s * 1e9 + 0.5);
+    if (r.pacing == WallPacing::batched)
+      clock = std::make_unique<PacedClock>(period_ns, options.batch_cycles, options.max_lag_ns);
+    else
+      clock = std::make_unique<WallClock>(period_ns, options.spin_ns, options.late_ns);
   } else {
     clock = std::make_unique<VirtualClock>(period_s);
   }

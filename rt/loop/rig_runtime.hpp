@@ -35,11 +35,26 @@ enum class ClockKind : std::uint8_t {
   virtual_fast = 1,  ///< virtual time, as fast as the CPU allows
 };
 
+/// How the wall clock paces the loop (ClockKind::wall only).
+enum class WallPacing : std::uint8_t {
+  /// `deadlines` for a plant on its own time (hardware: every deadline matters), `batched` for a
+  /// plant that advances one cycle per exchange (the twin: a late cycle changes nothing physical).
+  by_plant_time = 0,
+  deadlines = 1,  ///< WallClock: sleep to each 50 µs deadline, then spin to it (`spin_ns`)
+  batched = 2,    ///< PacedClock: sleep only when ahead, run `batch_cycles` cycles per wake-up
+};
+const char* to_string(WallPacing pacing);
+/// `by_plant_time` resolved for `plant`; other choices are returned as they are.
+WallPacing resolve_pacing(WallPacing requested, bus::PlantTime plant);
+
 struct StartOptions {
   ClockKind clock = ClockKind::wall;
   RealtimeOptions realtime{};
-  std::int64_t spin_ns = 5'000;    ///< wall clock: spin before each deadline
-  std::int64_t late_ns = 20'000;   ///< wall clock: late wake-up threshold
+  WallPacing pacing = WallPacing::by_plant_time;
+  std::int64_t spin_ns = 5'000;    ///< deadlines: spin before each deadline
+  std::int64_t late_ns = 20'000;   ///< deadlines: late wake-up threshold
+  std::uint32_t batch_cycles = 20; ///< batched: cycles per wake-up (1 ms at 50 µs)
+  std::int64_t max_lag_ns = 100'000'000;  ///< batched: a lag beyond this is given up, not caught up
   std::uint64_t max_cycles = 0;    ///< stop after this many cycles (0 = until stop())
 };
 
@@ -48,6 +63,7 @@ struct StartResult {
   std::string error;               ///< why it did not start
   std::string warnings;            ///< realtime settings that were refused
   RealtimeReport realtime{};
+  WallPacing pacing = WallPacing::by_plant_time;  ///< what the wall clock resolved to (deadlines | batched)
 };
 
 struct SendResult {

@@ -268,36 +268,6 @@ TEST(Supervisor, UnstableGainSetWhileLevitatedTripsWithCauseAndFreezesTheTouchdo
   EXPECT_EQ(loop.state(), RigState::landed);
 }
 
-TEST(Supervisor, DriveFaultAndLostFramesTrip) {
-  {
-    bus::sim::SimBus bus(twin_params());
-    loop::RigLoop loop(rt_test::loop_config(kMachine), bus);
-    rt_test::LoopRunner run(loop);
-    run.keep = false;
-    ASSERT_TRUE(loop.load_initial_gains(twin_lqr(), rt_test::axial_gains(kMachine), 1).ok);
-    ASSERT_TRUE(run.send(rt_test::command(loop::CommandType::lift)));
-    ASSERT_TRUE(run.run_until(RigState::levitating, 1.0));
-    bus.inject_drive_fault(rt::bus::DriveIndex::levitation_nd, 0x2310);
-    run.run_s(0.01);
-    EXPECT_EQ(loop.snapshot().last_trip_cause, TripCause::drive_fault);
-  }
-  {
-    bus::sim::SimBus bus(twin_params());
-    loop::RigLoop loop(rt_test::loop_config(kMachine), bus);
-    rt_test::LoopRunner run(loop);
-    run.keep = false;
-    ASSERT_TRUE(loop.load_initial_gains(twin_lqr(), rt_test::axial_gains(kMachine), 1).ok);
-    ASSERT_TRUE(run.send(rt_test::command(loop::CommandType::lift)));
-    ASSERT_TRUE(run.run_until(RigState::levitating, 1.0));
-    bus.drop_frames(2);  // two lost frames are tolerated
-    run.run_s(0.01);
-    EXPECT_EQ(loop.state(), RigState::levitating);
-    bus.drop_frames(5);
-    run.run_s(0.01);
-    EXPECT_EQ(loop.snapshot().last_trip_cause, TripCause::bus_fault);
-  }
-}
-
 // Switches between two LQR designs (observer 4x → 3x faster than the loop) while levitated. The
 // transfer is bumpless at the switch (output continuous; the largest current step stays at the noise
 // level) and the transient while the new estimator settles keeps the rotor within the stated bound

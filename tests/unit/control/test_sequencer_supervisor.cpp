@@ -182,15 +182,14 @@ TEST(Supervisor, EachCauseTripsWithItsName) {
     Supervisor s(cfg);
     auto in = healthy(RigState::levitating);
     in.bus_status = rt::bus::BusStatus::frame_lost;
-    EXPECT_EQ(s.check(in), TripCause::none);
-    EXPECT_EQ(s.check(in), TripCause::none);
-    EXPECT_EQ(s.check(in), TripCause::bus_fault);  // third consecutive
+    for (int k = 1; k < cfg.bus_errors_to_trip; ++k) ASSERT_EQ(s.check(in), TripCause::none) << k;
+    EXPECT_EQ(s.check(in), TripCause::bus_fault);  // the bus_errors_to_trip-th consecutive
   }
   {
     Supervisor s(cfg);
     auto in = healthy(RigState::landed);  // no current flows: bus errors are counted, not tripped on
     in.bus_status = rt::bus::BusStatus::link_down;
-    for (int k = 0; k < 10; ++k) EXPECT_EQ(s.check(in), TripCause::none);
+    for (int k = 0; k < 2 * cfg.bus_errors_to_trip; ++k) EXPECT_EQ(s.check(in), TripCause::none);
     in.state = RigState::lifting;  // a lift-up on a still-broken bus trips at once
     EXPECT_EQ(s.check(in), TripCause::bus_fault);
   }
@@ -263,4 +262,84 @@ TEST(Supervisor, OneLongStallTripsWhileLevitated) {
   EXPECT_EQ(s.check(in), TripCause::none);
   in.missed_deadlines = static_cast<std::uint32_t>(cfg.max_missed_deadlines_in_a_row);
   EXPECT_EQ(s.check(in), TripCause::overruns);
+}
+
+// The defaults docs/realtime.md and docs/faults.md state, and their reasons there
+// (tests/integration/rt/test_overrun_tolerance.cpp measures the margins on the twin).
+TEST(Supervisor, DefaultConfigIsTheDocumentedOne) {
+  const SupervisorConfig d{};
+  EXPECT_EQ(d.max_overruns, 2000);
+  EXPECT_EQ(d.overrun_window_cycles, 20000);
+  EXPECT_EQ(d.max_missed_deadlines_in_a_row, 100);
+  EXPECT_EQ(d.bus_errors_to_trip, 40);
+  EXPECT_EQ(d.drive_dropout_cycles_to_trip, 20);
+  EXPECT_EQ(d.overcurrent_a, 12.0);
+  EXPECT_EQ(d.position_trip_fraction, 0.8);
+  EXPECT_EQ(d.max_speed_rad_s, 3300.0);
+}
+
+TEST(Supervisor, OverrunsCannotTripWhereThePlantWaitsForTheLoop) {
+  SupervisorConfig cfg;
+  cfg.max_overruns = 3;
+  cfg.overrun_window_cycles = 100;
+  Supervisor s(cfg);
+  auto in = healthy(RigState::levitating);
+  in.overruns_can_trip = false;
+  in.overrun = true;
+  in.missed_deadlines = 3000;  // a 150 ms stall
+  for (int k = 0; k < 500; ++k) ASSERT_EQ(s.check(in), TripCause::none) << k;
+  in.overruns_can_trip = true;
+  EXPECT_EQ(s.check(in), TripCause::overruns);
+}
+
+TEST(Supervisor, OnlyTheDrivesThatCarryTheRotorTripAndTheTripNamesTheDrive) {
+  Supervisor s;
+  auto in = healthy(RigState::rotating);
+  in.error_code[3] = 0x2310;  // torque_d: the loop stops the torque instead
+  in.statusword[4] = 0x0008;  // torque_nd
+  in.current_magnitude_a[3] = 15.0;
+  EXPECT_EQ(s.check(in), TripCause::none);
+  EXPECT_EQ(s.tripping_drive(), rt::bus::kNoDrive);
+  in.error_code[2] = 0x2310;
+  EXPECT_EQ(s.check(in), TripCause::drive_fault);
+  EXPECT_EQ(s.tripping_drive(), 2);
+  in = healthy(RigState::levitating);
+  in.current_magnitude_a[0] = 12.5;
+  EXPECT_EQ(s.check(in), TripCause::overcurrent);
+  EXPECT_EQ(s.tripping_drive(), 0);
+}
+
+TEST(Supervisor, ADriveOutOfOperationIsRiddenThroughForTheDropoutLimitThenTrips) {
+  SupervisorConfig cfg;
+  Supervisor s(cfg);
+  auto in = healthy(RigState::levitating);
+  in.controllers_running = true;
+  in.drive_operational = {true, false, true, false, false};  // levitation_d dropped out (no fault)
+  for (int k = 1; k < cfg.drive_dropout_cycles_to_trip; ++k) ASSERT_EQ(s.check(in), TripCause::none) << k;
+  in.drive_operational[1] = true;  // back before the limit: the count starts again
+  EXPECT_EQ(s.check(in), TripCause::none);
+  in.drive_operational[1] = false;
+  for (int k = 1; k < cfg.drive_dropout_cycles_to_trip; ++k) ASSERT_EQ(s.check(in), TripCause::none) << k;
+  EXPECT_EQ(s.check(in), TripCause::drive_lost);
+  EXPECT_EQ(s.tripping_drive(), 1);
+}
+
+TEST(Sequencer, CoastStopsTheSpeedReferenceAndEndsInLevitatingOnceStopped) {
+  Sequencer q;
+  const RadialVector rest = RadialVector::Constant(-250e-6);
+  ASSERT_EQ(q.request_lift(LiftProfile::step, 0.0, rest), nullptr);
+  for (int k = 0; k < 1000 && q.state() == RigState::lifting; ++k) q.update(50e-6, RadialVector::Zero(), 0.0, false);
+  ASSERT_EQ(q.state(), RigState::levitating);
+  ASSERT_EQ(q.request_rotate(30.0), nullptr);
+  q.coast();
+  EXPECT_TRUE(q.coasting());
+  EXPECT_EQ(q.speed_reference(), 0.0);
+  q.update(50e-6, RadialVector::Zero(), 20.0, false);
+  EXPECT_EQ(q.state(), RigState::rotating);  // still turning
+  ASSERT_EQ(q.request_rotate(25.0), nullptr);  // the speed loop takes over again
+  EXPECT_FALSE(q.coasting());
+  q.coast();
+  q.update(50e-6, RadialVector::Zero(), 0.5, false);
+  EXPECT_EQ(q.state(), RigState::levitating);
+  EXPECT_FALSE(q.coasting());
 }

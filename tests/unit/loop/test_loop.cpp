@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <new>
@@ -99,6 +102,44 @@ TEST(WallClock, MeasuresLatencyAndCountsOverrunsWhenWorkExceedsThePeriod) {
   EXPECT_GE(late.overruns, 3u);
   EXPECT_GE(late.wake_latency_ns, 0);
   (void)overruns;
+}
+
+// The twin's clock: contiguous cycles, paced to the wall, one wake-up per batch of cycles, and a
+// stall longer than the lag limit given up (reported as overruns) instead of caught up.
+TEST(PacedClock, RunsCyclesInBatchesAtTheWallRateWithoutSkippingAny) {
+  loop::PacedClock c(50'000, 20, 100'000'000);
+  c.start();
+  rusage before{};
+  getrusage(RUSAGE_THREAD, &before);
+  const std::int64_t t0 = loop::monotonic_ns();
+  loop::CycleTiming t;
+  std::uint32_t overruns = 0;
+  for (std::uint64_t k = 0; k < 2000; ++k) {
+    t = c.wait_next();
+    ASSERT_EQ(t.cycle, k);
+    overruns += t.overruns;
+  }
+  const double elapsed_s = static_cast<double>(loop::monotonic_ns() - t0) * 1e-9;
+  rusage after{};
+  getrusage(RUSAGE_THREAD, &after);
+  EXPECT_NEAR(t.time_s, 1999 * 50e-6, 1e-12);
+  EXPECT_EQ(overruns, 0u);
+  EXPECT_GE(elapsed_s, 0.095) << "2000 cycles of 50 µs are not run faster than the wall";
+  // One sleep per batch of 20 (a loaded machine only makes the loop fall behind and sleep less).
+  EXPECT_LE(after.ru_nvcsw - before.ru_nvcsw, 2000 / 20 + 5);
+}
+
+TEST(PacedClock, AStallBeyondTheLagLimitIsGivenUpAndReportedNotCaughtUp) {
+  loop::PacedClock c(50'000, 20, 20'000'000);  // give up lags over 20 ms
+  c.start();
+  for (int k = 0; k < 40; ++k) c.wait_next();
+  std::this_thread::sleep_for(std::chrono::milliseconds(60));  // a host stall
+  const loop::CycleTiming stalled = c.wait_next();
+  EXPECT_EQ(stalled.cycle, 40u);  // no cycle skipped: the plant's time is the cycle count
+  EXPECT_GE(stalled.overruns, 1000u);  // ≥ 50 ms of 50 µs deadlines given up
+  const std::int64_t t0 = loop::monotonic_ns();
+  for (int k = 0; k < 100; ++k) EXPECT_EQ(c.wait_next().overruns, 0u);
+  EXPECT_GE(loop::monotonic_ns() - t0, 4'000'000) << "paced again from now, not racing to catch up";
 }
 
 TEST(RigLoop, RefusesLiftWithoutGainsAndReportsTheReason) {

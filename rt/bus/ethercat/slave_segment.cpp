@@ -35,6 +35,11 @@ void SlaveSegment::advance_time(double dt_s) {
   if (backend_ != nullptr) backend_->advance_virtual_time(dt_s);
 }
 
+void SlaveSegment::run_without_frame(double dt_s) {
+  advance_time(dt_s);
+  run_application();
+}
+
 void SlaveSegment::run_application() {
   for (auto& slave : slaves_) {
     const SlaveRole role = slave->config().role;

@@ -29,6 +29,10 @@ class SlaveSegment {
   bool process(std::span<std::uint8_t> frame);
   /// Advances every slave's local time (SM watchdogs) and the backend's virtual time.
   void advance_time(double dt_s);
+  /// One application cycle of `dt_s` with no frame on the wire (a link outage): the slaves' time
+  /// advances, and the drives keep applying the last outputs the master wrote until their SM
+  /// watchdog takes them to SAFE-OP (then the safe outputs), as a real segment's drives do.
+  void run_without_frame(double dt_s);
 
   std::size_t size() const { return slaves_.size(); }
   EmulatedEsc& slave(std::size_t position) { return *slaves_[position]; }

@@ -13,7 +13,9 @@ bc_add_gtest(ethercat_config_tests
   LABELS unit)
 target_compile_definitions(ethercat_config_tests PRIVATE ECAT_CONFIG_FILE="${ECAT_REPO_ROOT}/config/ethercat.json")
 
-# The command-line parser of the two EtherCAT tools (tools/ecat-virtual-rig), one piece of code for both.
+# The command-line parser of the two EtherCAT tools (tools/ecat-virtual-rig), one piece of code for
+# both, and the virtual rig's fault commands.
 bc_add_gtest(ecat_tools_command_line_tests
   SOURCES command_line_test.cpp ${ECAT_REPO_ROOT}/tools/ecat-virtual-rig/command_line.cpp
+    fault_commands_test.cpp ${ECAT_REPO_ROOT}/tools/ecat-virtual-rig/fault_commands.cpp
   LABELS unit)

@@ -15,6 +15,8 @@
 #include <string>
 #include <unistd.h>
 
+#include "tests/support/network_namespace.hpp"
+
 using nlohmann::json;
 
 namespace {
@@ -26,13 +28,6 @@ bool namespaces_allowed(std::string& why) {
   ss << in.rdbuf();
   why = ss.str();
   return false;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 struct Run {
@@ -58,10 +53,10 @@ Run run(const std::string& backend, const std::string& tag) {
       "kill -TERM $RIG; wait $RIG\n";
   std::ofstream(dir + ".sh") << script;
   const int rc = std::system(("unshare -rn bash " + dir + ".sh").c_str());
-  EXPECT_EQ(rc, 0) << slurp(dir + ".rig.err") << slurp(dir + ".probe.err");
+  EXPECT_EQ(rc, 0) << test_support::read_text_file(dir + ".rig.err") << test_support::read_text_file(dir + ".probe.err");
   Run r;
-  const std::string probe = slurp(dir + ".probe.json");
-  const std::string rig = slurp(dir + ".rig.json");
+  const std::string probe = test_support::read_text_file(dir + ".probe.json");
+  const std::string rig = test_support::read_text_file(dir + ".rig.json");
   r.probe = json::parse(probe.empty() ? "{}" : probe, nullptr, false);
   r.rig = json::parse(rig.empty() ? "{}" : rig, nullptr, false);
   std::remove((dir + ".sh").c_str());

@@ -1,4 +1,4 @@
-# bc-server: Boost.Beast HTTP/1.1 + WebSocket server (issue 4). Beast is included by exactly one
+# bc-server: Boost.Beast HTTP/1.1 + WebSocket server. Beast is included by exactly one
 # translation unit (net/http_server.cpp) to keep compile time down on the team's two cores.
 file(GLOB bc_server_sources CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/http/*.cpp

@@ -16,7 +16,7 @@ bool all_finite(const M& m) {
 /// x̂ ← Φx̂ + Γ·applied + L·innovation, returns −K x̂ (the state-feedback part of u), with the
 /// matrices viewed at compile-time size N (Eigen::Dynamic: run-time n). Coefficient-based (lazy)
 /// products throughout: at these sizes Eigen's default product dispatches to its general GEMV
-/// kernel, whose set-up costs more than the arithmetic (callgrind, issue 3 (c)).
+/// kernel, whose set-up costs more than the arithmetic (callgrind; docs/realtime.md, "Benchmarks").
 template <int N>
 RadialVector predict(const RadialGainSet& g, BoundedVector& x_hat, BoundedVector& scratch, const RadialVector& applied,
                      const RadialVector& innovation) {

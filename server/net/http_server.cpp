@@ -299,7 +299,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   }
 
   void do_write() {
-    // Write the front response; it stays queued until on_write pops it (issue #2739 fix)
+    // Write the front response; it stays queued until on_write pops it (boostorg/beast#2739)
     auto& out = queue_.front();
     if (!out.source) {
       bhttp::async_write(stream_, *out.res, beast::bind_front_handler(&HttpSession::on_write, shared_from_this()));

@@ -134,7 +134,7 @@ try {
   await op.click('#btn-paper-poles');
   await op.waitForFunction(() => document.querySelector('#pp-poles').value.trim() !== '', null, { timeout: 60000 });
   const paperPoles = (await op.inputValue('#pp-poles')).trim().split('\n').map(Number);
-  // DESIGN.md / paper section 6: every pole at z = exp(−√(K_x/m)·T_s) = 0.98806 (16-fold).
+  // Paper section 6: every pole at z = exp(−√(K_x/m)·T_s) = 0.98806 (16-fold).
   check(paperPoles.length === 16 && paperPoles.every(z => Math.abs(z - 0.98806) < 5e-5), `16 poles at 0.98806 (got ${paperPoles.join(', ')})`);
   await op.waitForFunction(() => document.querySelector('#design-result h2').textContent.includes("paper's initial choice"));
   await shot(op, '03b-step2-pole-placement');

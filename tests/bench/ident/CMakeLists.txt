@@ -1,4 +1,4 @@
-# Speed of the full identification (issue 6): 1–750 Hz over the four radial inputs on the twin in
+# Speed of the full identification: 1–750 Hz over the four radial inputs on the twin in
 # virtual time.
 add_executable(bench_ident bench_ident.cpp)
 target_link_libraries(bench_ident PRIVATE bc_project_options rt_ident rt_bus_sim rt_twin rt_loop rt_design

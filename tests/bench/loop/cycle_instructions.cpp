@@ -1,4 +1,4 @@
-// Instruction-count driver for the closed loop on the twin (issue 3 (c)). CPU time on the shared
+// Instruction-count driver for the closed loop on the twin. CPU time on the shared
 // development VM is noisy; callgrind's instruction count is repeatable under load:
 //   valgrind --tool=callgrind --instr-atstart=no build-realtime/tests/bench/loop/bench_cycle_instructions 20000
 //   valgrind --tool=callgrind --instr-atstart=no build-realtime/tests/bench/loop/bench_cycle_instructions 20000 landed

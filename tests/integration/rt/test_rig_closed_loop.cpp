@@ -96,7 +96,7 @@ TEST(StepV, LqrLiftsTheTwinToTheCentreWithGravityCurrent) {
   expect_lifts_and_holds(lqr, "LQR, Kalman observer");
 }
 
-// Issue 3 (f): the observer must not hang on an ulp. With the KNV-placed observer, m_n = 25 µm as
+// The observer must not hang on an ulp. With the KNV-placed observer, m_n = 25 µm as
 // 2.4999999999999998e-05 instead of 2.5e-05 once gave an L that could not lift the twin. The Kalman
 // predictor's L does not depend on m_n at all (only K does), so every one of these designs lifts.
 TEST(StepV, LqrDesignsWithMnPerturbedByUlpsAndOnePercentAllLiftAndHoldTheTwin) {
@@ -158,7 +158,7 @@ TEST(StepV, DefaultLqrLiftsTwinsWithStiffnessAndBendingModeOffNominal) {
   }
 }
 
-// Issue 3 (a). The paper's initial choice, all 16 poles at z = exp(−√(K_x/m)·T_s) = 0.98806, did
+// Pole placement. The paper's initial choice, all 16 poles at z = exp(−√(K_x/m)·T_s) = 0.98806, did
 // not lift while the observer was the factor-faster placement: its 12-fold observer pole z^4 (SB01BD,
 // a defective eigenvalue) left the output saturated downward on the design model and on the twin.
 // With the default Kalman observer the same controller K lifts and holds both. Its 16 coincident real
@@ -410,7 +410,7 @@ TEST(StepV, LiftUpThroughTheThreadedRuntimeComputesMetricsFromStreamedTelemetry)
   }
 }
 
-// Step V on the wall clock (issue 3 (b)): the threaded RigRuntime at 50 µs real time on the twin,
+// Step V on the wall clock: the threaded RigRuntime at 50 µs real time on the twin,
 // LQR lift-up from the backup bearings, metrics from the streamed (measured) samples, then a
 // controlled landing. The twin steps once per exchange (StepMode::on_exchange, as the server's sim
 // rig), so a late wake-up on this shared 2-vCPU VM delays the rig rather than corrupting its

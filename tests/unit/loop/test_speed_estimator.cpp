@@ -1,5 +1,5 @@
 // Encoder speed estimate (rt/loop/speed_estimator.hpp): the filter's closed-form response, and no
-// subnormal value ever when the rotor stops (issue 3 (e): speed read 9e-322 when landed).
+// subnormal value ever when the rotor stops (a speed of 9e-322 when landed).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -249,6 +249,23 @@ bool DigitalTwin::contact_possible() const {
   return false;
 }
 
+bool DigitalTwin::contact_resting() const {
+  // Below this speed of both backup planes (and of the surface slip Ω·R) the rotor rests on the
+  // rings: 0.1 mm/s moves it 2.5 nm in a sample, against a resting penetration of ≈ 5 µm.
+  constexpr double kRestingSpeed_m_per_s = 1e-4;
+  if (std::abs(omega_) * parameters_.backup.rotor_radius_m >= kRestingSpeed_m_per_s) return false;
+  const double* s = radial_.data();
+  const double planes[2][2] = {{parameters_.rotor.backup_d_z_m, parameters_.bending.shape_backup_d},
+                               {parameters_.rotor.backup_nd_z_m, parameters_.bending.shape_backup_nd}};
+  for (const auto& plane : planes) {
+    const double z = plane[0], phi = plane[1];
+    const double vx = s[6] + z * s[9] + phi * s[10];
+    const double vy = s[7] + z * s[8] + phi * s[11];
+    if (vx * vx + vy * vy >= kRestingSpeed_m_per_s * kRestingSpeed_m_per_s) return false;
+  }
+  return true;
+}
+
 bool DigitalTwin::axial_contact_possible() const {
   return std::abs(axial_z_) + 2.0 * std::abs(axial_zdot_) * sample_time_s_ >= parameters_.axial.clearance_m - 1e-6;
 }
@@ -308,26 +325,33 @@ void DigitalTwin::current_sample() {
   } else if (contact_possible()) {
     // Heun (explicit trapezoidal) on the contact force over each micro-step: the linear part is
     // still exact, the contact force is averaged between the start and a predicted end, which makes
-    // the landing trajectory converge with h² instead of h.
-    const int n = p.simulation.contact_substeps;
+    // the landing trajectory converge with h² instead of h. A rotor resting on the rings (no plane
+    // moving, no slip) takes one such step over the whole sample: its contact oscillation (≈ 460 Hz)
+    // is resolved 80 times per period even so and the rest position is the same force balance, at a
+    // tenth of the work of a landed twin's cycle.
     const auto& wd = mechanics_.backup_d();
     const auto& wnd = mechanics_.backup_nd();
+    const bool resting = contact_resting();
+    const int n = resting ? 1 : p.simulation.contact_substeps;
+    const double h = resting ? sample_time_s_ : contact_step_s_;
     for (int k = 0; k < n; ++k) {
       const RadialContact cd = radial_contact(wd * radial_.head<6>(), wd * radial_.tail<6>(), omega_, p.backup);
       const RadialContact cnd = radial_contact(wnd * radial_.head<6>(), wnd * radial_.tail<6>(), omega_, p.backup);
       // Predictor and corrector share Φ_c·s; only the Γ_c·Q part differs (same operations, in the
       // same order, as two full steps, so the result is bit-identical at half the 12 × 12 work).
-      const RotorMechanics::State free = mechanics_.contact_free_response(radial_, omega_);
+      const RotorMechanics::State free =
+          resting ? mechanics_.free_response(radial_) : mechanics_.contact_free_response(radial_, omega_);
       const RotorMechanics::Coordinates q_start = q + wd.transpose() * cd.force_n + wnd.transpose() * cnd.force_n;
-      const RotorMechanics::State predicted = mechanics_.add_contact_input(free, q_start);
+      const RotorMechanics::State predicted =
+          resting ? mechanics_.add_input(free, q_start) : mechanics_.add_contact_input(free, q_start);
       const RadialContact cd_end = radial_contact(wd * predicted.head<6>(), wd * predicted.tail<6>(), omega_, p.backup);
       const RadialContact cnd_end =
           radial_contact(wnd * predicted.head<6>(), wnd * predicted.tail<6>(), omega_, p.backup);
       const Eigen::Vector2d fd = 0.5 * (cd.force_n + cd_end.force_n);
       const Eigen::Vector2d fnd = 0.5 * (cnd.force_n + cnd_end.force_n);
       const RotorMechanics::Coordinates qc = q + wd.transpose() * fd + wnd.transpose() * fnd;
-      radial_ = mechanics_.add_contact_input(free, qc);
-      advance_spin(contact_step_s_, 0.5 * (cd.torque_nm + cd_end.torque_nm + cnd.torque_nm + cnd_end.torque_nm));
+      radial_ = resting ? mechanics_.add_input(free, qc) : mechanics_.add_contact_input(free, qc);
+      advance_spin(h, 0.5 * (cd.torque_nm + cd_end.torque_nm + cnd.torque_nm + cnd_end.torque_nm));
       forces_.backup_d_n = fd;
       forces_.backup_nd_n = fnd;
       forces_.in_contact = forces_.in_contact || cd.touching || cnd.touching || cd_end.touching || cnd_end.touching;

@@ -133,6 +133,7 @@ class DigitalTwin {
   /// or contact: its one-cycle map is exactly linear in the states the linearisations perturb.
   DigitalTwin linearisation_base() const;
   void current_sample();
+  bool contact_resting() const;
   bool contact_possible() const;
   std::complex<double> rotation_at(double theta);
   bool axial_contact_possible() const;

@@ -62,6 +62,14 @@ class RotorMechanics {
     next.noalias() += gamma_contact_.lazyProduct(q);
     return next;
   }
+  /// The same two halves over one normal step (Φ·s, then Φ·s + Γ·Q): a resting contact's
+  /// predictor-corrector over the whole sample.
+  State free_response(const State& s) const { return phi_.lazyProduct(s); }
+  State add_input(const State& free_response, const Coordinates& q) const {
+    State next = free_response;
+    next.noalias() += gamma_.lazyProduct(q);
+    return next;
+  }
 
   static State step(const SystemMatrix& phi, const InputMatrix& gamma, const State& s, const Coordinates& q) {
     State next = phi.lazyProduct(s);

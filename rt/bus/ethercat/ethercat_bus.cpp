@@ -281,10 +281,19 @@ BusStatus EthercatBus::exchange(const ProcessOutputs& outputs, ProcessInputs& in
     if (commanded_safe || clear_trip_requested_.exchange(false, relaxed)) counters_.tripped.store(false, relaxed);
   }
   // Lockstep: a cycle is one round trip. With the link down there is nothing to wait for, so the
-  // exchange itself keeps the cycle rate (the loop's clock is virtual and would otherwise race).
+  // exchange itself keeps the cycle rate (the loop's clock is virtual and would otherwise race), on
+  // absolute deadlines so that sleeps which overshoot do not slow the outage's cycles down; a
+  // schedule more than 10 ms behind (a stall) restarts from now rather than bursting to catch up.
   if (timing_ == CycleTiming::lockstep && !link_.virtual_time() &&
-      (!waits_for_reply || status == BusStatus::link_down))
-    sleep_until_ns(began_ns + static_cast<std::int64_t>(config_.cycle_us) * 1000);
+      (!waits_for_reply || status == BusStatus::link_down)) {
+    const std::int64_t cycle_ns = static_cast<std::int64_t>(config_.cycle_us) * 1000;
+    if (!pacing_ || pace_deadline_ns_ < began_ns - 10'000'000) pace_deadline_ns_ = began_ns;
+    pacing_ = true;
+    pace_deadline_ns_ += cycle_ns;
+    sleep_until_ns(pace_deadline_ns_);
+  } else {
+    pacing_ = false;
+  }
   return status;
 }
 

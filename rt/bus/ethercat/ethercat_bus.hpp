@@ -126,6 +126,8 @@ class EthercatBus final : public Bus {
   EthercatConfig config_;
   CycleTiming timing_;
   std::int64_t receive_timeout_ns_;
+  bool pacing_ = false;              // lockstep: pacing a link outage
+  std::int64_t pace_deadline_ns_ = 0;
   Master master_;
   std::size_t slave_count_;
   std::uint16_t expected_lrw_wkc_ = 0;

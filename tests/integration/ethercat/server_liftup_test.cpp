@@ -11,10 +11,11 @@
 //   state shows the segment (6 slaves in OP, link up) → LQR design → lift-up → levitating, then the
 //   run's metrics: each end within a few µm of the centre carrying the ≈ 1.97 A gravity current →
 //   the rig process stalls 0.3 s while levitated: frames lost and slaves out of OP are counted, the
-//   supervisor trips with cause bus_fault (an event), the slaves come back to OP on their own →
-//   POST /api/rig/reset → lift-up → a drive's fault word (SIGUSR1 to the rig): trip, cause
-//   drive_fault, counted → reset → a full lift-up without restarting anything → land; the master's
-//   own link taken down is reported as link down.
+//   slaves come back to OP on their own and the loop rides it through (no trip) → a drive's fault
+//   word (SIGUSR1 to the rig): trip, cause drive_fault, counted → reset → a full lift-up without
+//   restarting anything → land; the master's own link taken down is reported as link down.
+//   With the rig in --lockstep too, stopping the server pauses the experiment and a link outage
+//   passes at the cycle rate (EthercatServerLockstep).
 // Nothing outside the namespace is touched; it vanishes with this process.
 #include <gtest/gtest.h>
 
@@ -42,6 +43,8 @@
 #include <thread>
 #include <vector>
 
+#include "tests/support/network_namespace.hpp"
+
 using nlohmann::json;
 namespace fs = std::filesystem;
 
@@ -50,35 +53,6 @@ extern char** environ;
 namespace {
 
 constexpr const char* kOperator = "operator-token-ecat-0123456789";
-
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-bool write_file(const std::string& path, const std::string& text) {
-  std::ofstream out(path);
-  out << text;
-  return static_cast<bool>(out.flush());
-}
-
-// Enters a network namespace of its own. As root: the network namespace alone, so the rig and the
-// server's loop keep the right to SCHED_FIFO (a shared 2-CPU machine under load otherwise delays the
-// rig process by milliseconds); otherwise with a user namespace mapping this uid to root, as
-// `unshare -rn` (SCHED_FIFO is then refused, which both report). Returns "" or the kernel's reason.
-std::string enter_private_network_namespace() {
-  const uid_t uid = ::geteuid();
-  const gid_t gid = ::getegid();
-  if (uid == 0 && ::unshare(CLONE_NEWNET) == 0) return "";
-  if (::unshare(CLONE_NEWUSER | CLONE_NEWNET) != 0) return std::string("unshare(CLONE_NEWUSER | CLONE_NEWNET): ") + std::strerror(errno);
-  if (!write_file("/proc/self/setgroups", "deny") ||
-      !write_file("/proc/self/uid_map", "0 " + std::to_string(uid) + " 1\n") ||
-      !write_file("/proc/self/gid_map", "0 " + std::to_string(gid) + " 1\n"))
-    return "writing the user namespace's uid/gid map failed";
-  return "";
-}
 
 int free_loopback_port() {
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
@@ -211,12 +185,15 @@ bool eventually(std::chrono::milliseconds timeout, const std::function<bool()>& 
 
 class EthercatServer : public ::testing::Test {
  protected:
+  /// Further options for ecat-virtual-rig.
+  virtual std::vector<std::string> rig_options() const { return {}; }
+
   fs::path tmp_;
   int port_ = -1;
   Child rig_, server_;
 
   void SetUp() override {
-    const std::string why = enter_private_network_namespace();
+    const std::string why = test_support::enter_private_network_namespace();
     if (!why.empty()) GTEST_SKIP() << "no private network namespace available: " << why;
     const int rc = std::system("ip link set lo up && ip link add ecm type veth peer name ecs && "
                                "ip link set ecm up && ip link set ecs up");
@@ -225,16 +202,18 @@ class EthercatServer : public ::testing::Test {
     fs::create_directories(tmp_);
     port_ = free_loopback_port();
     ASSERT_GT(port_, 0);
-    ASSERT_TRUE(write_file((tmp_ / "server.json").string(),
+    ASSERT_TRUE(test_support::write_text_file((tmp_ / "server.json").string(),
                            json{{"bind", "127.0.0.1"},
                                 {"port", port_},
                                 {"control_lease_s", 120},
                                 {"tokens", {{{"name", "op"}, {"role", "operator"}, {"token", kOperator}}}}}
                                .dump()));
     const std::string config = std::string(ECAT_REPO_ROOT) + "/config";
-    rig_.spawn({ECAT_RIG_BIN, "--interface", "ecs", "--config", config + "/ethercat.json", "--backend", "twin",
-                "--rig-sim", config + "/rig-sim.json", "--fifo", "70", "--drive-fault-drive", "1"},
-               tmp_ / "rig.json", tmp_ / "rig.err");
+    std::vector<std::string> rig_argv{ECAT_RIG_BIN, "--interface", "ecs", "--config", config + "/ethercat.json",
+                                      "--backend", "twin", "--rig-sim", config + "/rig-sim.json", "--fifo", "70",
+                                      "--drive-fault-drive", "1"};
+    for (const auto& option : rig_options()) rig_argv.push_back(option);
+    rig_.spawn(rig_argv, tmp_ / "rig.json", tmp_ / "rig.err");
     ASSERT_GT(rig_.pid, 0);
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the rig's socket is open
     server_.spawn({BC_SERVER_BIN, "--server-config", (tmp_ / "server.json").string(), "--config", config, "--port",
@@ -257,7 +236,7 @@ class EthercatServer : public ::testing::Test {
   }
 
   std::string logs() const {
-    return "\n--- server stderr:\n" + slurp(tmp_ / "server.err") + "\n--- rig stderr:\n" + slurp(tmp_ / "rig.err");
+    return "\n--- server stderr:\n" + test_support::read_text_file(tmp_ / "server.err") + "\n--- rig stderr:\n" + test_support::read_text_file(tmp_ / "rig.err");
   }
 
   json state() { return http(port_, "GET", "/api/rig/state").body; }
@@ -363,7 +342,7 @@ class EthercatServer : public ::testing::Test {
   }
 };
 
-TEST_F(EthercatServer, LiftUpOverRealFramesTripOnABusFaultRecoverAndLiftAgain) {
+TEST_F(EthercatServer, LiftUpOverRealFramesRideARigStallTripOnADriveFaultRecoverAndLiftAgain) {
   // The segment as the server reports it.
   json s = state();
   ASSERT_EQ(s.value("rig", ""), "ethercat:ecm") << s.dump(1) << logs();
@@ -391,38 +370,37 @@ TEST_F(EthercatServer, LiftUpOverRealFramesTripOnABusFaultRecoverAndLiftAgain) {
   expect_levitated_on_gravity_current(lift_levitate_land(gain_set_id));
   if (HasFailure()) return;
 
-  // Fault while levitated: the rig process stalls for 0.3 s (no replies; its SM watchdog expires).
+  // Fault while levitated: the rig process stalls for 0.3 s (no replies; its SM watchdog, on the wall
+  // clock in this mode, expires). The rig's twin stood still with it, so the loop rides the lost
+  // frames through on its model, and the slaves' return to OP (their drives briefly disabled by the
+  // watchdog) on the bus's own recovery and the CiA 402 handshake: no trip (docs/faults.md).
   ASSERT_GT(lift_to_levitating(gain_set_id), 0);
-  const json before = state()["ethercat"]["faults"];
+  const json before = state();
   ::kill(rig_.pid, SIGSTOP);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ::kill(rig_.pid, SIGCONT);
-  ASSERT_TRUE(wait_for_state("tripped", std::chrono::seconds(5))) << state().dump(1);
-  s = state();
-  EXPECT_EQ(s["last_trip"].value("cause", ""), "bus_fault") << s.dump(1);
   // Back to OP by itself (acknowledge, PRE-OP, SAFE-OP, OP inside the cyclic frame).
-  EXPECT_TRUE(eventually(std::chrono::seconds(5), [&] { return state()["ethercat"].value("all_op", false); }))
-      << state().dump(1);
-  const json after = state()["ethercat"];
-  std::printf("faults before the stall: %s\nafter: %s\n", before.dump().c_str(), after.dump().c_str());
+  EXPECT_TRUE(eventually(std::chrono::seconds(5), [&] {
+    const json e = state()["ethercat"];
+    return e["faults"]["recoveries_to_op"].get<std::uint64_t>() >
+               before["ethercat"]["faults"]["recoveries_to_op"].get<std::uint64_t>() &&
+           e.value("all_op", false);
+  })) << state().dump(1);
+  s = state();
+  const json& after = s["ethercat"];
+  std::printf("faults before the stall: %s\nafter: %s\n", before["ethercat"]["faults"].dump().c_str(),
+              after["faults"].dump().c_str());
+  EXPECT_EQ(s.value("state", ""), "levitating") << s.dump(1);
+  EXPECT_EQ(s["counters"]["trips"], before["counters"]["trips"]) << s["last_trip"].dump();
   // Lockstep (--rig-clock virtual): each cycle waits up to frame_timeout_us (10 ms) for its reply,
   // so a 0.3 s stall loses about 30 frames.
-  EXPECT_GE(after["faults"]["frames_lost"].get<std::uint64_t>(), before["frames_lost"].get<std::uint64_t>() + 10);
-  EXPECT_GT(after["faults"]["slave_not_op"].get<std::uint64_t>(), before["slave_not_op"].get<std::uint64_t>());
-  EXPECT_GT(after["faults"]["recoveries_to_op"].get<std::uint64_t>(), before["recoveries_to_op"].get<std::uint64_t>());
-  EXPECT_GT(after["faults"]["bus_trips"].get<std::uint64_t>(), before["bus_trips"].get<std::uint64_t>());
+  EXPECT_GE(after["faults"]["frames_lost"].get<std::uint64_t>(),
+            before["ethercat"]["faults"]["frames_lost"].get<std::uint64_t>() + 10);
+  EXPECT_GT(after["faults"]["slave_not_op"].get<std::uint64_t>(),
+            before["ethercat"]["faults"]["slave_not_op"].get<std::uint64_t>());
   bool watchdog_code = false;
   for (const auto& slave : after["slaves"]) watchdog_code = watchdog_code || slave["last_al_status_code"] == 0x001B;
   EXPECT_TRUE(watchdog_code) << "a slave reported its SM watchdog (AL status code 0x001B)";
-  const json events = http(port_, "GET", "/api/events?page_size=100").body;
-  bool trip_event = false;
-  for (const auto& e : events["events"])
-    trip_event = trip_event || (e["kind"] == "trip" && e["details"].value("cause", "") == "bus_fault");
-  EXPECT_TRUE(trip_event) << "a trip event with cause bus_fault: " << events.dump(1);
-
-  // Recovery without restarting the server: reset, lift again.
-  ASSERT_TRUE(reset_to_landed()) << state().dump(1);
-  ASSERT_GT(lift_to_levitating(gain_set_id), 0);
 
   // A drive's fault word while levitated: the levitation_d drive (SIGUSR1 to the rig) reports FAULT.
   const std::uint64_t drive_faults_before = state()["ethercat"]["faults"]["drive_faults"].get<std::uint64_t>();
@@ -450,10 +428,67 @@ TEST_F(EthercatServer, LiftUpOverRealFramesTripOnABusFaultRecoverAndLiftAgain) {
 
   EXPECT_EQ(server_.stop(), 0) << "SIGTERM: clean exit";
   EXPECT_EQ(rig_.stop(), 0);
-  const json rig_summary = json::parse(slurp(tmp_ / "rig.json"), nullptr, false);
-  ASSERT_TRUE(rig_summary.is_object()) << slurp(tmp_ / "rig.json");
+  const json rig_summary = json::parse(test_support::read_text_file(tmp_ / "rig.json"), nullptr, false);
+  ASSERT_TRUE(rig_summary.is_object()) << test_support::read_text_file(tmp_ / "rig.json");
   EXPECT_EQ(rig_summary["frames_rejected"], 0);
   std::printf("rig: %s\n", rig_summary.dump().c_str());
+}
+
+// The rig in lockstep with the server's loop (--rig-clock virtual with ecat-virtual-rig --lockstep):
+// both agree on time, so stopping the server pauses the experiment instead of tripping it (the
+// rig's SM watchdog counts frames, not wall time, while the link is up), and a link outage passes at
+// the cycle rate instead of racing the loop's virtual clock ahead.
+class EthercatServerLockstep : public EthercatServer {
+ protected:
+  std::vector<std::string> rig_options() const override { return {"--lockstep"}; }
+};
+
+TEST_F(EthercatServerLockstep, StoppingTheServerPausesTheExperimentAndALinkOutageIsPaced) {
+  ASSERT_EQ(http(port_, "POST", "/api/control/take", json::object()).status, 200);
+  const Reply design = http(port_, "POST", "/api/designs",
+                            {{"method", "lqr"}, {"m_n", 25e-6}, {"u_max_a", 2.0}, {"integral_weight", 1e6}});
+  ASSERT_EQ(design.status, 201) << design.text;
+  const std::int64_t gain_set_id = design.body["id"].get<std::int64_t>();
+  ASSERT_EQ(http(port_, "POST", "/api/gainsets/" + std::to_string(gain_set_id) + "/activate", json::object()).status,
+            200);
+  ASSERT_GT(lift_to_levitating(gain_set_id), 0);
+
+  // SIGSTOP / SIGCONT of the server for 0.15 s, five times while levitated: no trip, no frame lost.
+  for (int pause = 1; pause <= 5; ++pause) {
+    const json before = state();
+    ::kill(server_.pid, SIGSTOP);
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    ::kill(server_.pid, SIGCONT);
+    const double resumed_at_s = before.value("time_s", 0.0);
+    ASSERT_TRUE(eventually(std::chrono::seconds(10), [&] { return state().value("time_s", 0.0) > resumed_at_s + 0.3; }));
+    const json after = state();
+    EXPECT_EQ(after.value("state", ""), "levitating") << "pause " << pause << ": " << after.dump(1);
+    EXPECT_EQ(after["counters"]["trips"], before["counters"]["trips"]) << after["last_trip"].dump();
+    EXPECT_EQ(after["counters"]["touchdowns"], before["counters"]["touchdowns"]);
+    EXPECT_EQ(after["ethercat"]["faults"]["frames_lost"], before["ethercat"]["faults"]["frames_lost"]);
+    EXPECT_EQ(after["ethercat"]["faults"]["slave_not_op"], before["ethercat"]["faults"]["slave_not_op"]);
+  }
+
+  // Link outage of 0.5 s: the loop's clock advances at the cycle rate, not faster.
+  const json before = state();
+  const auto down_at = std::chrono::steady_clock::now();
+  ASSERT_EQ(std::system("ip link set ecm down"), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const json during = state();
+  ASSERT_EQ(std::system("ip link set ecm up"), 0);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - down_at).count();
+  const double loop_s = during.value("time_s", 0.0) - before.value("time_s", 0.0);
+  std::printf("link outage: %.3f s of loop time in %.3f s of wall time, dropped telemetry %s -> %s\n", loop_s, wall_s,
+              before["counters"]["dropped_telemetry"].dump().c_str(), during["counters"]["dropped_telemetry"].dump().c_str());
+  EXPECT_LE(loop_s, 1.05 * wall_s) << "the loop raced ahead of the wall clock while the link was down";
+  EXPECT_GE(loop_s, 0.5 * wall_s) << "the outage's cycles did not keep the cycle rate";
+  EXPECT_EQ(during["counters"]["dropped_telemetry"], before["counters"]["dropped_telemetry"]);
+  EXPECT_EQ(during.value("state", ""), "tripped");
+  EXPECT_EQ(during["last_trip"].value("cause", ""), "bus_fault");
+  EXPECT_TRUE(eventually(std::chrono::seconds(5), [&] { return state()["ethercat"].value("all_op", false); }))
+      << state().dump(1);
+  ASSERT_TRUE(reset_to_landed()) << state().dump(1);
+  ASSERT_GT(lift_to_levitating(gain_set_id), 0);
 }
 
 }  // namespace

@@ -36,6 +36,22 @@ RadialVector predict(const RadialGainSet& g, BoundedVector& x_hat, BoundedVector
 
 /// The rigid 4-DOF model of step II has 12 states; other sizes (flexible models) use run-time sizes.
 constexpr int kRigidStates = 12;
+
+/// Limits each end's (i_x, i_y) magnitude to `limit_a`, keeping its direction; true if it limited.
+[[gnu::always_inline]] inline bool saturate(RadialVector& u, double limit_a) {
+  bool saturated = false;
+  for (int end = 0; end < 2; ++end) {
+    const double ix = u(2 * end), iy = u(2 * end + 1);
+    const double mag = planar_magnitude(ix, iy);
+    if (mag > limit_a && mag > 0.0) {
+      const double scale = limit_a / mag;
+      u(2 * end) = ix * scale;
+      u(2 * end + 1) = iy * scale;
+      saturated = true;
+    }
+  }
+  return saturated;
+}
 }  // namespace
 
 GainCheck validate(const RadialGainSet& g) {
@@ -108,56 +124,44 @@ GainCheck RadialController::switch_gains(const RadialGainSet& gains) {
 
 const RadialVector& RadialController::update(const RadialVector& y_m, const RadialVector& r_m,
                                              const RadialVector& applied_a) {
-  if (!loaded()) {
-    u_.setZero();
-    return u_;
-  }
-  const RadialVector innovation = y_m - gains_.c.lazyProduct(x_hat_);
-  // Directional conditional integration: while an end is saturated, integrate only if the change the
-  // integrator makes to the output, Δu = −K_I·g·(y − r), does not push that end further into its limit.
-  const RadialVector dxi = gains_.integrator_gain_s * (y_m - r_m);
-  bool hold = false;
-  if (saturated_) {
-    const RadialVector du = -(gains_.k_i * dxi);
-    for (int end = 0; end < 2; ++end) {
-      const bool end_saturated = planar_magnitude(u_(2 * end), u_(2 * end + 1)) >= current_limit_a_ * (1.0 - 1e-12);
-      if (end_saturated && du(2 * end) * u_(2 * end) + du(2 * end + 1) * u_(2 * end + 1) > 0.0) hold = true;
-    }
-  }
-  if (!hold) x_i_ += dxi;
-  const RadialVector feedback = gains_.n_states == kRigidStates
-                                    ? predict<kRigidStates>(gains_, x_hat_, scratch_, applied_a, innovation)
-                                    : predict<Eigen::Dynamic>(gains_, x_hat_, scratch_, applied_a, innovation);
-  saturate_output(feedback - gains_.k_i * x_i_);
-  return u_;
+  return step(&y_m, r_m, applied_a);
 }
 
 const RadialVector& RadialController::predict_without_measurement(const RadialVector& applied_a) {
+  return step(nullptr, RadialVector::Zero(), applied_a);
+}
+
+// One body for both, so the estimator's products are instantiated (and inlined) once.
+const RadialVector& RadialController::step(const RadialVector* y_m, const RadialVector& r_m,
+                                           const RadialVector& applied_a) {
   if (!loaded()) {
     u_.setZero();
     return u_;
   }
-  const RadialVector no_innovation = RadialVector::Zero();
-  const RadialVector feedback = gains_.n_states == kRigidStates
-                                    ? predict<kRigidStates>(gains_, x_hat_, scratch_, applied_a, no_innovation)
-                                    : predict<Eigen::Dynamic>(gains_, x_hat_, scratch_, applied_a, no_innovation);
-  saturate_output(feedback - gains_.k_i * x_i_);
-  return u_;
-}
-
-void RadialController::saturate_output(RadialVector u) {
-  saturated_ = false;
-  for (int end = 0; end < 2; ++end) {
-    const double ix = u(2 * end), iy = u(2 * end + 1);
-    const double mag = planar_magnitude(ix, iy);
-    if (mag > current_limit_a_ && mag > 0.0) {
-      const double scale = current_limit_a_ / mag;
-      u(2 * end) = ix * scale;
-      u(2 * end + 1) = iy * scale;
-      saturated_ = true;
+  RadialVector innovation = RadialVector::Zero();
+  if (y_m != nullptr) {
+    innovation = *y_m - gains_.c.lazyProduct(x_hat_);
+    // Directional conditional integration: while an end is saturated, integrate only if the change
+    // the integrator makes to the output, Δu = −K_I·g·(y − r), does not push that end further into
+    // its limit.
+    const RadialVector dxi = gains_.integrator_gain_s * (*y_m - r_m);
+    bool hold = false;
+    if (saturated_) {
+      const RadialVector du = -(gains_.k_i * dxi);
+      for (int end = 0; end < 2; ++end) {
+        const bool end_saturated =
+            planar_magnitude(u_(2 * end), u_(2 * end + 1)) >= current_limit_a_ * (1.0 - 1e-12);
+        if (end_saturated && du(2 * end) * u_(2 * end) + du(2 * end + 1) * u_(2 * end + 1) > 0.0) hold = true;
+      }
     }
+    if (!hold) x_i_ += dxi;
   }
-  u_ = u;
+  const RadialVector feedback = gains_.n_states == kRigidStates
+                                    ? predict<kRigidStates>(gains_, x_hat_, scratch_, applied_a, innovation)
+                                    : predict<Eigen::Dynamic>(gains_, x_hat_, scratch_, applied_a, innovation);
+  u_ = feedback - gains_.k_i * x_i_;
+  saturated_ = saturate(u_, current_limit_a_);
+  return u_;
 }
 
 bool RadialController::finite() const { return x_hat_.allFinite() && x_i_.allFinite() && u_.allFinite(); }

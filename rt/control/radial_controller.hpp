@@ -88,7 +88,8 @@ class RadialController {
   bool finite() const;
 
  private:
-  void saturate_output(RadialVector u);
+  /// update (y_m given) or predict_without_measurement (y_m null).
+  const RadialVector& step(const RadialVector* y_m, const RadialVector& r_m, const RadialVector& applied_a);
 
   RadialGainSet gains_{};
   BoundedVector x_hat_;

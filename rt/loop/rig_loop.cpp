@@ -159,6 +159,7 @@ bool RigLoop::carrying_drive_faulted() const {
 void RigLoop::track_drive_faults() {
   for (std::size_t d = 0; d < bus::kDriveCount; ++d) {
     const bus::DriveInputs& in = inputs_.drives[d];
+    seen_words_[d] = drive_words(d);
     const bool fault = bus::drive_in_fault(in.statusword, in.error_code);
     // A fault state without an error code reads as CiA 301's generic error 0x1000.
     const std::uint16_t code = fault ? (in.error_code != 0 ? in.error_code : std::uint16_t{0x1000}) : std::uint16_t{0};
@@ -335,7 +336,7 @@ void RigLoop::cycle(const CycleTiming& timing) {
   inputs_fresh_ = bus_status_ == bus::BusStatus::ok;
   if (inputs_fresh_) {
     decode_inputs();
-    track_drive_faults();
+    if (drive_words_changed()) track_drive_faults();
   } else {
     flags |= telemetry::flag::bus_error;
     angle_rad_ = wrap_turn(angle_rad_ + speed_rad_s_ * dt);  // dead reckoning until the encoder is back
@@ -392,8 +393,8 @@ void RigLoop::cycle(const CycleTiming& timing) {
     for (std::size_t d = 0; d < bus::kDriveCount; ++d) {
       in.statusword[d] = inputs_.drives[d].statusword;
       in.error_code[d] = inputs_.drives[d].error_code;
-      in.drive_operational[d] = drive_enabled(d);
     }
+    in.drive_operational = {drive_enabled(kAxial), drive_enabled(kLevD), drive_enabled(kLevNd), false, false};
     in.controllers_running = controllers_running_;
     in.sensor_status = inputs_.sensors.status;
     in.overrun = timing.overruns > 0;

@@ -179,6 +179,16 @@ class RigLoop {
   bool drive_enabled(std::size_t drive) const;
   bool drive_faulted(std::size_t drive) const { return fault_code_[drive] != 0 || fault_bit_[drive]; }
   bool any_drive_faulted() const;
+  /// A drive's statusword and error code as one word (a fault changes only with them).
+  std::uint32_t drive_words(std::size_t d) const {
+    return static_cast<std::uint32_t>(inputs_.drives[d].statusword) |
+           static_cast<std::uint32_t>(inputs_.drives[d].error_code) << 16;
+  }
+  bool drive_words_changed() const {
+    std::uint32_t changed = 0;
+    for (std::size_t d = 0; d < bus::kDriveCount; ++d) changed |= drive_words(d) ^ seen_words_[d];
+    return changed != 0;
+  }
   bool carrying_drive_faulted() const;
 
   LoopConfig config_;
@@ -196,6 +206,7 @@ class RigLoop {
   bool inputs_fresh_ = false;  // this cycle's exchange delivered new inputs (status ok)
   std::array<std::uint16_t, bus::kDriveCount> fault_code_{};  // last known error code per drive
   std::array<bool, bus::kDriveCount> fault_bit_{};            // last known fault state per drive
+  std::array<std::uint32_t, bus::kDriveCount> seen_words_{};  // statusword | error code fault_* were judged on
 
   // decoded inputs
   control::RadialVector y_m_ = control::RadialVector::Zero();

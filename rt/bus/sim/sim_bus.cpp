@@ -19,7 +19,22 @@ void SimBus::set_output_watchdog_s(double seconds) {
   watchdog_cycles_ = seconds > 0.0 ? std::lround(seconds / cycle_s) : 0;
 }
 
+void SimBus::deliver(const ProcessOutputs& outputs) {
+  cycles_without_outputs_ = 0;
+  // Pipeline: the slot written now is applied extra_pipeline_cycles exchanges later.
+  pipeline_[static_cast<std::size_t>(pipeline_head_)] = outputs;
+  const int apply_index = (pipeline_head_ + 1) % (extra_pipeline_cycles_ + 1);
+  twin_.apply_outputs(pipeline_[static_cast<std::size_t>(extra_pipeline_cycles_ == 0 ? pipeline_head_ : apply_index)]);
+  pipeline_head_ = apply_index;
+}
+
 BusStatus SimBus::exchange(const ProcessOutputs& outputs, ProcessInputs& inputs) {
+  if (!link_down_ && (frames_to_drop_ | not_op_exchanges_ | short_wkc_exchanges_) == 0) {  // no fault
+    inputs = twin_.inputs();
+    deliver(outputs);
+    if (mode_ == StepMode::on_exchange) twin_.step();
+    return BusStatus::ok;
+  }
   BusStatus status = BusStatus::ok;
   bool deliver_outputs = true;
   ProcessOutputs delivered = outputs;
@@ -41,13 +56,7 @@ BusStatus SimBus::exchange(const ProcessOutputs& outputs, ProcessInputs& inputs)
   if (status == BusStatus::ok) inputs = twin_.inputs();
   if (status == BusStatus::frame_lost || status == BusStatus::link_down) ++frames_lost_;
   if (deliver_outputs) {
-    cycles_without_outputs_ = 0;
-    // Pipeline: the slot written now is applied extra_pipeline_cycles exchanges later.
-    pipeline_[static_cast<std::size_t>(pipeline_head_)] = delivered;
-    const int depth = extra_pipeline_cycles_ + 1;
-    const int apply_index = (pipeline_head_ + 1) % depth;
-    twin_.apply_outputs(pipeline_[static_cast<std::size_t>(extra_pipeline_cycles_ == 0 ? pipeline_head_ : apply_index)]);
-    pipeline_head_ = apply_index;
+    deliver(delivered);
   } else {
     // The drives keep their last references until the watchdog gives them the safe outputs.
     ++cycles_without_outputs_;

@@ -72,6 +72,8 @@ class SimBus final : public Bus {
   std::uint64_t frames_lost() const { return frames_lost_; }
 
  private:
+  void deliver(const ProcessOutputs& outputs);
+
   twin::DigitalTwin twin_;
   StepMode mode_;
   int extra_pipeline_cycles_;

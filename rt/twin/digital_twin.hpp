@@ -94,6 +94,8 @@ class DigitalTwin {
 
   // --- fault injection -------------------------------------------------------------------------
   void inject_drive_fault(bus::DriveIndex drive, std::uint16_t error_code);
+  /// The drive's current control runs away (DriveModel::inject_current_runaway): an overcurrent.
+  void inject_overcurrent(bus::DriveIndex drive) { drives_[index(drive)].inject_current_runaway(); }
   /// Marks sensor channels invalid (bit n = PositionChannel n) in SensorInputs::status.
   void set_sensor_invalid_mask(std::uint16_t mask) { sensor_invalid_mask_ = mask; }
 
@@ -131,6 +133,7 @@ class DigitalTwin {
   /// or contact: its one-cycle map is exactly linear in the states the linearisations perturb.
   DigitalTwin linearisation_base() const;
   void current_sample();
+  bool contact_resting() const;
   bool contact_possible() const;
   std::complex<double> rotation_at(double theta);
   bool axial_contact_possible() const;

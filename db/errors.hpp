@@ -5,6 +5,7 @@
 ///   db::NotFound        -> 404     (unknown id)
 ///   db::Conflict        -> 409     (immutable record in use, wrong run status, duplicate name)
 ///   db::StorageError    -> 500/503 (SQLite failed: disk full, corrupt file, I/O error)
+///   db::StorageFull     -> 507     (samples do not fit the storage budget even after eviction)
 /// A call that throws has written nothing.
 
 #include <stdexcept>
@@ -35,6 +36,14 @@ class Conflict : public std::runtime_error {
 class StorageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+/// Samples do not fit within the storage budget (or above the free-space floor) even after every
+/// evictable run's samples were evicted: the run's recording has ended. The message says what
+/// holds the space (pinned runs, the run itself) and what to do.
+class StorageFull : public StorageError {
+ public:
+  using StorageError::StorageError;
 };
 
 }  // namespace db

@@ -22,9 +22,22 @@ inline constexpr const char* kRunKinds[] = {"liftup_sim", "liftup",   "land",
 /// Run status. `running` is the only non-final one; crash recovery turns it into `aborted`.
 inline constexpr const char* kRunStatuses[] = {"running", "completed", "failed", "aborted"};
 /// Event kinds of the event log.
+/// `storage`: the store's own retention events (samples evicted to stay within the budget, a
+/// recording ended because it could not fit, a run pinned or unpinned).
 inline constexpr const char* kEventKinds[] = {"state_change", "trip",  "touchdown", "command",
                                               "auth",         "model", "gain_set",  "run",
-                                              "recovery",     "job",   "error"};
+                                              "recovery",     "job",   "error",     "storage"};
+/// What a run keeps of its samples while it records (RunStart::record_mode):
+/// full: every sample (compact, lossless); decimated: per-channel min/max of every
+/// kDecimatedBucketSamples samples; none: no samples (the run's metrics, FRF and events only).
+inline constexpr const char* kRecordModes[] = {"full", "decimated", "none"};
+/// Samples per min/max bucket of a decimated recording (1 ms at 20 kHz).
+inline constexpr std::int64_t kDecimatedBucketSamples = 20;
+/// What a run holds now (RunRecord::samples):
+/// full: full-rate chunks (possibly none yet); decimated: the min/max buckets of a decimated
+/// recording; summary: only the permanent min/max summary (the finer data was evicted to stay
+/// within the storage budget, or deleted by an operator); none: nothing (recorded with none).
+inline constexpr const char* kSampleStates[] = {"full", "decimated", "summary", "none"};
 /// Token roles.
 inline constexpr const char* kTokenRoles[] = {"viewer", "operator"};
 
@@ -97,6 +110,7 @@ struct RunStart {
   std::vector<ChannelSpec> channels;       ///< may be empty (run without samples)
   double sample_rate_hz{0.0};              ///< > 0 when channels are given
   std::optional<std::int64_t> parent_run_id;  ///< e.g. the lift-up a trip capture belongs to
+  std::string record_mode{"full"};         ///< one of kRecordModes
 };
 
 struct RunRecord {
@@ -114,8 +128,15 @@ struct RunRecord {
   std::string status_detail;               ///< why it failed / was aborted
   std::vector<ChannelSpec> channels;
   double sample_rate_hz{0.0};
-  std::int64_t sample_count{0};            ///< samples per channel stored (sum over chunks)
+  std::int64_t sample_count{0};            ///< full-rate samples per channel stored (sum over chunks)
   std::int64_t chunk_count{0};
+  std::string record_mode{"full"};         ///< one of kRecordModes
+  std::string samples{"full"};             ///< one of kSampleStates
+  bool pinned{false};                      ///< never evicted while pinned
+  std::int64_t sample_bytes{0};            ///< storage its evictable samples take (counts toward the budget)
+  /// Retention facts, each present only once it happened: "evicted" / "deleted"
+  /// {time_ns, bytes, samples, chunks[, by]}, "recording_stopped" {time_ns, at_sample, reason}.
+  nlohmann::json storage = nlohmann::json::object();
 };
 
 /// Filter and page request for listing runs (newest first, keyset pagination on id).
@@ -150,6 +171,12 @@ inline constexpr int kMaxPoints = 1'000'000;
 /// per bucket, so a one-sample spike survives any decimation.
 struct SampleSeries {
   std::vector<ChannelSpec> channels;
+  /// Where the answer comes from: "samples" (full rate), "decimated" (a decimated recording's
+  /// buckets) or "summary" (the permanent summary of a run whose finer data is gone). From
+  /// buckets the answer is always decimated; a stored bucket wider than a query bucket adds its
+  /// min/max to every query bucket it overlaps and its count to the one holding its start.
+  std::string source{"samples"};
+  std::int64_t resolution_ns{0};           ///< widest stored bucket in the range; 0 for "samples"
   double sample_rate_hz{0.0};
   bool decimated{false};
   std::int64_t from_ns{0};                 ///< the effective range
@@ -267,6 +294,23 @@ struct WriterStats {
   std::string last_async_error;
   std::int64_t last_async_error_ns{0};     ///< wall clock (ns since the epoch) of the last one; 0: none
   std::size_t queue_depth{0};
+};
+
+/// The storage budget and what uses it (Store::storage_status()). Bytes are on-disk pages as
+/// SQLite lays them out (see docs/storage.md, "Budget and retention").
+struct StorageStatus {
+  std::optional<std::int64_t> budget_bytes;  ///< evictable sample storage allowed; nullopt: unlimited
+  std::int64_t free_floor_bytes{0};          ///< free space kept on the file system
+  std::int64_t used_bytes{0};                ///< evictable samples stored now (full-rate and decimated)
+  std::int64_t pinned_bytes{0};              ///< the part of used_bytes in pinned runs
+  std::int64_t pinned_runs{0};
+  std::int64_t summary_bytes{0};             ///< permanent summaries (never evicted, not in the budget)
+  std::int64_t evicted_runs{0};              ///< runs whose samples went to stay within the budget
+  std::int64_t evicted_bytes{0};             ///< bytes those evictions freed, all time
+  std::int64_t file_bytes{0};                ///< database file (pages in use and free)
+  std::optional<std::int64_t> disk_free_bytes;  ///< free space of the file system now
+  /// The last recording that could not fit even after eviction: {run_id, time_ns, at_sample, reason}.
+  nlohmann::json last_recording_stopped;     ///< null when none since the store was opened
 };
 
 }  // namespace db

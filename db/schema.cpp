@@ -1,6 +1,7 @@
 #include "db/schema.hpp"
 
 #include "db/errors.hpp"
+#include "db/storage_budget.hpp"
 
 #include <array>
 #include <string>
@@ -8,10 +9,52 @@
 namespace db::schema {
 namespace {
 
+// v5's data step: the storage each run's chunks take, by the same arithmetic the store uses for
+// new chunks (db/storage_budget.hpp). length() of a BLOB reads only the record header.
+void backfill_sample_bytes(sql::Connection& c) {
+  std::int64_t page_size = 4096;
+  {
+    auto st = c.prepare("PRAGMA page_size");
+    if (st->step()) page_size = st->column_int(0);
+  }
+  std::int64_t total = 0;
+  {
+    auto upd = c.prepare("UPDATE runs SET sample_bytes = ?1 WHERE id = ?2");
+    auto st = c.prepare(
+        "SELECT run_id, length(data), length(minmax) FROM sample_chunks ORDER BY run_id");
+    std::int64_t run = -1, bytes = 0;
+    const auto store = [&] {
+      if (run < 0) return;
+      upd->bind(1, bytes);
+      upd->bind(2, run);
+      upd->exec();
+      upd->reset();
+      total += bytes;
+    };
+    while (st->step()) {
+      if (st->column_int(0) != run) {
+        store();
+        run = st->column_int(0);
+        bytes = 0;
+      }
+      bytes += chunk_storage_bytes(st->column_int(1), st->column_int(2), page_size);
+    }
+    store();
+  }
+  auto st = c.prepare("UPDATE machine_counters SET value = ? WHERE name = 'sample_bytes'");
+  st->bind(1, total);
+  st->exec();
+}
+
+struct Migration {
+  const char* sql;
+  void (*data_step)(sql::Connection&);  ///< runs after `sql`, in the same transaction; may be null
+};
+
 // Migrations are append-only: never edit one that has shipped; add the next instead.
-constexpr std::array<const char*, 4> kMigrations = {
+constexpr std::array<Migration, 5> kMigrations = {{
     // v1: models, gain sets, runs with channels and sample chunks, events, tokens.
-    R"sql(
+    {R"sql(
 CREATE TABLE models(
   id              INTEGER PRIMARY KEY,
   name            TEXT    NOT NULL,
@@ -93,9 +136,9 @@ CREATE TABLE tokens(
   role       TEXT    NOT NULL CHECK(role IN ('viewer','operator')),
   hash_hex   TEXT    NOT NULL UNIQUE CHECK(length(hash_hex) = 64),
   created_ns INTEGER NOT NULL);
-)sql",
+)sql", nullptr},
     // v2: parent run of captures, active gain set history, FRF points, machine counters.
-    R"sql(
+    {R"sql(
 ALTER TABLE runs ADD COLUMN parent_run_id INTEGER REFERENCES runs(id);
 
 CREATE TABLE gain_set_activations(
@@ -116,10 +159,10 @@ CREATE TABLE machine_counters(
   name  TEXT PRIMARY KEY,
   value INTEGER NOT NULL) WITHOUT ROWID;
 INSERT INTO machine_counters(name, value) VALUES ('touchdown_count', 0);
-)sql",
+)sql", nullptr},
     // v3: immutability as a backstop in the schema itself (the store checks first, with a
     // message naming the id). Deleting a used row is already refused by the foreign keys.
-    R"sql(
+    {R"sql(
 CREATE TRIGGER models_immutable_when_used BEFORE UPDATE ON models
 WHEN EXISTS (SELECT 1 FROM gain_sets WHERE model_id = OLD.id)
   OR EXISTS (SELECT 1 FROM runs WHERE model_id = OLD.id)
@@ -131,10 +174,10 @@ BEGIN SELECT RAISE(ABORT, 'gain set is referenced by a run and is immutable'); E
 
 CREATE TRIGGER sample_chunks_append_only BEFORE UPDATE ON sample_chunks
 BEGIN SELECT RAISE(ABORT, 'sample chunks are append-only'); END;
-)sql",
+)sql", nullptr},
     // v4: per-run chunk and sample totals kept up to date by a trigger, so listing runs and
     // opening a range query no longer sum over every chunk row (backfilled here).
-    R"sql(
+    {R"sql(
 ALTER TABLE runs ADD COLUMN chunk_count INTEGER NOT NULL DEFAULT 0;
 ALTER TABLE runs ADD COLUMN sample_count INTEGER NOT NULL DEFAULT 0;
 UPDATE runs SET
@@ -146,8 +189,45 @@ BEGIN
   UPDATE runs SET chunk_count = chunk_count + 1, sample_count = sample_count + NEW.sample_count
   WHERE id = NEW.run_id;
 END;
-)sql",
-};
+)sql", nullptr},
+    // v5: storage budget and retention. Per-run storage of evictable samples and its total
+    // (kept by the store in the same transactions as the rows), pins, what each run keeps of its
+    // samples, retention facts, min/max summaries (decimated recordings and the permanent
+    // summaries of runs whose finer data is gone). Compact chunks need no column: a chunk BLOB of
+    // exactly count x channels x 4 bytes is planar float32, any other size is compact.
+    {R"sql(
+ALTER TABLE runs ADD COLUMN record_mode TEXT NOT NULL DEFAULT 'full'
+  CHECK(record_mode IN ('full','decimated','none'));
+ALTER TABLE runs ADD COLUMN samples TEXT NOT NULL DEFAULT 'full'
+  CHECK(samples IN ('full','decimated','summary','none'));
+ALTER TABLE runs ADD COLUMN pinned INTEGER NOT NULL DEFAULT 0 CHECK(pinned IN (0, 1));
+ALTER TABLE runs ADD COLUMN sample_bytes INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE runs ADD COLUMN storage_json TEXT NOT NULL DEFAULT '{}';
+-- Runs whose samples an operator deleted before summaries existed keep nothing.
+UPDATE runs SET samples = 'none',
+  storage_json = json_object('deleted', json_extract(metrics_json, '$.samples_deleted'))
+WHERE chunk_count = 0 AND json_extract(metrics_json, '$.samples_deleted') IS NOT NULL;
+-- Eviction candidates, oldest ended first.
+CREATE INDEX runs_evictable ON runs(ended_ns, id)
+  WHERE sample_bytes > 0 AND pinned = 0 AND status <> 'running';
+
+CREATE TABLE sample_summaries(
+  id           INTEGER PRIMARY KEY,
+  run_id       INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  permanent    INTEGER NOT NULL CHECK(permanent IN (0, 1)),
+  first_sample INTEGER NOT NULL CHECK(first_sample >= 0),
+  sample_count INTEGER NOT NULL CHECK(sample_count > 0),
+  t0_ns        INTEGER NOT NULL,
+  t_end_ns     INTEGER NOT NULL,
+  bucket_count INTEGER NOT NULL CHECK(bucket_count > 0),
+  widest_ns    INTEGER NOT NULL,
+  buckets      BLOB    NOT NULL,
+  UNIQUE(run_id, permanent, first_sample));
+CREATE INDEX sample_summaries_time ON sample_summaries(run_id, permanent, t_end_ns);
+
+INSERT INTO machine_counters(name, value) VALUES ('sample_bytes', 0);
+)sql", backfill_sample_bytes},
+}};
 
 }  // namespace
 
@@ -173,7 +253,9 @@ int migrate(sql::Connection& c, int target) {
     const int next = version + 1;
     sql::Transaction tx(c, /*immediate=*/true);
     try {
-      c.exec(kMigrations[static_cast<std::size_t>(version)]);
+      const Migration& m = kMigrations[static_cast<std::size_t>(version)];
+      c.exec(m.sql);
+      if (m.data_step != nullptr) m.data_step(c);
       c.exec("PRAGMA user_version = " + std::to_string(next));
     } catch (const std::exception& e) {
       throw StorageError("migration to schema version " + std::to_string(next) +

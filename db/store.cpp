@@ -24,6 +24,7 @@ std::vector<std::int64_t> abort_interrupted_runs(sql::Connection& c) {
       auto st = c.prepare(
           "UPDATE runs SET status = 'aborted', "
           "ended_ns = COALESCE((SELECT MAX(t_end_ns) FROM sample_chunks WHERE run_id = ?1), "
+          "(SELECT MAX(t_end_ns) FROM sample_summaries WHERE run_id = ?1), "
           "started_ns), status_detail = ?2 WHERE id = ?1");
       st->bind(1, id);
       st->bind(2, std::string_view("interrupted: the server stopped while the run was running"));
@@ -31,11 +32,13 @@ std::vector<std::int64_t> abort_interrupted_runs(sql::Connection& c) {
     }
     {
       auto st = c.prepare(
-          "SELECT COUNT(*), COALESCE(SUM(sample_count), 0) FROM sample_chunks WHERE run_id = ?");
+          "SELECT COUNT(*), COALESCE(SUM(sample_count), 0) FROM sample_chunks WHERE run_id = ?1 "
+          "UNION ALL SELECT COUNT(*), COALESCE(SUM(sample_count), 0) FROM sample_summaries "
+          "WHERE run_id = ?1 AND permanent = 0");
       st->bind(1, id);
-      if (st->step()) {
-        chunks = st->column_int(0);
-        samples = st->column_int(1);
+      while (st->step()) {
+        chunks += st->column_int(0);
+        samples += st->column_int(1);
       }
     }
     EventInput event;
@@ -64,7 +67,16 @@ Store::Store(const std::filesystem::path& path, StoreOptions options)
   }
   auto writer_connection =
       std::make_unique<sql::Connection>(impl_->path, /*read_only=*/false, options.busy_timeout_ms);
+  set_storage_limits(options.budget_bytes, options.free_floor_bytes);
   impl_->schema_version = schema::migrate(*writer_connection, schema::latest_version());
+  {
+    auto st = writer_connection->prepare("PRAGMA page_size");
+    if (st->step()) impl_->page_size = st->column_int(0);
+  }
+  // Evicting a run frees its pages without overwriting them (the default of this SQLite build
+  // zeroes every freed page, writing as much as was evicted), and the WAL is cut back after a
+  // checkpoint instead of keeping its largest size on the disk.
+  writer_connection->exec("PRAGMA secure_delete=FAST; PRAGMA journal_size_limit=67108864;");
   recovered_run_ids_ = abort_interrupted_runs(*writer_connection);
   impl_->reads = std::make_unique<ReadPool>(impl_->path, options.read_connections,
                                             options.busy_timeout_ms, options.read_mmap_bytes);

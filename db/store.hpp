@@ -12,15 +12,20 @@
 /// Errors: db::InvalidArgument, db::NotFound, db::Conflict, db::StorageError (db/errors.hpp).
 /// A method that throws has changed nothing.
 ///
-/// Sample layout: a chunk is a BLOB of little-endian IEEE-754 float32 in planar order
-/// (all samples of channel 0, then channel 1, ...), keyed (run_id, first_sample), with t0_ns,
-/// sample_count and a per-channel min/max BLOB (float32 pairs). Sample k of a chunk was taken at
-/// t0_ns + k * 1e9 / sample_rate_hz.
+/// Sample layout: a chunk is keyed (run_id, first_sample), with t0_ns, sample_count, a
+/// per-channel min/max BLOB (float32 pairs) and its data, stored compactly and losslessly
+/// (db/chunk_codec.hpp) or as planar little-endian float32; every read returns the float32 values
+/// appended, bit for bit. Sample k of a chunk was taken at t0_ns + k * 1e9 / sample_rate_hz.
+///
+/// Retention: with a budget (StoreOptions::budget_bytes), a chunk that would pass it first evicts
+/// the samples of the oldest ended, unpinned runs (each keeps a permanent min/max summary and gets
+/// a `storage` event); if it still does not fit, the run's recording ends (db::StorageFull).
 
 #include "db/records.hpp"
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <iosfwd>
 #include <memory>
 #include <optional>
@@ -37,6 +42,17 @@ struct StoreOptions {
   int read_connections{4};                        ///< size of the read pool
   int busy_timeout_ms{5000};
   std::int64_t read_mmap_bytes{1ll << 30};        ///< mmap window of read connections; 0: off
+  /// Store new chunks compactly (db/chunk_codec.hpp); false: as plain float32, the layout of
+  /// schema versions <= 4 (for comparisons; both read back identically).
+  bool compact_chunks{true};
+  /// Storage allowed for evictable samples (full-rate chunks and decimated recordings), bytes of
+  /// disk pages; nullopt: unlimited. See "Budget and retention" in docs/storage.md.
+  std::optional<std::int64_t> budget_bytes;
+  /// Free space kept on the database's file system: a chunk that would grow the file below it
+  /// evicts first, like one over the budget. 0: no floor.
+  std::int64_t free_floor_bytes{0};
+  /// Free bytes of the file system; default: statvfs of the database's directory. Tests inject one.
+  std::function<std::optional<std::int64_t>()> free_space_probe;
 };
 
 class Store {
@@ -115,13 +131,29 @@ class Store {
   /// ({samples, chunks, time, by}). Returns the samples removed (per channel). Throws db::NotFound,
   /// db::Conflict while the run is running. The file keeps its size: new recordings reuse the pages.
   std::int64_t delete_samples(std::int64_t run_id, const std::string& actor);
+  /// Pins a run: its samples are never evicted. Pinning a pinned run changes nothing. Throws
+  /// db::NotFound, db::Conflict if the run keeps no evictable samples (none recorded, or already
+  /// evicted: the summary is kept anyway). Logs a `storage` event; returns the run.
+  RunRecord pin_run(std::int64_t run_id, const std::string& actor);
+  /// Unpins a run (its samples become evictable again once it has ended). Idempotent.
+  RunRecord unpin_run(std::int64_t run_id, const std::string& actor);
+  /// Budget, use, pins and evictions.
+  StorageStatus storage_status() const;
+  /// Replaces the budget and floor of StoreOptions (e.g. once the server knows what is stored);
+  /// applies from the next chunk. Throws db::InvalidArgument for a negative value.
+  void set_storage_limits(std::optional<std::int64_t> budget_bytes, std::int64_t free_floor_bytes);
+  /// Why the run's recording ended for lack of room, if it did (the db::StorageFull message).
+  std::optional<std::string> recording_stopped(std::int64_t run_id) const;
   /// Like append_chunk but returns false instead of blocking when the queue is full (nothing
-  /// queued then).
+  /// queued then). Both throw db::StorageFull once the run's recording has ended for lack of room
+  /// (recording_stopped()); a chunk of a run recorded with record_mode "none" is validated and
+  /// not stored.
   bool try_append_chunk(std::int64_t run_id, ChunkInput chunk);
-  /// Range query with min/max decimation (see SampleSeries).
+  /// Range query with min/max decimation (see SampleSeries); runs without full-rate samples answer
+  /// from their stored buckets (SampleSeries::source).
   SampleSeries read_samples(std::int64_t run_id, const SampleQuery& query) const;
   /// Stored chunks overlapping sample indexes [first_sample, first_sample + count), in order,
-  /// with their data (bit-exact as appended).
+  /// with their data (bit-exact as appended). Empty for a run without full-rate samples.
   std::vector<ChunkRecord> read_chunks(std::int64_t run_id, std::int64_t first_sample = 0,
                                        std::int64_t count = INT64_MAX) const;
   /// Streams the run's samples as CSV to `out`, one chunk at a time (db::CsvExport): header
@@ -155,9 +187,12 @@ class Store {
   std::vector<TokenRecord> list_tokens() const;
   void delete_token(const std::string& name);
 
+  /// The store's internal state (db/store_impl.hpp); named here only so its translation units can
+  /// pass it around.
+  struct Impl;
+
  private:
   friend class CsvExport;  // reads chunks through the read pool, one per call
-  struct Impl;
   std::unique_ptr<Impl> impl_;
   std::vector<std::int64_t> recovered_run_ids_;
 

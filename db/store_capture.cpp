@@ -45,8 +45,29 @@ CaptureResult Store::store_capture(const CaptureInput& in) {
     r.run_id = insert_run(c, in.kind, "completed", in.t0_ns, ended, in.gain_set_id, in.model_id,
                           in.parent_run_id, config_text, in.software_version, in.channels,
                           in.sample_rate_hz, in.cause);
-    for (std::size_t i = 0; i < chunks.size(); ++i) {
-      detail::insert_chunk(c, r.run_id, chunks[i], in.sample_rate_hz, min_max[i]);
+    // All of the capture's chunks, or (when they do not fit even after eviction) none of them and
+    // its permanent min/max summary instead: the capture still plots.
+    c.exec("SAVEPOINT capture_chunks");
+    detail::Placement placed{true, 0};
+    std::int64_t needed = 0;
+    for (std::size_t i = 0; i < chunks.size() && placed.stored; ++i) {
+      placed = detail::insert_chunk(c, *impl_, r.run_id, chunks[i], in.sample_rate_hz, min_max[i]);
+      needed += placed.bytes;
+    }
+    if (placed.stored) {
+      c.exec("RELEASE capture_chunks");
+    } else {
+      c.exec("ROLLBACK TO capture_chunks");
+      c.exec("RELEASE capture_chunks");
+      const std::int64_t width = std::max<std::int64_t>(
+          kDecimatedBucketSamples, (in.count + summary::kSummaryMaxBuckets - 1) / summary::kSummaryMaxBuckets);
+      detail::insert_summary(c, *impl_, r.run_id,
+                             summary::from_block(in.data, nch, in.count, 0, in.t0_ns, period, width),
+                             /*permanent=*/true);
+      auto st = c.prepare("UPDATE runs SET samples = 'summary' WHERE id = ?");
+      st->bind(1, r.run_id);
+      st->exec();
+      detail::stop_recording(c, *impl_, r.run_id, 0, needed);
     }
     EventInput e;
     e.kind = in.kind;

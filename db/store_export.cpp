@@ -40,6 +40,7 @@ CsvExport::CsvExport(const Store& store, std::int64_t run_id, const std::vector<
       columns_.push_back(static_cast<std::size_t>(it - run.channels.begin()));
     }
   }
+  if (run.samples != "full") throw Conflict(detail::no_full_rate_samples(run));
   stored_channels_ = run.channels.size();
   if (run.status != "running") expected_rows_ = run.sample_count;
   period_ns_ = run.sample_rate_hz > 0 ? 1e9 / run.sample_rate_hz : 0.0;
@@ -73,20 +74,20 @@ bool CsvExport::next(std::string& out) {
       // An ended run's samples only go away by Store::delete_samples: one that ran meanwhile must
       // not leave a silently short file (the caller truncates the response visibly).
       if (expected_rows_ && rows_ < *expected_rows_)
-        throw StorageError("the samples of run " + std::to_string(run_id_) + " were deleted during the export (" +
-                           std::to_string(rows_) + " of " + std::to_string(*expected_rows_) + " rows sent)");
+        throw StorageError("the samples of run " + std::to_string(run_id_) +
+                           " were removed during the export (evicted to stay within the storage budget, or "
+                           "deleted; " + std::to_string(rows_) + " of " + std::to_string(*expected_rows_) +
+                           " rows sent)");
       return false;
     }
     first = st->column_int(0);
     count = st->column_int(1);
     t0 = st->column_int(2);
-    const auto blob = st->column_blob(3);
-    if (count <= 0 || blob.size() != static_cast<std::size_t>(count) * stored_channels_ * sizeof(float)) {
+    if (count <= 0) {
       throw StorageError("chunk at sample " + std::to_string(first) + " of run " + std::to_string(run_id_) +
-                         " has a BLOB of the wrong size");
+                         " has no samples");
     }
-    data_.resize(blob.size() / sizeof(float));
-    codec::decode(blob, data_);
+    detail::decode_chunk(st->column_blob(3), stored_channels_, static_cast<std::size_t>(count), data_);
   }
   const auto n = static_cast<std::size_t>(count);
   out.reserve(n * (24 + 14 * columns_.size()));

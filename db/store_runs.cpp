@@ -10,7 +10,8 @@ namespace {
 constexpr const char* kRunColumns =
     "SELECT r.id, r.kind, r.status, r.started_ns, r.ended_ns, r.gain_set_id, r.model_id, "
     "r.parent_run_id, r.config_json, r.software_version, r.metrics_json, r.status_detail, "
-    "r.sample_rate_hz, r.chunk_count, r.sample_count FROM runs r ";
+    "r.sample_rate_hz, r.chunk_count, r.sample_count, r.record_mode, r.samples, r.pinned, "
+    "r.sample_bytes, r.storage_json FROM runs r ";
 
 RunRecord read_run(sql::Statement& st) {
   RunRecord r;
@@ -29,6 +30,11 @@ RunRecord read_run(sql::Statement& st) {
   r.sample_rate_hz = st.column_double(12);
   r.chunk_count = st.column_int(13);
   r.sample_count = st.column_int(14);
+  r.record_mode = st.column_text(15);
+  r.samples = st.column_text(16);
+  r.pinned = st.column_int(17) != 0;
+  r.sample_bytes = st.column_int(18);
+  r.storage = parse_json(st.column_text(19));
   return r;
 }
 
@@ -86,7 +92,7 @@ std::int64_t insert_run(sql::Connection& c, const std::string& kind, const std::
                         std::optional<std::int64_t> parent_run_id, const std::string& config_text,
                         const std::string& software_version,
                         const std::vector<ChannelSpec>& channels, double sample_rate_hz,
-                        const std::string& detail) {
+                        const std::string& detail, const std::string& record_mode) {
   detail::require_reference(c, "models", "model_id", model_id);
   detail::require_reference(c, "runs", "parent_run_id", parent_run_id);
   if (gain_set_id) {
@@ -107,7 +113,7 @@ std::int64_t insert_run(sql::Connection& c, const std::string& kind, const std::
   auto st = c.prepare(
       "INSERT INTO runs(kind, status, started_ns, ended_ns, gain_set_id, model_id, "
       "parent_run_id, config_json, software_version, metrics_json, status_detail, "
-      "sample_rate_hz) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, '{}', ?, ?)");
+      "sample_rate_hz, record_mode, samples) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, '{}', ?, ?, ?, ?)");
   st->bind(1, std::string_view(kind));
   st->bind(2, std::string_view(status));
   st->bind(3, started_ns);
@@ -119,6 +125,9 @@ std::int64_t insert_run(sql::Connection& c, const std::string& kind, const std::
   st->bind(9, std::string_view(software_version));
   st->bind(10, std::string_view(detail));
   st->bind(11, sample_rate_hz);
+  st->bind(12, std::string_view(record_mode));
+  // What it holds starts as what it records.
+  st->bind(13, std::string_view(record_mode));
   st->exec();
   const std::int64_t id = c.last_insert_rowid();
   auto ch = c.prepare("INSERT INTO run_channels(run_id, idx, name, unit) VALUES (?, ?, ?, ?)");
@@ -135,19 +144,21 @@ std::int64_t insert_run(sql::Connection& c, const std::string& kind, const std::
 
 RunRecord Store::begin_run(const RunStart& s) {
   validate_run_header(s.kind, s.config, s.software_version, s.channels, s.sample_rate_hz);
+  validate::one_of("record_mode", s.record_mode, kRecordModes);
   const std::string config_text = json_text(s.config);
   const std::int64_t started = s.started_ns.value_or(now_ns());
   RunRecord r = impl_->writer->call([&](sql::Connection& c) {
     const std::int64_t id =
         insert_run(c, s.kind, "running", started, std::nullopt, s.gain_set_id, s.model_id,
                    s.parent_run_id, config_text, s.software_version, s.channels,
-                   s.sample_rate_hz, "");
+                   s.sample_rate_hz, "", s.record_mode);
     return detail::load_run(c, id);
   });
   std::lock_guard lock(impl_->open_runs_mutex);
   OpenRun& open = impl_->open_runs[r.id];
   open.channel_count = r.channels.size();
   open.sample_rate_hz = r.sample_rate_hz;
+  open.record_mode = r.record_mode;
   return r;
 }
 

@@ -1,5 +1,7 @@
 // Sample chunks: validated append through the writer queue, range reads with min/max decimation.
+#include "db/chunk_codec.hpp"
 #include "db/sample_codec.hpp"
+#include "db/storage_budget.hpp"
 #include "db/store_impl.hpp"
 #include "db/validate.hpp"
 
@@ -34,8 +36,33 @@ void validate_block(const char* what, std::int64_t count, std::size_t channels,
 
 namespace detail {
 
-void insert_chunk(sql::Connection& c, std::int64_t run_id, const ChunkInput& chunk,
-                  double sample_rate_hz, const std::vector<float>& min_max) {
+void decode_chunk(std::span<const std::byte> data, std::size_t channels, std::size_t count,
+                  std::vector<float>& out) {
+  out.resize(channels * count);
+  if (data.size() == out.size() * sizeof(float)) {
+    codec::decode(data, out);
+  } else {
+    codec::decode_compact(data, channels, count, out);
+  }
+}
+
+Placement insert_chunk(sql::Connection& c, Store::Impl& impl, std::int64_t run_id,
+                  const ChunkInput& chunk, double sample_rate_hz, const std::vector<float>& min_max) {
+  const std::size_t channels = min_max.size() / 2;
+  const auto count = static_cast<std::size_t>(chunk.count);
+  // A chunk BLOB of exactly count x channels x 4 bytes is plain float32; the compact form is used
+  // only when it is smaller, so the two can never be confused.
+  std::vector<std::byte> compact;
+  if (impl.options.compact_chunks) {
+    compact = codec::encode_compact(chunk.data, channels, count);
+    if (compact.size() >= chunk.data.size() * sizeof(float)) compact.clear();
+  }
+  const std::span<const std::byte> data =
+      compact.empty() ? codec::as_bytes(chunk.data) : std::span<const std::byte>(compact);
+  const std::span<const std::byte> mm = codec::as_bytes(min_max);
+  const std::int64_t bytes = chunk_storage_bytes(static_cast<std::int64_t>(data.size()),
+                                                 static_cast<std::int64_t>(mm.size()), impl.page_size);
+  if (!make_room(c, impl, run_id, bytes)) return {false, bytes};
   const double period_ns = 1e9 / sample_rate_hz;
   auto st = c.prepare(
       "INSERT INTO sample_chunks(run_id, first_sample, sample_count, t0_ns, t_end_ns, minmax, "
@@ -45,9 +72,11 @@ void insert_chunk(sql::Connection& c, std::int64_t run_id, const ChunkInput& chu
   st->bind(3, chunk.count);
   st->bind(4, chunk.t0_ns);
   st->bind(5, codec::sample_time_ns(chunk.t0_ns, chunk.count - 1, period_ns));
-  st->bind_blob(6, codec::as_bytes(min_max));
-  st->bind_blob(7, codec::as_bytes(chunk.data));
+  st->bind_blob(6, mm);
+  st->bind_blob(7, data);
   st->exec();
+  add_sample_bytes(c, run_id, bytes);
+  return {true, bytes};
 }
 
 }  // namespace detail
@@ -64,6 +93,7 @@ bool Store::enqueue_chunk(std::int64_t run_id, ChunkInput chunk, bool block) {
                    (r.status == "running" ? ", begun by another process" : "") + ")");
   }
   OpenRun& open = it->second;
+  if (open.stop->stopped.load()) throw StorageFull(open.stop->get());
   validate_block("chunk", chunk.count, open.channel_count, chunk.data);
   if (chunk.first_sample < open.next_first_sample) {
     throw InvalidArgument("chunk first_sample " + std::to_string(chunk.first_sample) +
@@ -78,6 +108,12 @@ bool Store::enqueue_chunk(std::int64_t run_id, ChunkInput chunk, bool block) {
   const double rate = open.sample_rate_hz;
   const std::int64_t t_end =
       codec::sample_time_ns(chunk.t0_ns, chunk.count - 1, 1e9 / rate);
+  const std::int64_t next_first = chunk.first_sample + chunk.count;
+  if (open.record_mode == "none") {
+    open.next_first_sample = next_first;
+    open.last_t_end_ns = t_end;
+    return true;
+  }
   auto min_max = std::make_shared<std::vector<float>>(
       codec::min_max(chunk.data, open.channel_count, static_cast<std::size_t>(chunk.count)));
   const std::size_t bytes = chunk.data.size() * sizeof(float);
@@ -86,8 +122,24 @@ bool Store::enqueue_chunk(std::int64_t run_id, ChunkInput chunk, bool block) {
   Writer::Task task;
   task.is_chunk = true;
   task.bytes = bytes;
-  task.run = [run_id, payload, min_max, rate](sql::Connection& c) {
-    detail::insert_chunk(c, run_id, *payload, rate, *min_max);
+  Impl* impl = impl_.get();
+  task.run = [impl, run_id, payload, min_max, rate, stop = open.stop,
+              decimated = open.record_mode == "decimated",
+              channels = open.channel_count](sql::Connection& c) {
+    // Chunks queued behind the one that did not fit are dropped: the recording has ended.
+    if (stop->stopped.load()) return;
+    detail::Placement placed;
+    if (decimated) {
+      const summary::Buckets buckets = summary::from_block(
+          payload->data, channels, payload->count, payload->first_sample, payload->t0_ns,
+          1e9 / rate, kDecimatedBucketSamples);
+      placed = detail::insert_summary(c, *impl, run_id, buckets, /*permanent=*/false);
+    } else {
+      placed = detail::insert_chunk(c, *impl, run_id, *payload, rate, *min_max);
+    }
+    if (!placed.stored) {
+      stop->set(detail::stop_recording(c, *impl, run_id, payload->first_sample, placed.bytes));
+    }
   };
   Writer* writer = impl_->writer.get();
   task.on_fail = [writer, run_id, first = payload->first_sample](std::exception_ptr e) {
@@ -100,7 +152,6 @@ bool Store::enqueue_chunk(std::int64_t run_id, ChunkInput chunk, bool block) {
     }
     writer->record_async_failure(what);
   };
-  const std::int64_t next_first = payload->first_sample + payload->count;
   // Holding the lock while pushing keeps per-run order identical to queue order; the writer
   // never takes this lock, so blocking here cannot deadlock it.
   if (!impl_->writer->push(std::move(task), block)) return false;
@@ -160,20 +211,144 @@ std::vector<std::size_t> resolve_channels(const RunRecord& run,
   return idx;
 }
 
-// Reads samples [k0, k1) of one channel of a chunk straight from the BLOB.
-void read_channel(sql::BlobReader& blob, const ChunkMeta& m, std::size_t channel,
-                  std::size_t channel_count, std::vector<float>& out) {
-  const auto n = static_cast<std::size_t>(m.k1 - m.k0);
-  out.resize(n);
-  if (blob.size() != static_cast<std::size_t>(m.count) * channel_count * sizeof(float)) {
-    throw StorageError("chunk at sample " + std::to_string(m.first_sample) + " has " +
-                       std::to_string(blob.size()) + " bytes; the run's channels need " +
-                       std::to_string(static_cast<std::size_t>(m.count) * channel_count * 4));
+// One chunk's data BLOB, read a channel at a time: a slice of a float32 BLOB is read straight at
+// its offset; a compact BLOB's header is read once, then only the channel's segment.
+class ChunkBlob {
+ public:
+  explicit ChunkBlob(sql::Connection& c) : blob_(c, "sample_chunks", "data") {}
+
+  void open(const ChunkMeta& m, std::size_t channel_count) {
+    blob_.open(m.rowid);
+    meta_ = &m;
+    channels_ = channel_count;
+    const std::size_t plain = static_cast<std::size_t>(m.count) * channel_count * sizeof(float);
+    compact_ = blob_.size() != plain;
+    if (compact_) {
+      header_.resize(std::min(blob_.size(), codec::compact_header_bytes(channel_count)));
+      blob_.read(header_, 0);
+    }
   }
-  const std::size_t offset =
-      (channel * static_cast<std::size_t>(m.count) + static_cast<std::size_t>(m.k0)) *
-      sizeof(float);
-  blob.read(std::as_writable_bytes(std::span<float>(out)), offset);
+
+  // Samples [meta.k0, meta.k1) of channel c.
+  void read(std::size_t c, std::vector<float>& out) {
+    const ChunkMeta& m = *meta_;
+    const auto n = static_cast<std::size_t>(m.k1 - m.k0);
+    out.resize(n);
+    if (!compact_) {
+      const std::size_t offset =
+          (c * static_cast<std::size_t>(m.count) + static_cast<std::size_t>(m.k0)) * sizeof(float);
+      blob_.read(std::as_writable_bytes(std::span<float>(out)), offset);
+      return;
+    }
+    const auto [b, e] = codec::compact_segment(header_, channels_, static_cast<std::size_t>(m.count),
+                                               blob_.size(), c);
+    segment_.resize(e - b);
+    blob_.read(segment_, b);
+    whole_.resize(static_cast<std::size_t>(m.count));
+    codec::decode_segment(segment_, whole_);
+    std::copy_n(whole_.begin() + m.k0, n, out.begin());
+  }
+
+ private:
+  sql::BlobReader blob_;
+  const ChunkMeta* meta_ = nullptr;
+  std::size_t channels_ = 0;
+  bool compact_ = false;
+  std::vector<std::byte> header_, segment_;
+  std::vector<float> whole_;
+};
+
+// A range query answered from stored min/max buckets (a decimated recording, or the permanent
+// summary): stored buckets overlapping [from, to] come back as they are when there are at most
+// max_points/2 of them, else each is folded whole into the query bucket holding its start.
+SampleSeries read_buckets(sql::Connection& c, const RunRecord& run,
+                          const std::vector<std::size_t>& chans, const SampleQuery& q, bool permanent) {
+  SampleSeries out;
+  for (std::size_t ch : chans) out.channels.push_back(run.channels[ch]);
+  out.sample_rate_hz = run.sample_rate_hz;
+  out.source = permanent ? "summary" : "decimated";
+  out.decimated = true;
+  std::int64_t data_begin = run.started_ns, data_end = run.started_ns;
+  {
+    auto st = c.prepare(
+        "SELECT MIN(t0_ns), MAX(t_end_ns) FROM sample_summaries WHERE run_id = ? AND permanent = ?");
+    st->bind(1, run.id);
+    st->bind(2, static_cast<std::int64_t>(permanent));
+    if (st->step() && !st->column_is_null(0)) {
+      data_begin = st->column_int(0);
+      data_end = st->column_int(1);
+    }
+  }
+  const std::int64_t from = q.from_ns.value_or(data_begin);
+  const std::int64_t to = q.to_ns.value_or(data_end);
+  if (from > to) {
+    throw InvalidArgument("from " + std::to_string(from) + " is after to " + std::to_string(to));
+  }
+  out.from_ns = from;
+  out.to_ns = to;
+  out.min.assign(chans.size(), {});
+  out.max.assign(chans.size(), {});
+  const double period = run.sample_rate_hz > 0 ? 1e9 / run.sample_rate_hz : 0.0;
+  // Overlapping buckets, in time order.
+  std::vector<std::int64_t> t0, count;
+  std::vector<std::vector<float>> lo(chans.size()), hi(chans.size());
+  {
+    auto st = c.prepare(
+        "SELECT t0_ns, buckets FROM sample_summaries WHERE run_id = ? AND permanent = ? "
+        "AND t_end_ns >= ? ORDER BY t_end_ns");
+    st->bind(1, run.id);
+    st->bind(2, static_cast<std::int64_t>(permanent));
+    st->bind(3, from);
+    while (st->step()) {
+      if (st->column_int(0) > to) break;
+      const summary::Buckets b = summary::decode(st->column_blob(1), run.channels.size());
+      for (std::size_t i = 0; i < b.size(); ++i) {
+        if (b.t_end_ns[i] < from || b.t0_ns[i] > to) continue;
+        t0.push_back(b.t0_ns[i]);
+        count.push_back(b.count[i]);
+        out.samples_in_range += b.count[i];
+        out.resolution_ns = std::max(
+            out.resolution_ns, b.t_end_ns[i] - b.t0_ns[i] + static_cast<std::int64_t>(std::llround(period)));
+        for (std::size_t k = 0; k < chans.size(); ++k) {
+          lo[k].push_back(b.min_of(chans[k], i));
+          hi[k].push_back(b.max_of(chans[k], i));
+        }
+      }
+    }
+  }
+  const auto buckets = static_cast<std::size_t>(q.max_points / 2);
+  if (t0.size() <= buckets) {
+    out.t_ns = std::move(t0);
+    out.bucket_count = std::move(count);
+    out.min = std::move(lo);
+    out.max = std::move(hi);
+    out.bucket_ns = out.resolution_ns;
+    return out;
+  }
+  const auto span = static_cast<std::uint64_t>(to) - static_cast<std::uint64_t>(from) + 1u;
+  const std::uint64_t width = std::max<std::uint64_t>(1u, span / buckets + (span % buckets != 0 ? 1u : 0u));
+  out.bucket_ns = static_cast<std::int64_t>(width);
+  std::size_t current = SIZE_MAX;
+  for (std::size_t i = 0; i < t0.size(); ++i) {
+    // A bucket that began before `from` folds into the first query bucket.
+    const std::uint64_t offset = t0[i] < from ? 0 : static_cast<std::uint64_t>(t0[i]) - static_cast<std::uint64_t>(from);
+    const std::size_t qb = std::min<std::size_t>(static_cast<std::size_t>(offset / width), buckets - 1);
+    if (qb != current) {
+      current = qb;
+      out.t_ns.push_back(static_cast<std::int64_t>(static_cast<std::uint64_t>(from) + qb * width));
+      out.bucket_count.push_back(0);
+      for (std::size_t k = 0; k < chans.size(); ++k) {
+        out.min[k].push_back(lo[k][i]);
+        out.max[k].push_back(hi[k][i]);
+      }
+    }
+    out.bucket_count.back() += count[i];
+    for (std::size_t k = 0; k < chans.size(); ++k) {
+      out.min[k].back() = std::min(out.min[k].back(), lo[k][i]);
+      out.max[k].back() = std::max(out.max[k].back(), hi[k][i]);
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -192,6 +367,9 @@ SampleSeries Store::read_samples(std::int64_t run_id, const SampleQuery& q) cons
   const RunRecord run = detail::load_run(*lease, run_id);
   const std::vector<std::size_t> chans = resolve_channels(run, q.channels);
 
+  if (run.samples == "decimated" || run.samples == "summary") {
+    return read_buckets(*lease, run, chans, q, /*permanent=*/run.samples == "summary");
+  }
   SampleSeries out;
   for (std::size_t c : chans) out.channels.push_back(run.channels[c]);
   out.sample_rate_hz = run.sample_rate_hz;
@@ -251,7 +429,7 @@ SampleSeries Store::read_samples(std::int64_t run_id, const SampleQuery& q) cons
     }
   }
 
-  sql::BlobReader blob(*lease, "sample_chunks", "data");
+  ChunkBlob blob(*lease);
   std::vector<float> buffer;  // one channel's samples of one chunk
   const std::size_t nch = run.channels.size();
   if (out.samples_in_range <= q.max_points) {
@@ -262,9 +440,9 @@ SampleSeries Store::read_samples(std::int64_t run_id, const SampleQuery& q) cons
       for (std::int64_t k = m.k0; k < m.k1; ++k) {
         out.t_ns.push_back(codec::sample_time_ns(m.t0_ns, k, period));
       }
-      blob.open(m.rowid);
+      blob.open(m, nch);
       for (std::size_t i = 0; i < chans.size(); ++i) {
-        read_channel(blob, m, chans[i], nch, buffer);
+        blob.read(chans[i], buffer);
         out.values[i].insert(out.values[i].end(), buffer.begin(), buffer.end());
       }
     }
@@ -312,8 +490,8 @@ SampleSeries Store::read_samples(std::int64_t run_id, const SampleQuery& q) cons
       }
       continue;
     }
-    blob.open(m.rowid);
-    for (std::size_t i = 0; i < chans.size(); ++i) read_channel(blob, m, chans[i], nch, block[i]);
+    blob.open(m, nch);
+    for (std::size_t i = 0; i < chans.size(); ++i) blob.read(chans[i], block[i]);
     // Walk the buckets this chunk touches; each is a contiguous run of samples.
     std::int64_t k = m.k0;
     for (std::int64_t b = b0; b <= b1 && k < m.k1; ++b) {
@@ -379,41 +557,10 @@ std::vector<ChunkRecord> Store::read_chunks(std::int64_t run_id, std::int64_t fi
       r.min.push_back(pairs[c]);
       r.max.push_back(pairs[c + 1]);
     }
-    const auto data = st->column_blob(4);
-    if (data.size() != static_cast<std::size_t>(r.count) * nch * sizeof(float)) {
-      throw StorageError("chunk at sample " + std::to_string(r.first_sample) + " of run " +
-                         std::to_string(run_id) + " has " + std::to_string(data.size()) +
-                         " bytes, expected " +
-                         std::to_string(static_cast<std::size_t>(r.count) * nch * 4));
-    }
-    r.data.resize(data.size() / sizeof(float));
-    codec::decode(data, r.data);
+    detail::decode_chunk(st->column_blob(4), nch, static_cast<std::size_t>(r.count), r.data);
     out.push_back(std::move(r));
   }
   return out;
-}
-
-std::int64_t Store::delete_samples(std::int64_t run_id, const std::string& actor) {
-  validate::text("actor", actor, 256, /*allow_empty=*/false);
-  return impl_->writer->call([&](sql::Connection& c) {
-    const RunRecord run = detail::load_run(c, run_id);
-    if (run.status == "running")
-      throw Conflict("run " + std::to_string(run_id) + " is still running: its samples are being recorded");
-    auto del = c.prepare("DELETE FROM sample_chunks WHERE run_id = ?");
-    del->bind(1, run_id);
-    del->exec();
-    // The totals trigger counts inserts only: the deleted chunks leave the totals here.
-    const nlohmann::json note = {{"samples_deleted",
-                                  {{"samples", run.sample_count}, {"chunks", run.chunk_count},
-                                   {"time_ns", now_ns()}, {"by", actor}}}};
-    auto upd = c.prepare(
-        "UPDATE runs SET sample_count = 0, chunk_count = 0, metrics_json = json_patch(metrics_json, ?) WHERE id = ?");
-    const std::string text = note.dump();
-    upd->bind(1, std::string_view(text));
-    upd->bind(2, run_id);
-    upd->exec();
-    return run.sample_count;
-  });
 }
 
 }  // namespace db

@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev nlohmann-json3-dev libsqlite3-dev sqlite3
   libboost1.81-dev libgtest-dev libgmock-dev libbenchmark-dev
   libslicot-dev liblapack-dev libblas-dev libmatio-dev libssl-dev
+  libzstd-dev
   rt-tests wrk iproute2 curl python3 nodejs npm chromium
 )
 

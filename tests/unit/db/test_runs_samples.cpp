@@ -2,6 +2,7 @@
 #include "db/errors.hpp"
 #include "db/sqlite.hpp"
 #include "db/store.hpp"
+#include "sample_signals.hpp"
 #include "temp_db.hpp"
 
 #include <gtest/gtest.h>
@@ -18,72 +19,15 @@
 namespace {
 
 using nlohmann::json;
-constexpr double kRate = 20000.0;
-constexpr std::int64_t kPeriodNs = 50000;  // 1e9 / 20 kHz, exact
-constexpr std::int64_t kT0 = 1'700'000'000'000'000'000;
-
-db::RunStart recording(std::size_t channels, const std::string& kind = "recording") {
-  db::RunStart s;
-  s.kind = kind;
-  s.software_version = "test";
-  s.sample_rate_hz = kRate;
-  s.started_ns = kT0;
-  s.config = {{"loop_period_s", 5e-5}};
-  for (std::size_t c = 0; c < channels; ++c) {
-    s.channels.push_back({"ch" + std::to_string(c), c % 2 == 0 ? "m" : "A"});
-  }
-  return s;
-}
-
-// All samples of a run, planar per channel: signal[c][n].
-struct Signal {
-  std::vector<std::vector<float>> values;
-};
-
-Signal make_signal(std::size_t channels, std::int64_t samples, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> noise(0.0f, 1e-6f);
-  Signal s;
-  s.values.assign(channels, std::vector<float>(static_cast<std::size_t>(samples)));
-  for (std::size_t c = 0; c < channels; ++c) {
-    for (std::int64_t n = 0; n < samples; ++n) {
-      s.values[c][static_cast<std::size_t>(n)] =
-          static_cast<float>(1e-4 * std::sin(2 * M_PI * 50.0 * static_cast<double>(n) / kRate +
-                                             static_cast<double>(c))) +
-          noise(rng);
-    }
-  }
-  return s;
-}
-
-db::ChunkInput chunk_of(const Signal& s, std::int64_t first, std::int64_t count,
-                        std::int64_t t0_ns) {
-  db::ChunkInput c;
-  c.first_sample = first;
-  c.count = count;
-  c.t0_ns = t0_ns;
-  for (const auto& ch : s.values) {
-    c.data.insert(c.data.end(), ch.begin() + first, ch.begin() + first + count);
-  }
-  return c;
-}
-
-// Appends the whole signal as contiguous chunks; returns the run id.
-std::int64_t record(db::Store& store, const Signal& s, std::int64_t chunk_samples,
-                    const std::string& kind = "recording") {
-  const auto run = store.begin_run(recording(s.values.size(), kind));
-  const auto n = static_cast<std::int64_t>(s.values[0].size());
-  for (std::int64_t first = 0; first < n; first += chunk_samples) {
-    store.append_chunk(run.id,
-                       chunk_of(s, first, std::min(chunk_samples, n - first), kT0 + first * kPeriodNs));
-  }
-  store.flush();
-  return run.id;
-}
-
-bool bit_equal(const std::vector<float>& a, const std::vector<float>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
-}
+using db_test::bit_equal;
+using db_test::chunk_of;
+using db_test::kPeriodNs;
+using db_test::kRate;
+using db_test::kT0;
+using db_test::make_signal;
+using db_test::record;
+using db_test::recording;
+using db_test::Signal;
 
 TEST(Runs, RecordFinishAndReadBackBitExact) {
   db_test::TempDb tmp;
@@ -572,6 +516,7 @@ TEST(Runs, DeletingSamplesFreesPagesAndKeepsTheRunRecord) {
     return static_cast<std::int64_t>(st->column_int(0));
   };
   const auto free_before = free_pages();
+  const std::int64_t stored = store.get_run(id).sample_bytes;
   EXPECT_EQ(store.delete_samples(id, "op"), 40'000);
   const auto run = store.get_run(id);
   EXPECT_EQ(run.status, "completed");
@@ -583,9 +528,14 @@ TEST(Runs, DeletingSamplesFreesPagesAndKeepsTheRunRecord) {
   EXPECT_EQ(run.metrics["samples_deleted"]["by"].get<std::string>(), "op");
   EXPECT_EQ(run.channels.size(), 4u) << "the channel list stays: the run says what it had";
   EXPECT_TRUE(store.read_chunks(id).empty());
-  EXPECT_EQ(store.read_samples(id, {}).samples_in_range, 0);
-  // 40 000 samples × 4 channels of float32 = 640 kB: at least that much became free pages.
-  EXPECT_GE((free_pages() - free_before) * 4096, 600'000);
+  EXPECT_EQ(run.samples, "summary");
+  EXPECT_EQ(run.storage["deleted"]["by"].get<std::string>(), "op");
+  const auto summary = store.read_samples(id, {});
+  EXPECT_EQ(summary.source, "summary") << "the run still plots, from its min/max summary";
+  EXPECT_EQ(summary.samples_in_range, 40'000);
+  // What the run's chunks took (by the store's page accounting) became free pages, but for the
+  // few the summary took and the accounting's margin (at most 15 %).
+  EXPECT_GE((free_pages() - free_before) * 4096, stored * 80 / 100);
   EXPECT_EQ(store.get_run(other).sample_count, 4'000);
   EXPECT_EQ(store.read_chunks(other).size(), 2u);
   EXPECT_EQ(store.delete_samples(id, "op"), 0) << "again: nothing left";

@@ -11,12 +11,17 @@ void Sequencer::enter(RigState s) {
   in_band_s_ = 0.0;
 }
 
-const char* Sequencer::request_lift(LiftProfile profile, double ramp_time_s, const RadialVector& resting_m) {
+const char* Sequencer::lift_refusal(LiftProfile profile, double ramp_time_s, const RadialVector& resting_m) const {
   if (state_ == RigState::tripped) return "tripped: reset first";
   if (state_ != RigState::landed) return "lift-up only from landed";
   if (profile == LiftProfile::ramp && !(ramp_time_s > 0.0 && ramp_time_s <= config_.max_ramp_time_s))
     return "ramp_time_s must be in (0, max_ramp_time_s]";
   if (!resting_m.allFinite()) return "resting position not finite";
+  return nullptr;
+}
+
+const char* Sequencer::request_lift(LiftProfile profile, double ramp_time_s, const RadialVector& resting_m) {
+  if (const char* why = lift_refusal(profile, ramp_time_s, resting_m)) return why;
   profile_ = profile;
   ramp_time_s_ = profile == LiftProfile::ramp ? ramp_time_s : 0.0;
   resting_m_ = resting_m;

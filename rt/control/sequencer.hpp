@@ -42,6 +42,9 @@ class Sequencer {
 
   /// landed → lifting. `resting_m`: the sensor positions now (the rotor on the backup bearings).
   const char* request_lift(LiftProfile profile, double ramp_time_s, const RadialVector& resting_m);
+  /// Why request_lift would refuse these arguments now (nullptr: it would lift); changes nothing,
+  /// so a caller can check the lift before an effect that must not happen without it.
+  const char* lift_refusal(LiftProfile profile, double ramp_time_s, const RadialVector& resting_m) const;
   /// lifting | levitating → landing.
   const char* request_land();
   /// levitating | rotating → rotating at `speed_rad_s` (> 0; a new speed while rotating is accepted).

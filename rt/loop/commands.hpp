@@ -12,7 +12,7 @@
 namespace rt::loop {
 
 enum class CommandType : std::uint8_t {
-  lift = 0,            ///< landed → lifting (profile, ramp_time_s)
+  lift = 0,            ///< landed → lifting (profile, ramp_time_s); with `with_gains`, on that gain set
   land = 1,            ///< lifting | levitating → landing
   trip = 2,            ///< anything → tripped (commanded)
   rotate = 3,          ///< levitating | rotating → rotating at speed_rad_s
@@ -27,11 +27,17 @@ const char* to_string(CommandType type);
 struct Command {
   CommandType type = CommandType::trip;
   std::uint64_t sequence = 0;                 ///< filled by the sender; echoed in the result
+  /// The sender may withdraw it until the loop claims it (RigRuntime::send): the loop applies it
+  /// only if it wins the claim, so a command is either answered or never applied.
+  bool withdrawable = false;
   control::LiftProfile profile = control::LiftProfile::step;
   double ramp_time_s = 0.0;
   double speed_rad_s = 0.0;
   std::uint32_t gain_set_id = 0;              ///< id of the gain set (db), reported in the snapshot
   bool has_axial = false;                     ///< load_gains: also replace the axial PID gains
+  /// lift: load `radial` (+ axial if has_axial) and `gain_set_id` first, only if the lift itself
+  /// would be accepted, so a refused lift leaves the loaded gains as they were.
+  bool with_gains = false;
   control::RadialGainSet radial{};
   control::AxialPidGains axial{};
 };

@@ -150,14 +150,34 @@ void RigLoop::trip(TripCause cause, std::uint64_t cycle) {
   push_event(EventKind::trip, previous, cause);
 }
 
+const char* RigLoop::load_gains(const Command& c, RigState before) {
+  if (c.has_axial) {
+    if (const char* a = control::validate(c.axial)) return a;
+  }
+  const bool running = controllers_running_;
+  const control::GainCheck check = running ? radial_.switch_gains(c.radial) : radial_.load(c.radial);
+  if (!check.ok) return check.reason;
+  if (c.has_axial) {
+    if (running && axial_loaded_) axial_.switch_gains(c.axial);
+    else axial_.set_gains(c.axial);
+    axial_loaded_ = true;
+  }
+  a_gain_set_id_.store(c.gain_set_id, std::memory_order_relaxed);
+  gain_switch_flag_ = true;
+  push_event(EventKind::gains_switched, before, TripCause::none);
+  return nullptr;
+}
+
 void RigLoop::apply_command(const Command& c, std::uint64_t cycle) {
   const RigState before = sequencer_.state();
   const char* why = nullptr;
   switch (c.type) {
     case CommandType::lift:
-      if (!radial_.loaded()) why = "no radial gain set loaded";
-      else if (!axial_loaded_) why = "no axial gains loaded";
-      else why = sequencer_.request_lift(c.profile, c.ramp_time_s, y_m_);
+      why = sequencer_.lift_refusal(c.profile, c.ramp_time_s, y_m_);
+      if (!why && c.with_gains) why = load_gains(c, before);
+      if (!why && !radial_.loaded()) why = "no radial gain set loaded";
+      if (!why && !axial_loaded_) why = "no axial gains loaded";
+      if (!why) why = sequencer_.request_lift(c.profile, c.ramp_time_s, y_m_);
       break;
     case CommandType::land: why = sequencer_.request_land(); break;
     case CommandType::trip:
@@ -174,29 +194,7 @@ void RigLoop::apply_command(const Command& c, std::uint64_t cycle) {
         fault_reset_cycles_ = 3;
       }
       break;
-    case CommandType::load_gains: {
-      if (c.has_axial) {
-        if (const char* a = control::validate(c.axial)) {
-          why = a;
-          break;
-        }
-      }
-      const bool running = controllers_running_;
-      const control::GainCheck check = running ? radial_.switch_gains(c.radial) : radial_.load(c.radial);
-      if (!check.ok) {
-        why = check.reason;
-        break;
-      }
-      if (c.has_axial) {
-        if (running && axial_loaded_) axial_.switch_gains(c.axial);
-        else axial_.set_gains(c.axial);
-        axial_loaded_ = true;
-      }
-      a_gain_set_id_.store(c.gain_set_id, std::memory_order_relaxed);
-      gain_switch_flag_ = true;
-      push_event(EventKind::gains_switched, before, TripCause::none);
-      break;
-    }
+    case CommandType::load_gains: why = load_gains(c, before); break;
   }
   CommandResult r;
   r.sequence = c.sequence;
@@ -449,10 +447,20 @@ void RigLoop::cycle(const CycleTiming& timing) {
   if (recorder_.captures() != captures_before) push_event(EventKind::capture_frozen, state, TripCause::none);
   if (touchdown) push_event(EventKind::touchdown, state, TripCause::none);
 
-  // 8. commands at the cycle boundary
+  // 8. commands at the cycle boundary: a requested trip first, then the ring
+  const std::uint64_t trip_requests = trip_requests_.load(std::memory_order_acquire);
+  if (trip_requests != trips_applied_.load(std::memory_order_relaxed)) {
+    trip(TripCause::commanded, timing.cycle);
+    trip_applied_cycle_.store(timing.cycle, std::memory_order_release);
+    trips_applied_.store(trip_requests, std::memory_order_release);
+  }
   for (int k = 0; k < config_.commands_per_cycle; ++k) {
     Command c;
     if (!commands_.try_pop(c)) break;
+    if (c.withdrawable) {
+      std::uint64_t offered = c.sequence;
+      if (!command_offer_.compare_exchange_strong(offered, 0, std::memory_order_acq_rel)) continue;  // withdrawn
+    }
     apply_command(c, timing.cycle);
   }
 

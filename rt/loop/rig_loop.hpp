@@ -12,7 +12,8 @@
 ///               controlwords; staged for the next exchange
 ///   7. publish  telemetry sample → SPSC ring (dropped and counted when full), pre-trigger recorder,
 ///               state snapshot atomics
-///   8. commands up to `commands_per_cycle` commands popped and applied at this cycle boundary
+///   8. commands a requested trip first (its own atomic, never behind a queued command), then up to
+///               `commands_per_cycle` commands popped and applied at this cycle boundary
 ///
 /// then `bus.advance_virtual_time(T_s)` (steps a simulated rig; no-op on hardware).
 /// The cycle allocates nothing, takes no lock, logs nothing and makes no syscall of its own.
@@ -135,6 +136,19 @@ class RigLoop {
   telemetry::SpscRing<telemetry::Sample>& telemetry() { return telemetry_; }
   telemetry::PretriggerRecorder& recorder() { return recorder_; }
 
+  /// Asks for a commanded trip at the next cycle boundary (any thread, any number of callers; a
+  /// lock-free counter beside the command ring, so a trip never waits for a queued command).
+  /// Returns the request's number: the trip is applied once `trips_applied() >= number`.
+  std::uint64_t request_trip() { return trip_requests_.fetch_add(1, std::memory_order_acq_rel) + 1; }
+  std::uint64_t trips_applied() const { return trips_applied_.load(std::memory_order_acquire); }
+  /// Cycle at whose end the latest requested trip was applied.
+  std::uint64_t trip_applied_cycle() const { return trip_applied_cycle_.load(std::memory_order_acquire); }
+
+  /// The claim of a withdrawable command (Command::withdrawable): its sender offers the sequence
+  /// here before pushing it; the loop applies it only if it exchanges the offer for 0 first, the
+  /// sender withdraws it by doing the same. Exactly one of the two wins.
+  std::atomic<std::uint64_t>& command_offer() { return command_offer_; }
+
   RuntimeSnapshot snapshot() const;
 
   // Loop-thread views (tests, step IV runner).
@@ -147,6 +161,8 @@ class RigLoop {
   void decode_inputs();
   void trip(control::TripCause cause, std::uint64_t cycle);
   void apply_command(const Command& c, std::uint64_t cycle);
+  /// Loads a command's radial (+ axial) gains; the reason when refused (nothing changed then).
+  const char* load_gains(const Command& c, control::RigState before);
   void push_event(EventKind kind, control::RigState previous, control::TripCause cause);
   void update_sync(double angle_rad);
   std::uint16_t controlword_for(std::size_t drive, bool want_enabled) const;
@@ -203,6 +219,10 @@ class RigLoop {
   telemetry::SpscRing<telemetry::Sample> telemetry_;
   telemetry::PretriggerRecorder recorder_;
   std::atomic<ExcitationHook*> excitation_{nullptr};
+  std::atomic<std::uint64_t> trip_requests_{0};
+  std::atomic<std::uint64_t> trips_applied_{0};
+  std::atomic<std::uint64_t> trip_applied_cycle_{0};
+  std::atomic<std::uint64_t> command_offer_{0};
 
   // snapshot (written by the loop thread, read anywhere)
   std::atomic<std::uint8_t> a_state_{0};

@@ -1,6 +1,9 @@
 #include "rt/loop/rig_runtime.hpp"
 
+#include <chrono>
 #include <memory>
+#include <string>
+#include <thread>
 
 namespace rt::loop {
 
@@ -60,7 +63,18 @@ void RigRuntime::stop() {
   running_.store(false);
 }
 
-SendResult RigRuntime::send(Command command, std::chrono::milliseconds timeout) {
+const char* to_string(SendOutcome outcome) {
+  switch (outcome) {
+    case SendOutcome::accepted: return "accepted";
+    case SendOutcome::refused: return "refused";
+    case SendOutcome::not_taken: return "not_taken";
+    case SendOutcome::not_running: return "not_running";
+  }
+  return "?";
+}
+
+SendResult RigRuntime::send(Command command, std::chrono::milliseconds take_timeout) {
+  if (command.type == CommandType::trip) return trip(take_timeout);
   SendResult out;
   std::lock_guard<std::mutex> lock(send_mutex_);
   if (!running()) {
@@ -68,25 +82,71 @@ SendResult RigRuntime::send(Command command, std::chrono::milliseconds timeout) 
     return out;
   }
   command.sequence = next_sequence_++;
+  command.withdrawable = true;
+  loop_.command_offer().store(command.sequence, std::memory_order_release);
   if (!loop_.commands().try_push(command)) {
+    loop_.command_offer().store(0, std::memory_order_release);
     out.reason = "command queue full";
     return out;
   }
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  const auto deadline = std::chrono::steady_clock::now() + take_timeout;
+  bool withdraw_tried = false;
   CommandResult r;
-  while (std::chrono::steady_clock::now() < deadline) {
+  for (;;) {
     while (loop_.results().try_pop(r)) {
-      if (r.sequence == command.sequence) {
-        out.accepted = r.accepted;
-        out.reason = r.reason ? r.reason : "";
-        out.cycle = r.cycle;
+      if (r.sequence != command.sequence) continue;  // a direct user's result (tests): not ours
+      out.accepted = r.accepted;
+      out.outcome = r.accepted ? SendOutcome::accepted : SendOutcome::refused;
+      out.reason = r.reason ? r.reason : "";
+      out.cycle = r.cycle;
+      out.answered_monotonic_ns = monotonic_ns();
+      return out;
+    }
+    if (!withdraw_tried && (std::chrono::steady_clock::now() >= deadline || !running())) {
+      withdraw_tried = true;
+      std::uint64_t offered = command.sequence;
+      if (loop_.command_offer().compare_exchange_strong(offered, 0, std::memory_order_acq_rel)) {
+        out.outcome = running() ? SendOutcome::not_taken : SendOutcome::not_running;
+        out.reason = running() ? "the loop did not take the command within " + std::to_string(take_timeout.count()) +
+                                     " ms; withdrawn, not applied"
+                               : "loop stopped before taking the command; not applied";
         return out;
       }
+      // The loop has claimed it: it is being applied and its verdict follows in the same cycle.
     }
-    if (!running()) break;
+    if (withdraw_tried && !running()) {
+      // Claimed, then the loop stopped before publishing (stop() inside that cycle): applied or not,
+      // the verdict is lost with the loop.
+      out.outcome = SendOutcome::not_running;
+      out.reason = "loop stopped while applying the command";
+      return out;
+    }
     std::this_thread::sleep_for(std::chrono::microseconds(50));
   }
-  out.reason = "no reply from the loop within the timeout (the command may still be applied)";
+}
+
+SendResult RigRuntime::trip(std::chrono::milliseconds timeout) {
+  SendResult out;
+  if (!running()) {
+    out.reason = "loop not running";
+    return out;
+  }
+  const std::uint64_t request = loop_.request_trip();
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (loop_.trips_applied() < request) {
+    if (std::chrono::steady_clock::now() >= deadline || !running()) {
+      out.outcome = running() ? SendOutcome::not_taken : SendOutcome::not_running;
+      out.reason = running() ? "the loop has not run a cycle within " + std::to_string(timeout.count()) +
+                                   " ms; the trip stays requested and applies at its next cycle"
+                             : "loop stopped";
+      return out;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(20));
+  }
+  out.accepted = true;
+  out.outcome = SendOutcome::accepted;
+  out.cycle = loop_.trip_applied_cycle();
+  out.answered_monotonic_ns = monotonic_ns();
   return out;
 }
 

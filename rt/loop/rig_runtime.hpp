@@ -15,8 +15,10 @@
 ///   rt.stop();
 ///
 /// `send` may be called from several threads (it serialises senders with a mutex, off the loop thread),
-/// pushes the command into the SPSC command ring and waits (bounded) for the loop's verdict, which is
-/// applied at the next cycle boundary.
+/// pushes the command into the SPSC command ring and waits for the loop's verdict, which is applied at
+/// the next cycle boundary. A command the loop has not taken within the wait bound is withdrawn
+/// (`SendOutcome::not_taken`: guaranteed never applied); one it has taken is always answered with
+/// the loop's real verdict. `trip` bypasses both the mutex and the ring (RigLoop::request_trip).
 
 #include <atomic>
 #include <chrono>
@@ -50,10 +52,22 @@ struct StartResult {
   RealtimeReport realtime{};
 };
 
+enum class SendOutcome : std::uint8_t {
+  accepted = 0,      ///< the loop applied it
+  refused = 1,       ///< the loop refused it (reason: the loop's)
+  not_taken = 2,     ///< the loop did not take it within the wait bound; withdrawn, never applied
+  not_running = 3,   ///< no loop is running, or the command ring is full; nothing sent
+};
+const char* to_string(SendOutcome outcome);
+
 struct SendResult {
   bool accepted = false;
-  std::string reason;              ///< why refused ("loop not running", "command queue full", the loop's reason)
-  std::uint64_t cycle = 0;         ///< cycle at which the loop applied it
+  SendOutcome outcome = SendOutcome::not_running;
+  std::string reason;              ///< why not accepted ("loop not running", "command queue full", the loop's reason, ...)
+  std::uint64_t cycle = 0;         ///< cycle at whose end the loop applied (or refused) it
+  /// monotonic_ns() (CLOCK_MONOTONIC) when this side saw the loop's verdict: with the sender's own
+  /// clock reading before the call, how long the command took to reach the loop.
+  std::int64_t answered_monotonic_ns = 0;
 };
 
 class RigRuntime {
@@ -73,8 +87,19 @@ class RigRuntime {
   void stop();
   bool running() const { return running_.load(std::memory_order_acquire); }
 
-  /// Sends one command and waits up to `timeout` for the loop's verdict.
-  SendResult send(Command command, std::chrono::milliseconds timeout = std::chrono::milliseconds(200));
+  /// Sends one command and waits for the loop's verdict: up to `take_timeout` for the loop to take it
+  /// (else it is withdrawn: not_taken), then for as long as the loop, which has taken it, needs to
+  /// answer. A trip goes through `trip`.
+  SendResult send(Command command, std::chrono::milliseconds take_timeout = kDefaultTakeTimeout);
+  /// Commanded trip at the next cycle boundary, ahead of any queued command and without waiting for
+  /// another sender. Waits up to `timeout` for the loop to confirm; if it does not (the loop is not
+  /// running cycles), the outcome is not_taken but the request stays: the loop trips at its next cycle.
+  SendResult trip(std::chrono::milliseconds timeout = kDefaultTakeTimeout);
+
+  /// How long a command may wait for the loop to take it: long enough for any scheduling stall of
+  /// a loaded desktop (the loop takes a command within one cycle when it runs), short enough for an
+  /// operator to get an answer while the loop is truly stopped.
+  static constexpr std::chrono::milliseconds kDefaultTakeTimeout{5000};
 
   /// Telemetry consumer end (exactly one consumer thread).
   telemetry::SpscRing<telemetry::Sample>& telemetry() { return loop_.telemetry(); }

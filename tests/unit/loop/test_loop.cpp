@@ -208,3 +208,135 @@ TEST(RigRuntime, ThreadedVirtualRunAcceptsAndRefusesCommandsWithReasons) {
   EXPECT_EQ(rt.snapshot().state, RigState::tripped);
   EXPECT_EQ(rt.snapshot().last_trip_cause, control::TripCause::commanded);
 }
+
+namespace {
+/// A design-model bus whose exchange can be held (the loop thread stalls inside its cycle, as a
+/// descheduled loop on a loaded machine would), to test what senders see while the loop does not run.
+class HoldableBus final : public bus::Bus {
+ public:
+  HoldableBus() : inner_(bus::DesignModelBusConfig{}) {}
+  bus::BusStatus exchange(const bus::ProcessOutputs& outputs, bus::ProcessInputs& inputs) override {
+    while (held_.load()) std::this_thread::sleep_for(std::chrono::microseconds(100));
+    return inner_.exchange(outputs, inputs);
+  }
+  void advance_virtual_time(double dt_s) override { inner_.advance_virtual_time(dt_s); }
+  int latency_cycles() const override { return inner_.latency_cycles(); }
+  void hold(bool on) { held_.store(on); }
+
+ private:
+  bus::DesignModelBus inner_;
+  std::atomic<bool> held_{false};
+};
+
+loop::Command command(loop::CommandType type) {
+  loop::Command c;
+  c.type = type;
+  return c;
+}
+
+/// A running virtual-time runtime on a HoldableBus, with gains loaded, its loop held in an exchange.
+struct HeldRuntime {
+  model::MachineParameters m;
+  HoldableBus bus;
+  loop::RigRuntime rt{Rig::make_config(m), bus};
+  HeldRuntime() {
+    EXPECT_TRUE(rt.load_initial_gains(rt_test::radial_gains(m, design::DesignMethod::lqr), rt_test::axial_gains(m), 7).ok);
+    loop::StartOptions o;
+    o.clock = loop::ClockKind::virtual_fast;
+    EXPECT_TRUE(rt.start(o).ok);
+    bus.hold(true);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // the loop is inside a held exchange
+  }
+};
+}  // namespace
+
+TEST(RigLoop, ALiftCarryingGainsThatIsRefusedLeavesTheLoadedGainsAsTheyWere) {
+  Rig rig;
+  const auto radial = rt_test::radial_gains(rig.machine, design::DesignMethod::lqr);
+  ASSERT_TRUE(rig.loop.load_initial_gains(radial, rt_test::axial_gains(rig.machine), 1).ok);
+  rig.run(5);
+  ASSERT_TRUE(rig.send(command(loop::CommandType::trip)));
+  loop::Event e;
+  while (rig.loop.events().try_pop(e)) {
+  }
+  loop::Command lift = command(loop::CommandType::lift);
+  lift.with_gains = true;
+  lift.radial = radial;
+  lift.axial = rt_test::axial_gains(rig.machine);
+  lift.has_axial = true;
+  lift.gain_set_id = 2;
+  const char* why = nullptr;
+  EXPECT_FALSE(rig.send(lift, &why));
+  EXPECT_STREQ(why, "tripped: reset first");
+  EXPECT_EQ(rig.loop.snapshot().gain_set_id, 1u) << "a refused lift switched the gain set";
+  while (rig.loop.events().try_pop(e)) EXPECT_NE(e.kind, loop::EventKind::gains_switched);
+
+  ASSERT_TRUE(rig.send(command(loop::CommandType::reset)));
+  rig.run(5);
+  EXPECT_TRUE(rig.send(lift, &why)) << why;
+  EXPECT_EQ(rig.loop.state(), RigState::lifting);
+  EXPECT_EQ(rig.loop.snapshot().gain_set_id, 2u);
+  bool switched = false;
+  while (rig.loop.events().try_pop(e)) switched = switched || e.kind == loop::EventKind::gains_switched;
+  EXPECT_TRUE(switched);
+}
+
+TEST(RigLoop, ARequestedTripIsAppliedAtTheNextBoundaryAheadOfQueuedCommands) {
+  Rig rig;
+  ASSERT_TRUE(rig.loop.load_initial_gains(rt_test::radial_gains(rig.machine, design::DesignMethod::lqr),
+                                          rt_test::axial_gains(rig.machine), 1).ok);
+  rig.run(5);
+  for (int k = 0; k < 6; ++k) ASSERT_TRUE(rig.loop.commands().try_push(command(loop::CommandType::land)));
+  const std::uint64_t request = rig.loop.request_trip();
+  const std::uint64_t cycle = rig.loop.snapshot().cycles;
+  rig.run(1);
+  EXPECT_GE(rig.loop.trips_applied(), request);
+  EXPECT_EQ(rig.loop.trip_applied_cycle(), cycle);
+  EXPECT_EQ(rig.loop.state(), RigState::tripped);
+  EXPECT_EQ(rig.loop.snapshot().last_trip_cause, control::TripCause::commanded);
+  loop::Command left;
+  int queued = 0;
+  while (rig.loop.commands().try_pop(left)) ++queued;
+  EXPECT_EQ(queued, 6 - rig.config.commands_per_cycle) << "the trip waited for queued commands";
+}
+
+TEST(RigRuntime, ACommandTheLoopDoesNotTakeInTimeIsWithdrawnAndNeverApplied) {
+  HeldRuntime held;
+  auto& bus = held.bus;
+  auto& rt = held.rt;
+  loop::SendResult r = rt.send(command(loop::CommandType::lift), std::chrono::milliseconds(50));
+  EXPECT_EQ(r.outcome, loop::SendOutcome::not_taken) << r.reason;
+  EXPECT_FALSE(r.accepted);
+  bus.hold(false);
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(rt.snapshot().state, RigState::landed) << "a withdrawn lift was applied";
+  // The next command gets its own answer, not the withdrawn one's.
+  r = rt.send(command(loop::CommandType::land));
+  EXPECT_EQ(r.outcome, loop::SendOutcome::refused);
+  EXPECT_EQ(r.reason, "already landed");
+  rt.stop();
+}
+
+TEST(RigRuntime, ACommandTakenAfterAStallGetsTheLoopsRealAnswerAndATripDoesNotWaitForIt) {
+  HeldRuntime held;
+  auto& bus = held.bus;
+  auto& rt = held.rt;
+  loop::SendResult lifted;
+  std::thread sender([&] { lifted = rt.send(command(loop::CommandType::lift)); });  // default bound: 5 s
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // longer than the old 200 ms bound
+  loop::SendResult tripped;
+  std::thread tripper([&] { tripped = rt.trip(); });  // while the sender holds the send mutex
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  bus.hold(false);
+  sender.join();
+  tripper.join();
+  // Both reach the same cycle boundary: the trip first, so the loop's real answer to the lift,
+  // given after a stall longer than any fixed short bound, is its refusal.
+  EXPECT_EQ(tripped.outcome, loop::SendOutcome::accepted) << tripped.reason;
+  EXPECT_EQ(lifted.outcome, loop::SendOutcome::refused) << lifted.reason;
+  EXPECT_EQ(lifted.reason, "tripped: reset first");
+  EXPECT_EQ(tripped.cycle, lifted.cycle);
+  EXPECT_GT(tripped.answered_monotonic_ns, 0);
+  rt.stop();
+  EXPECT_EQ(rt.snapshot().state, RigState::tripped);
+}

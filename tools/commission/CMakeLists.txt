@@ -1,3 +1,6 @@
-# `commission`: steps I-III from the command line (model and controller design as JSON).
+# `commission`: steps I-V and the rotation test from the command line (JSON on stdout).
+# The experiments are a library so tests/unit/commission can check them.
+bc_add_library(commission_experiments SOURCES twin_experiments.cpp rotation_metrics.cpp resting_rotor_check.cpp identification_step.cpp
+  DEPS rt_design rt_ident rt_excite rt_loop rt_bus_sim rt_bus_design_model rt_model nlohmann_json::nlohmann_json)
 add_executable(commission main.cpp command_line.cpp)
-target_link_libraries(commission PRIVATE bc_project_options cfg rt_design)
+target_link_libraries(commission PRIVATE bc_project_options cfg rt_design commission_experiments)

@@ -2,12 +2,14 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <initializer_list>
 #include <sstream>
 
 namespace commission {
 namespace {
 
 double parse_double(const std::string& text, const std::string& option) {
+  if (text.empty()) throw UsageError(option + ": empty value");
   std::size_t used = 0;
   double value = 0.0;
   try {
@@ -38,6 +40,29 @@ std::complex<double> parse_complex(const std::string& text, const std::string& o
   return {parse_double(text, option), 0.0};
 }
 
+std::vector<double> parse_number_list(const std::string& text, const std::string& option) {
+  std::vector<double> values;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) values.push_back(parse_double(item, option));
+  if (values.empty()) throw UsageError(option + ": empty list");
+  return values;
+}
+
+std::string one_of(const std::string& value, const std::string& option, std::initializer_list<const char*> allowed) {
+  std::string names;
+  for (const char* a : allowed) {
+    if (value == a) return value;
+    names += (names.empty() ? "" : ", ") + std::string(a);
+  }
+  throw UsageError(option + " '" + value + "': must be one of " + names);
+}
+
+double positive(double value, const std::string& option) {
+  if (!(value > 0.0)) throw UsageError(option + " '" + std::to_string(value) + "': must be > 0");
+  return value;
+}
+
 }  // namespace
 
 std::vector<std::complex<double>> parse_pole_list(const std::string& text, const std::string& option) {
@@ -64,12 +89,21 @@ std::vector<std::complex<double>> parse_pole_list(const std::string& text, const
 }
 
 std::string usage() {
-  return "usage: commission [--config DIR] [--step model|design] [--method lqr|pole_placement]\n"
+  return "usage: commission [--config DIR] [--step model|design|liftup|rotate|identify] [--method lqr|pole_placement]\n"
          "                  [--m-n METRES] [--u-max AMPS] [--integral-weight W] [--integrator-gain G]\n"
          "                  [--poles LIST] [--observer-poles LIST] [--observer-factor F]\n"
-         "                  [--placement automatic|schur|robust] [--speed RAD_PER_S]\n"
-         "                  [--frequencies HZ,HZ,...] [--no-axial]\n"
-         "Prints the model (step I) or a radial + axial design (steps II-III) as JSON.\n"
+         "                  [--observer-method kalman|pole_placement] [--observer-process-noise AMPS]\n"
+         "                  [--observer-sensor-noise METRES] [--placement automatic|schur|robust]\n"
+         "                  [--speed RAD_PER_S] [--frequencies HZ,HZ,...] [--no-axial]\n"
+         "  liftup:          [--plant design|twin] [--profile step|ramp] [--ramp-s S] [--duration S]\n"
+         "  rotate:          [--speeds-rpm RPM,RPM,...] [--revolutions N] [--hold S]\n"
+         "  identify:        [--f-min HZ] [--f-max HZ] [--points N] [--hold S]\n"
+         "  on the twin:     [--rig-sim FILE] [--trace CSV] (trace: liftup, rotate)\n"
+         "Prints the model (step I) or a radial + axial design (steps II-III) as JSON; liftup runs that\n"
+         "design's lift-up from the backup bearings on the design model (step IV) or on the digital twin\n"
+         "(step V), rotate lifts it on the twin and rotates at each speed (paper 5.2), identify lifts it and\n"
+         "runs the stepped sine on the four radial inputs (step VI, Fig. 12), all in virtual time on the\n"
+         "realtime loop (bit-identical runs). The twin is FILE, default DIR/rig-sim.json.\n"
          "LIST: comma-separated z-plane poles: 0.98, 0.97+0.01j, 0.97-0.01j, 0.98*16 (repeat).\n"
          "Without --poles, pole_placement uses the paper's choice: all 16 at exp(-sqrt(K_x/m) T_s).\n"
          "Exit status: 0 ok, 1 configuration or design error, 2 bad options.\n";
@@ -88,10 +122,7 @@ Options parse_command_line(int argc, const char* const* argv) {
     } else if (option == "--config") {
       options.config_dir = value();
     } else if (option == "--step") {
-      options.step = value();
-      if (options.step != "model" && options.step != "design") {
-        throw UsageError("--step '" + options.step + "': must be model or design");
-      }
+      options.step = one_of(value(), option, {"model", "design", "liftup", "rotate", "identify"});
     } else if (option == "--method") {
       options.method = value();
       if (options.method != "lqr" && options.method != "pole_placement") {
@@ -107,6 +138,42 @@ Options parse_command_line(int argc, const char* const* argv) {
       options.integrator_gain_s = parse_double(value(), option);
     } else if (option == "--observer-factor") {
       options.observer_factor = parse_double(value(), option);
+    } else if (option == "--observer-method") {
+      options.observer_method = one_of(value(), option, {"kalman", "pole_placement"});
+    } else if (option == "--observer-process-noise") {
+      options.observer_process_noise_a = parse_double(value(), option);
+    } else if (option == "--observer-sensor-noise") {
+      options.observer_sensor_noise_m = parse_double(value(), option);
+    } else if (option == "--plant") {
+      options.plant = one_of(value(), option, {"design", "twin"});
+    } else if (option == "--rig-sim") {
+      options.rig_sim_path = value();
+    } else if (option == "--profile") {
+      options.profile = one_of(value(), option, {"step", "ramp"});
+    } else if (option == "--ramp-s") {
+      options.ramp_s = positive(parse_double(value(), option), option);
+    } else if (option == "--duration") {
+      options.duration_s = positive(parse_double(value(), option), option);
+    } else if (option == "--speeds-rpm") {
+      options.speeds_rpm = parse_number_list(value(), option);
+      for (double rpm : options.speeds_rpm) positive(rpm, option);
+    } else if (option == "--revolutions") {
+      const double n = parse_double(value(), option);
+      if (n < 1 || n > 1000 || n != std::floor(n)) throw UsageError(option + ": must be a whole number in [1, 1000]");
+      options.revolutions = static_cast<int>(n);
+    } else if (option == "--hold") {
+      options.hold_s = parse_double(value(), option);
+      if (*options.hold_s < 0.0) throw UsageError(option + ": must be >= 0");
+    } else if (option == "--f-min") {
+      options.f_min_hz = positive(parse_double(value(), option), option);
+    } else if (option == "--f-max") {
+      options.f_max_hz = positive(parse_double(value(), option), option);
+    } else if (option == "--points") {
+      const double n = parse_double(value(), option);
+      if (n < 1 || n > 160 || n != std::floor(n)) throw UsageError(option + ": must be a whole number in [1, 160]");
+      options.points = static_cast<int>(n);
+    } else if (option == "--trace") {
+      options.trace_path = value();
     } else if (option == "--speed") {
       options.speed_rad_s = parse_double(value(), option);
     } else if (option == "--placement") {
@@ -120,9 +187,7 @@ Options parse_command_line(int argc, const char* const* argv) {
     } else if (option == "--observer-poles") {
       options.observer_poles = parse_pole_list(value(), option);
     } else if (option == "--frequencies") {
-      std::stringstream stream(value());
-      std::string item;
-      while (std::getline(stream, item, ',')) options.frequencies_hz.push_back(parse_double(item, option));
+      options.frequencies_hz = parse_number_list(value(), option);
     } else if (option == "--no-axial") {
       options.axial = false;
     } else {

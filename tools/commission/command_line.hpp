@@ -18,19 +18,34 @@ class UsageError : public std::runtime_error {
 
 struct Options {
   std::string config_dir = "config";
-  std::string step = "design";           ///< model | design
+  std::string step = "design";           ///< model | design | liftup | rotate | identify
   std::string method = "lqr";            ///< lqr | pole_placement
   std::optional<double> max_output_deviation_m;
   std::optional<double> max_input_a;
   std::optional<double> integral_weight;
   std::optional<double> integrator_gain_s;
   std::optional<double> observer_factor;
+  std::optional<std::string> observer_method;    ///< kalman | pole_placement
+  std::optional<double> observer_process_noise_a;
+  std::optional<double> observer_sensor_noise_m;
   std::optional<double> speed_rad_s;
   std::optional<std::string> placement_method;   ///< automatic | schur | robust
   std::vector<std::complex<double>> poles;       ///< empty = the paper's choice
   std::vector<std::complex<double>> observer_poles;
   std::vector<double> frequencies_hz;            ///< closed-loop frequency responses to add
   bool axial = true;                             ///< include the axial PID design
+  // steps liftup and rotate (virtual time on the realtime loop)
+  std::string plant = "design";                  ///< liftup: design (step IV) | twin (step V)
+  std::optional<std::string> rig_sim_path;       ///< the twin's truth; default <config>/rig-sim.json
+  std::string profile = "step";                  ///< liftup: step | ramp
+  std::optional<double> ramp_s;
+  std::optional<double> duration_s;              ///< liftup: simulated time from the lift command
+  std::vector<double> speeds_rpm{150.0, 300.0};  ///< rotate
+  int revolutions = 10;                          ///< rotate: whole turns recorded per speed
+  std::optional<double> hold_s;                  ///< rotate: levitating before the first speed
+  std::string trace_path;                        ///< CSV of the traces (liftup) or recorded samples (rotate)
+  std::optional<double> f_min_hz, f_max_hz;      ///< identify: band (default 1–750 Hz)
+  std::optional<int> points;                     ///< identify: log-spaced points per input
   bool help = false;
 };
 

@@ -1,0 +1,1 @@
+bc_add_gtest(test_commission_rotation SOURCES test_rotation_metrics.cpp test_resting_rotor_check.cpp DEPS commission_experiments LABELS unit)

@@ -228,6 +228,10 @@ rt::twin::RigSimParameters rig_sim_parameters_from_json(const json& doc) {
     s.runout_2x_d_phase_rad = g.in_range("runout_2x_d_phase_rad", -7.0, 7.0);
     s.runout_2x_nd_m = g.non_negative("runout_2x_nd_m", 1e-4);
     s.runout_2x_nd_phase_rad = g.in_range("runout_2x_nd_phase_rad", -7.0, 7.0);
+    s.zero_offset_x_d_m = g.in_range("zero_offset_x_d_m", -1e-4, 1e-4);
+    s.zero_offset_y_d_m = g.in_range("zero_offset_y_d_m", -1e-4, 1e-4);
+    s.zero_offset_x_nd_m = g.in_range("zero_offset_x_nd_m", -1e-4, 1e-4);
+    s.zero_offset_y_nd_m = g.in_range("zero_offset_y_nd_m", -1e-4, 1e-4);
     g.finish();
   }
   {

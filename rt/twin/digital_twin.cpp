@@ -149,6 +149,8 @@ const char* first_invalid_rig_sim_field(const RigSimParameters& p) {
   if (!non_negative(s.lsb_m)) return "sensors.lsb_m";
   for (double v : {s.runout_1x_d_m, s.runout_1x_nd_m, s.runout_2x_d_m, s.runout_2x_nd_m})
     if (!non_negative(v)) return "sensors.runout_*_m";
+  for (double v : {s.zero_offset_x_d_m, s.zero_offset_y_d_m, s.zero_offset_x_nd_m, s.zero_offset_y_nd_m})
+    if (!(std::abs(v) < p.backup.radial_clearance_m)) return "sensors.zero_offset_*_m";
   for (double v : {s.runout_1x_d_phase_rad, s.runout_1x_nd_phase_rad, s.runout_2x_d_phase_rad,
                    s.runout_2x_nd_phase_rad, p.unbalance.d_phase_rad, p.unbalance.nd_phase_rad})
     if (!std::isfinite(v)) return "*_phase_rad";
@@ -379,7 +381,8 @@ void DigitalTwin::latch_inputs() {
   const std::complex<double> runout_d = mul(runout_[0], rotation) + mul(runout_[2], rotation2);
   const std::complex<double> runout_nd = mul(runout_[1], rotation) + mul(runout_[3], rotation2);
   const double values[bus::kPositionChannelCount] = {
-      sd.x() + runout_d.real(), sd.y() + runout_d.imag(), snd.x() + runout_nd.real(), snd.y() + runout_nd.imag(),
+      sd.x() + runout_d.real() + p.sensors.zero_offset_x_d_m, sd.y() + runout_d.imag() + p.sensors.zero_offset_y_d_m,
+      snd.x() + runout_nd.real() + p.sensors.zero_offset_x_nd_m, snd.y() + runout_nd.imag() + p.sensors.zero_offset_y_nd_m,
       axial_z_};
   const double lsb = p.sensors.lsb_m;
   for (std::size_t c = 0; c < bus::kPositionChannelCount; ++c) {

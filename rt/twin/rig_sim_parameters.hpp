@@ -114,6 +114,13 @@ struct SensorParameters {
   double runout_2x_d_phase_rad = 0.0;
   double runout_2x_nd_m = 0.0;
   double runout_2x_nd_phase_rad = 0.0;
+  /// What each radial sensor reads with the rotor at the magnetic centre (the twin's origin, where the
+  /// PM pull vanishes): the sensor zero is set mechanically, not magnetically. A loop that holds the
+  /// reading at 0 keeps the rotor −offset from the centre, where K_x·offset adds to the static load.
+  double zero_offset_x_d_m = 0.0;
+  double zero_offset_y_d_m = 0.0;
+  double zero_offset_x_nd_m = 0.0;
+  double zero_offset_y_nd_m = 0.0;
 };
 
 /// Mass unbalance in the two bearing planes: F = U·Ω²·e^{j(θ+φ)} (kg·m).

@@ -69,7 +69,7 @@ TEST(RigSimConfig, EveryParameterHasASource) {
       ++count;
     }
   }
-  EXPECT_EQ(count, 95);
+  EXPECT_EQ(count, 99);
 }
 
 TEST(RigSimConfig, OutOfRangeValueIsRejectedNamingKeyAndValue) {

@@ -111,6 +111,26 @@ TEST(TwinRuntime, SensorsShowRunoutQuantisedToTheLsbAndTheEncoderAngle) {
   EXPECT_NEAR(std::abs(two_x_nd), 0.7e-6, 10e-9);
 }
 
+TEST(TwinRuntime, SensorZeroOffsetShiftsTheReadingNotTheRotor) {
+  auto p = twin_test::quiet_parameters();
+  p.sensors.lsb_m = 0.0;
+  p.sensors.zero_offset_x_d_m = -3e-6;
+  p.sensors.zero_offset_y_d_m = 6e-6;
+  p.sensors.zero_offset_x_nd_m = 1e-6;
+  p.sensors.zero_offset_y_nd_m = 15e-6;
+  rt::twin::DigitalTwin twin(p);
+  twin.set_rotor_clamped(true);  // held at the magnetic centre
+  twin.step();
+  const auto& nm = twin.inputs().sensors.position_nm;
+  EXPECT_EQ(nm[0], -3000);
+  EXPECT_EQ(nm[1], 6000);
+  EXPECT_EQ(nm[2], 1000);
+  EXPECT_EQ(nm[3], 15000);
+  EXPECT_NEAR(twin.true_state().q.norm(), 0.0, 1e-15) << "the rotor stays at the centre";
+  p.sensors.zero_offset_y_nd_m = p.backup.radial_clearance_m;
+  EXPECT_THROW(rt::twin::DigitalTwin{p}, std::invalid_argument) << "an offset beyond the clearance is no sensor zero";
+}
+
 TEST(TwinRuntime, SensorNoiseHasTheConfiguredSpread) {
   auto p = twin_test::quiet_parameters();
   p.sensors.radial_noise_m = 0.5e-6;

@@ -94,6 +94,7 @@ std::string usage() {
          "                  [--poles LIST] [--observer-poles LIST] [--observer-factor F]\n"
          "                  [--observer-method kalman|pole_placement] [--observer-process-noise AMPS]\n"
          "                  [--observer-sensor-noise METRES] [--placement automatic|schur|robust]\n"
+         "                  [--observer-placement automatic|schur|robust]\n"
          "                  [--speed RAD_PER_S] [--frequencies HZ,HZ,...] [--no-axial]\n"
          "  liftup:          [--plant design|twin] [--profile step|ramp] [--ramp-s S] [--duration S]\n"
          "  rotate:          [--speeds-rpm RPM,RPM,...] [--revolutions N] [--hold S]\n"
@@ -182,6 +183,8 @@ Options parse_command_line(int argc, const char* const* argv) {
           *options.placement_method != "robust") {
         throw UsageError("--placement '" + *options.placement_method + "': must be automatic, schur or robust");
       }
+    } else if (option == "--observer-placement") {
+      options.observer_placement_method = one_of(value(), option, {"automatic", "schur", "robust"});
     } else if (option == "--poles") {
       options.poles = parse_pole_list(value(), option);
     } else if (option == "--observer-poles") {

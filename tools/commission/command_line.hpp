@@ -30,6 +30,7 @@ struct Options {
   std::optional<double> observer_sensor_noise_m;
   std::optional<double> speed_rad_s;
   std::optional<std::string> placement_method;   ///< automatic | schur | robust
+  std::optional<std::string> observer_placement_method;  ///< automatic | schur | robust
   std::vector<std::complex<double>> poles;       ///< empty = the paper's choice
   std::vector<std::complex<double>> observer_poles;
   std::vector<double> frequencies_hz;            ///< closed-loop frequency responses to add

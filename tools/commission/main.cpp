@@ -41,6 +41,7 @@ rt::design::RadialDesign design_from_options(const rt::model::MachineParameters&
   if (options.observer_sensor_noise_m) body["observer_sensor_noise_m"] = *options.observer_sensor_noise_m;
   if (options.speed_rad_s) body["speed_rad_s"] = *options.speed_rad_s;
   if (options.placement_method) body["placement_method"] = *options.placement_method;
+  if (options.observer_placement_method) body["observer_placement_method"] = *options.observer_placement_method;
   if (!options.poles.empty()) body["poles"] = poles_json(options.poles);
   if (!options.observer_poles.empty()) body["observer_poles"] = poles_json(options.observer_poles);
   rt::design::RadialDesignRequest request;

@@ -5,9 +5,10 @@
 /// with y held, x̂ settles to (I − Φ + LC)⁻¹(Γu + Ly) and the next demand is u' = G·u + const with
 ///   G = −K (I − Φ + L C)⁻¹ Γ     (4 × 4, the integrator aside: it moves u only slowly).
 /// An eigenvalue of G above 1 is positive feedback through the estimator: the demand runs to the drive
-/// limit in whatever direction the first transient took, and the rotor stays on the bearing (or is
-/// thrown onto the opposite one). An LQR design has G ≈ −2.3 (each step corrects the last); the paper's
-/// 16-fold pole with an observer 10× faster than it has G ≈ 3.8 (docs/paper.md, Fig. 9).
+/// limit in whatever direction the first transient took. Well above 1 the rotor stays on the bearing
+/// (or is thrown onto the opposite one); just above 1 the integrator drags it off after a long
+/// saturation, with a large overshoot. An LQR design has G ≈ −2.2 (each step corrects the last); the
+/// paper's 16-fold pole with an observer 10× faster than it has G ≈ 3.9 (docs/paper.md, Fig. 9).
 #include <complex>
 #include <vector>
 

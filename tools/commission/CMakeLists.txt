@@ -1,5 +1,5 @@
 # `commission`: steps I-V and the rotation test from the command line (JSON on stdout).
-# The experiments are a library so tests/unit/commission can check them (also in the unit-only
+# The experiments are a library so tests/unit/tools can check them (also in the unit-only
 # sanitizer build, which adds this directory from there and skips the executable).
 bc_add_library(commission_experiments SOURCES twin_experiments.cpp rotation_metrics.cpp resting_rotor_check.cpp identification_step.cpp
   DEPS rt_design rt_ident rt_excite rt_loop rt_bus_sim rt_bus_design_model rt_model nlohmann_json::nlohmann_json)

@@ -4,7 +4,6 @@ if(NOT TARGET commission)
   return()
 endif()
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
-add_test(NAME paper_preset_test
-  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_paper_preset.py
-          --commission $<TARGET_FILE:commission> --repo ${PROJECT_SOURCE_DIR})
-set_tests_properties(paper_preset_test PROPERTIES LABELS integration TIMEOUT 300)
+bc_add_script_test(${Python3_EXECUTABLE} test_paper_preset.py
+  ARGS --commission $<TARGET_FILE:commission> --repo ${PROJECT_SOURCE_DIR})
+set_tests_properties(${BC_TEST_NAME} PROPERTIES TIMEOUT 300)

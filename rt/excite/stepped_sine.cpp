@@ -40,6 +40,9 @@ const char* to_string(AbortReason reason) {
   return "unknown";
 }
 
+PlanError::PlanError(std::string field, double value, const std::string& what)
+    : std::invalid_argument(what), field_(std::move(field)), value_(value) {}
+
 namespace {
 
 constexpr const char* kPositionChannel[5] = {"x_D", "y_D", "x_ND", "y_ND", "z"};
@@ -48,7 +51,7 @@ constexpr const char* kCurrentChannel[5] = {"i_x_D", "i_y_D", "i_x_ND", "i_y_ND"
 [[noreturn]] void bad(const char* field, double value, const char* reason) {
   std::ostringstream os;
   os << field << " = " << value << ": " << reason;
-  throw std::invalid_argument(os.str());
+  throw PlanError(field, value, os.str());
 }
 
 void require_positive(const char* field, double v) {

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Stepped-sine excitation with adaptive amplitude, ramped amplitude changes, lock-in accumulation
-/// and an abort envelope (paper section 5.1 / step VI; issue 6).
+/// and an abort envelope (paper section 5.1 / step VI).
 ///
 /// Off the cycle: a `SteppedSinePlan` (plain data, SI units) is checked and compiled by
 /// `compile_plan` into a fixed-size `SteppedSineSchedule` (coherent grid, sample counts). On the cycle:
@@ -55,6 +55,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -62,7 +63,7 @@
 
 namespace rt::excite {
 
-/// The current demand the sine is superposed on (radial xy inputs in the order of DESIGN.md, axial).
+/// The current demand the sine is superposed on (radial xy inputs D then ND, then axial).
 enum class ExcitationInput : std::uint8_t { x_d = 0, y_d = 1, x_nd = 2, y_nd = 3, axial = 4 };
 inline constexpr int kInputCount = 5;
 inline constexpr int kMaxPoints = 160;   ///< frequency points per input
@@ -136,7 +137,20 @@ struct SteppedSineSchedule {
   double nominal_duration_s() const { return static_cast<double>(nominal_samples) * sample_time_s; }
 };
 
-/// Checks every field; throws std::invalid_argument("field = value: reason") on the first bad one.
+/// What compile_plan throws for the first bad field: the SteppedSinePlan member at fault, its value
+/// and the reason; what() reads "field = value: reason".
+class PlanError : public std::invalid_argument {
+ public:
+  PlanError(std::string field, double value, const std::string& what);
+  const std::string& field() const noexcept { return field_; }
+  double value() const noexcept { return value_; }
+
+ private:
+  std::string field_;
+  double value_;
+};
+
+/// Checks every field; throws PlanError on the first bad one.
 SteppedSineSchedule compile_plan(const SteppedSinePlan& plan, double sample_time_s);
 
 /// One finished point of one input.

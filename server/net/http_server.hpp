@@ -5,7 +5,7 @@
 ///
 /// Per connection: its own strand; body limit, header limit and an idle/read timeout; pipelined
 /// requests answered in order through a bounded response queue whose write loop pops the front only
-/// in on_write (the fix of Beast issue #2739). Requests whose route runs on the job pool complete
+/// in on_write (as boostorg/beast#2739 advises). Requests whose route runs on the job pool complete
 /// asynchronously; the I/O thread never waits for them.
 
 #include <chrono>

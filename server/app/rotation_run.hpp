@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Rotation test runs (paper section 5.2, issue 6): after `POST /api/rig/rotate` the rig service
+/// Rotation test runs (paper section 5.2): after `POST /api/rig/rotate` the rig service
 /// opens a run of kind "rotation" and this tap records it from the telemetry pump.
 ///
 /// Sequence: wait until the loop reports `rotating` and the measured speed is within 3 % of the

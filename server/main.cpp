@@ -11,8 +11,9 @@
 #include "config/loader/server_config.hpp"
 #include "db/errors.hpp"
 #include "db/store.hpp"
-#include "server/app/app.hpp"
-#include "server/api/model_service.hpp"
+#include "server/api/api_dispatcher.hpp"
+#include "server/api/identification_json.hpp"
+#include "server/app/model_service.hpp"
 #include "server/app/rig_service.hpp"
 #include "server/auth/authenticator.hpp"
 #include "server/auth/token_hash.hpp"
@@ -164,11 +165,13 @@ int main(int argc, char** argv) {
     ctx.store = &store;
     ctx.hub = &hub;
     server::jobs::JobPool jobs(1, 16, [&hub](const server::jobs::JobInfo& j) {
-      nlohmann::json job = {{"id", j.id}, {"kind", j.kind}, {"status", j.status}, {"progress", j.progress}};
+      nlohmann::json job = {{"id", j.id}, {"kind", j.kind}, {"status", server::jobs::to_string(j.status)}, {"progress", j.progress}};
       if (!j.detail.empty()) job["detail"] = j.detail;
       hub.broadcast({{"op", "job"}, {"job", job}});
     });
     ctx.jobs = &jobs;
+    server::api::StreamIdentificationAnnouncer identification_announcer(hub);
+    ctx.identification_announcer = &identification_announcer;
 
     try {
       server::app::seed_model_from_config(ctx);
@@ -185,7 +188,7 @@ int main(int argc, char** argv) {
                 << " (rig endpoints answer 503)\n";
     }
 
-    server::app::App app(ctx);
+    server::api::ApiDispatcher app(ctx);
     server::net::HttpServerOptions options;
     options.bind_address = config.bind_address;
     options.port = config.port;

@@ -1,14 +1,16 @@
-#include "server/app/app.hpp"
+#include "server/api/api_dispatcher.hpp"
 
 #include <iostream>
 
 #include "db/store.hpp"
+#include "server/api/problems.hpp"
+#include "server/api/routes.hpp"
 #include "server/auth/authenticator.hpp"
 #include "server/http/problem.hpp"
 #include "server/jobs/job_pool.hpp"
 #include "server/stream/stream_hub.hpp"
 
-namespace server::app {
+namespace server::api {
 
 namespace {
 std::filesystem::path choose_web_root(const std::string& web_dir) {
@@ -19,7 +21,7 @@ std::filesystem::path choose_web_root(const std::string& web_dir) {
 }
 }  // namespace
 
-App::App(AppContext& ctx) : ctx_(ctx), static_files_(choose_web_root(ctx.config.web_dir)) {
+ApiDispatcher::ApiDispatcher(app::AppContext& ctx) : ctx_(ctx), static_files_(choose_web_root(ctx.config.web_dir)) {
   register_system_routes(router_, ctx_);
   register_model_routes(router_, ctx_);
   register_design_routes(router_, ctx_);
@@ -31,13 +33,13 @@ App::App(AppContext& ctx) : ctx_(ctx), static_files_(choose_web_root(ctx.config.
   register_openapi_route(router_);
 }
 
-http::ApiResponse App::handle(http::ApiRequest request) {
+http::ApiResponse ApiDispatcher::handle(http::ApiRequest request) {
   http::ApiResponse result;
   dispatch(std::move(request), [&result](http::ApiResponse r) { result = std::move(r); });
   return result;
 }
 
-void App::dispatch(http::ApiRequest request, std::function<void(http::ApiResponse)> done) {
+void ApiDispatcher::dispatch(http::ApiRequest request, std::function<void(http::ApiResponse)> done) {
   const bool api = request.path == "/api" || request.path.rfind("/api/", 0) == 0;
   if (!api) {
     try {
@@ -46,24 +48,24 @@ void App::dispatch(http::ApiRequest request, std::function<void(http::ApiRespons
       if (auto file = static_files_.serve(request.path)) return done(std::move(*file));
       throw http::ApiError(404, "no such file: " + request.path);
     } catch (...) {
-      return done(http::problem_from_exception(std::current_exception(), request.path));
+      return done(problem_for(std::current_exception(), request.path));
     }
   }
   const http::Route* route = nullptr;
   try {
     route = &router_.match(request);
   } catch (...) {
-    return done(http::problem_from_exception(std::current_exception(), request.path));
+    return done(problem_for(std::current_exception(), request.path));
   }
   auto authorize = [this](http::ApiRequest& r, http::Access a) { ctx_.auth->authorize(r, a); };
   if (route->execution == http::Execution::io_thread || ctx_.jobs == nullptr) {
-    return done(http::run_route(*route, request, authorize));
+    return done(http::run_route(*route, request, authorize, problem_for));
   }
   // Authorise on the I/O thread (cheap, and a refused request never occupies a worker).
   try {
     authorize(request, route->access);
   } catch (...) {
-    return done(http::problem_from_exception(std::current_exception(), request.path));
+    return done(problem_for(std::current_exception(), request.path));
   }
   const std::string kind = route->method + " " + route->pattern;
   const std::string actor = request.principal ? request.principal->name : "";
@@ -74,7 +76,7 @@ void App::dispatch(http::ApiRequest request, std::function<void(http::ApiRespons
     try {
       response = route->handler(*shared_request);
     } catch (...) {
-      response = http::problem_from_exception(std::current_exception(), shared_request->path);
+      response = problem_for(std::current_exception(), shared_request->path);
     }
     const bool failed = response.status >= 400;
     const std::string detail = failed ? response.body : "";
@@ -86,7 +88,7 @@ void App::dispatch(http::ApiRequest request, std::function<void(http::ApiRespons
   }
 }
 
-http::Principal App::authorize_stream(const http::ApiRequest& upgrade, std::string& selected) {
+http::Principal ApiDispatcher::authorize_stream(const http::ApiRequest& upgrade, std::string& selected) {
   if (upgrade.path != "/api/stream") throw http::ApiError(404, "no WebSocket endpoint at " + upgrade.path);
   const std::string origin = upgrade.header("origin");
   if (!origin.empty()) {
@@ -123,6 +125,6 @@ http::Principal App::authorize_stream(const http::ApiRequest& upgrade, std::stri
   return who;
 }
 
-stream::StreamSink& App::stream_sink() { return *ctx_.hub; }
+stream::StreamSink& ApiDispatcher::stream_sink() { return *ctx_.hub; }
 
-}  // namespace server::app
+}  // namespace server::api

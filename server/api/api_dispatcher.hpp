@@ -1,18 +1,19 @@
 #pragma once
 /// @file
-/// The application behind the Beast server: routes /api/* through the router (auth, handlers on
-/// the I/O thread or on the job pool, problem+json in one place) and everything else to the static
-/// UI; authenticates WebSocket upgrades (token + Origin).
+/// What the Beast server hands every request to: /api/* through the router (auth, handlers on the
+/// I/O thread or on the job pool, problem+json through problems.hpp) and everything else to the
+/// static UI; authenticates WebSocket upgrades (token + Origin).
 
 #include "server/app/app_context.hpp"
+#include "server/http/router.hpp"
 #include "server/http/static_files.hpp"
 #include "server/net/http_server.hpp"
 
-namespace server::app {
+namespace server::api {
 
-class App : public net::Dispatcher {
+class ApiDispatcher : public net::Dispatcher {
  public:
-  explicit App(AppContext& ctx);
+  explicit ApiDispatcher(app::AppContext& ctx);
 
   void dispatch(http::ApiRequest request, std::function<void(http::ApiResponse)> done) override;
   http::Principal authorize_stream(const http::ApiRequest& upgrade, std::string& selected_subprotocol) override;
@@ -25,10 +26,10 @@ class App : public net::Dispatcher {
   void set_port(unsigned short port) { port_ = port; }
 
  private:
-  AppContext& ctx_;
+  app::AppContext& ctx_;
   http::Router router_;
   http::StaticFiles static_files_;
   unsigned short port_ = 0;
 };
 
-}  // namespace server::app
+}  // namespace server::api

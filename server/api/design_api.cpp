@@ -5,15 +5,18 @@
 #include "rt/design/axial_pid.hpp"
 #include "rt/design/gain_set_conversion.hpp"
 #include "rt/design/radial_design.hpp"
-#include "server/api/gainset_service.hpp"
-#include "server/api/json_matrix.hpp"
-#include "server/api/model_service.hpp"
+#include "server/api/routes.hpp"
+#include "server/app/gainset_service.hpp"
+#include "server/app/json_matrix.hpp"
+#include "server/app/model_service.hpp"
 #include "server/app/app_context.hpp"
 #include "server/app/rig_service.hpp"
 #include "server/http/json_body.hpp"
 #include "server/http/problem.hpp"
 
-namespace server::app {
+namespace server::api {
+
+using namespace server::app;  // the domain this module maps to HTTP
 
 using nlohmann::json;
 using http::ApiError;
@@ -230,4 +233,4 @@ void register_design_routes(http::Router& router, AppContext& ctx) {
               {"Make a gain set the rig's active one. 422 unless stable on the current model; 409 unless the rig state allows the switch.", "{}", {}, {404, 422, 503}}});
 }
 
-}  // namespace server::app
+}  // namespace server::api

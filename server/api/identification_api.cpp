@@ -7,6 +7,9 @@
 
 #include "db/store.hpp"
 #include "rt/ident/export/mat_export.hpp"
+#include "server/api/identification_json.hpp"
+#include "server/api/identification_request.hpp"
+#include "server/api/routes.hpp"
 #include "server/app/app_context.hpp"
 #include "server/app/identification_results.hpp"
 #include "server/app/identification_service.hpp"
@@ -14,7 +17,9 @@
 #include "server/http/json_body.hpp"
 #include "server/http/problem.hpp"
 
-namespace server::app {
+namespace server::api {
+
+using namespace server::app;  // the domain this module maps to HTTP
 
 using nlohmann::json;
 using http::ApiError;
@@ -65,14 +70,30 @@ ApiResponse mat_export(const AppContext& ctx, std::int64_t run_id) {
   return res;
 }
 
+/// Live points while the job runs, the stored evaluation after.
+json frf_json(const AppContext& ctx, std::int64_t run_id) {
+  if (ctx.rig)
+    if (const auto job = ctx.rig->identification().job_of(run_id); job && job->running()) return live_frf_json(*job);
+  return stored_frf_json(ctx, run_id);
+}
+
+/// Live progress of the rig's current or last job, else the stored run's.
+json progress_of(const AppContext& ctx, std::int64_t run_id) {
+  if (!ctx.rig) {
+    json j = stored_frf_json(ctx, run_id)["progress"];
+    return j.is_null() ? json{{"run_id", run_id}} : j;
+  }
+  if (const auto job = ctx.rig->identification().job_of(run_id)) return progress_json(job->progress());
+  return stored_progress_json(ctx, run_id);
+}
+
 ApiResponse get_frf(AppContext& ctx, ApiRequest& r) {
   for (const auto& [key, value] : r.query)
     if (key != "format") throw ApiError(400, "unknown query parameter '" + key + "' (allowed: format)", key);
   const auto id = http::parse_path_id(r, "id");
   const auto format = r.query_param("format").value_or("json");
   if (format == "json") {
-    const json doc = ctx.rig ? ctx.rig->identification().frf(id) : stored_frf_json(ctx, id);
-    return ApiResponse::json(200, doc.dump());
+    return ApiResponse::json(200, frf_json(ctx, id).dump());
   }
   if (format == "csv") {
     ApiResponse res;
@@ -92,7 +113,9 @@ void register_identification_routes(http::Router& router, AppContext& ctx) {
   router.add({"POST", "/api/identifications", http::Access::operator_control, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 const json body = http::parse_json_object_body(r);
-                return ApiResponse::json(202, identification(ctx).start(body, r.principal->name).dump());
+                auto& service = identification(ctx);  // 503 before the body is judged, as without a rig
+                auto request = parse_identification_request(body, service.machine());
+                return ApiResponse::json(202, start_json(service.start(std::move(request), r.principal->name)).dump());
               },
               {"Step VI: adaptive stepped-sine identification on the levitating rotor (runs on its own thread; "
                "progress over GET /api/identifications/{run_id} and ident_progress/ident_point stream messages). "
@@ -102,11 +125,7 @@ void register_identification_routes(http::Router& router, AppContext& ctx) {
   router.add({"GET", "/api/identifications/{run_id}", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 const auto id = http::parse_path_id(r, "run_id");
-                const json out = ctx.rig ? ctx.rig->identification().status(id) : [&] {
-                  json j = stored_frf_json(ctx, id)["progress"];
-                  return j.is_null() ? json{{"run_id", id}} : j;
-                }();
-                return ApiResponse::json(200, out.dump());
+                return ApiResponse::json(200, progress_of(ctx, id).dump());
               },
               {"Progress of an identification: status, phase, fraction, elapsed_s, time_left_s (wall), records.", "", {}, {404}}});
 
@@ -114,7 +133,8 @@ void register_identification_routes(http::Router& router, AppContext& ctx) {
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_fields(http::parse_json_object_body(r), {});
                 const auto id = http::parse_path_id(r, "run_id");
-                return ApiResponse::json(202, identification(ctx).abort(id, r.principal->name).dump());
+                identification(ctx).abort(id, r.principal->name);
+                return ApiResponse::json(202, json{{"run_id", id}, {"status", "aborting"}}.dump());
               },
               {"Clean abort: the excitation ramps to zero, the rotor stays levitating, finished points are kept and evaluated.",
                "{}", {}, {404, 409, 503}}});
@@ -126,4 +146,4 @@ void register_identification_routes(http::Router& router, AppContext& ctx) {
                "", {"format"}, {404, 409, 422}}});
 }
 
-}  // namespace server::app
+}  // namespace server::api

@@ -1,48 +1,23 @@
 // Step I: GET /api/model, PUT /api/model, GET /api/models/{id}.
-#include <fstream>
-#include <iostream>
-#include <mutex>
-
 #include "config/loader/machine_config.hpp"
 #include "db/store.hpp"
 #include "rt/model/discretisation.hpp"
 #include "rt/model/radial_model.hpp"
-#include "server/api/json_matrix.hpp"
-#include "server/api/model_service.hpp"
+#include "server/api/routes.hpp"
+#include "server/app/json_matrix.hpp"
+#include "server/app/model_service.hpp"
 #include "server/app/app_context.hpp"
 #include "server/http/json_body.hpp"
 #include "server/http/problem.hpp"
 
-namespace server::app {
+namespace server::api {
+
+using namespace server::app;  // the domain this module maps to HTTP
 
 using nlohmann::json;
 using http::ApiError;
 using http::ApiRequest;
 using http::ApiResponse;
-
-namespace {
-
-/// Collects {"source", "note"} of every leaf {"value": ...} into a flat dotted-key map.
-void collect_provenance(const json& doc, const std::string& prefix, const std::string& fallback, json& out) {
-  if (!doc.is_object()) return;
-  for (auto it = doc.begin(); it != doc.end(); ++it) {
-    const std::string key = prefix.empty() ? it.key() : prefix + "." + it.key();
-    const auto& v = it.value();
-    if (v.is_object() && v.contains("value")) {
-      json p = {{"source", v.value("source", fallback)}};
-      if (v.contains("note")) p["note"] = v["note"];
-      out[key] = p;
-    } else if (v.is_object()) {
-      collect_provenance(v, key, fallback, out);
-    } else if (v.is_number()) {
-      out[key] = {{"source", fallback}};
-    }
-  }
-}
-
-std::mutex seed_mutex;
-
-}  // namespace
 
 json model_json(const db::ModelRecord& record) {
   json out = {{"id", record.id},
@@ -72,31 +47,6 @@ json model_json(const db::ModelRecord& record) {
   return out;
 }
 
-CurrentModel current_model(const AppContext& ctx) {
-  auto record = ctx.store->latest_model(kModelLineage);
-  if (!record)
-    throw ApiError(503, "no model stored yet and " + ctx.config.config_dir +
-                            "/machine.json could not be loaded; PUT /api/model first");
-  return {*record, cfg::parse_machine_parameters(record->parameters)};
-}
-
-void seed_model_from_config(AppContext& ctx) {
-  std::lock_guard lock(seed_mutex);
-  if (ctx.store->latest_model(kModelLineage)) return;
-  const auto file = std::filesystem::path(ctx.config.config_dir) / "machine.json";
-  std::ifstream in(file);
-  if (!in) {
-    std::cerr << "bc-server: " << file.string() << " not found; no model until PUT /api/model\n";
-    return;
-  }
-  const json doc = json::parse(in);
-  const auto params = cfg::parse_machine_parameters(doc);
-  json provenance = json::object();
-  collect_provenance(doc, "", "config/machine.json", provenance);
-  auto record = ctx.store->create_model(kModelLineage, cfg::machine_parameters_to_json(params), provenance);
-  ctx.log_event("model", "server", {{"action", "seeded"}, {"model_id", record.id}, {"from", file.string()}});
-}
-
 void register_model_routes(http::Router& router, AppContext& ctx) {
   router.add({"GET", "/api/model", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest&) { return ApiResponse::json(200, model_json(current_model(ctx).record).dump()); },
@@ -113,19 +63,11 @@ void register_model_routes(http::Router& router, AppContext& ctx) {
               [&ctx](ApiRequest& r) {
                 const json body = http::parse_json_object_body(r);
                 if (body.empty()) throw ApiError(400, "request body must hold the machine parameters");
-                // Validates every field; cfg::ConfigError names the dotted key and value (→ 422).
-                const auto params = cfg::parse_machine_parameters(body);
-                json provenance = json::object();
-                collect_provenance(body, "", "operator:" + r.principal->name, provenance);
-                auto latest = ctx.store->latest_model(kModelLineage);
-                auto record = ctx.store->create_model(
-                    kModelLineage, cfg::machine_parameters_to_json(params), provenance,
-                    latest ? std::optional<std::int64_t>(latest->id) : std::nullopt);
-                ctx.log_event("model", r.principal->name, {{"action", "new_version"}, {"model_id", record.id}, {"version", record.version}});
+                const auto record = app::create_model_version(ctx, body, r.principal->name);
                 return ApiResponse::json(201, model_json(record).dump());
               },
               {"New machine parameters (same schema as config/machine.json; bare numbers allowed) → a new stored model version.",
                R"({"mass_kg": 11.65, "...": "every machine.json key"})", {}, {422}}});
 }
 
-}  // namespace server::app
+}  // namespace server::api

@@ -2,10 +2,13 @@
 #include <mutex>
 #include <set>
 
+#include "server/api/routes.hpp"
 #include "server/app/app_context.hpp"
 #include "server/http/problem.hpp"
 
-namespace server::app {
+namespace server::api {
+
+using app::kSoftwareVersion;
 
 using nlohmann::json;
 
@@ -110,4 +113,4 @@ void register_openapi_route(http::Router& router) {
               {"This OpenAPI 3 description.", "", {}, {}}});
 }
 
-}  // namespace server::app
+}  // namespace server::api

@@ -1,13 +1,16 @@
 // Step V: rig state, lift-up, land, trip, rotate. 503 when no rig is running.
 #include <cmath>
 
+#include "server/api/routes.hpp"
 #include "server/app/app_context.hpp"
-#include "server/app/identification_rotation.hpp"
+#include "server/app/rotation_run.hpp"
 #include "server/app/rig_service.hpp"
 #include "server/http/json_body.hpp"
 #include "server/http/problem.hpp"
 
-namespace server::app {
+namespace server::api {
+
+using namespace server::app;  // the domain this module maps to HTTP
 
 using nlohmann::json;
 using http::ApiError;
@@ -90,4 +93,4 @@ void register_rig_routes(http::Router& router, AppContext& ctx) {
                R"({"speed_rpm":300,"revolutions":20})", {}, {422, 503}}});
 }
 
-}  // namespace server::app
+}  // namespace server::api

@@ -11,11 +11,14 @@
 #include "db/errors.hpp"
 #include "db/store.hpp"
 #include "rt/ident/export/mat_export.hpp"
+#include "server/api/routes.hpp"
 #include "server/app/app_context.hpp"
 #include "server/http/json_body.hpp"
 #include "server/http/problem.hpp"
 
-namespace server::app {
+namespace server::api {
+
+using namespace server::app;  // the domain this module maps to HTTP
 
 using nlohmann::json;
 using http::ApiError;
@@ -299,4 +302,4 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
                {"format", "channels", "from", "to"}, {400, 404, 422}}});
 }
 
-}  // namespace server::app
+}  // namespace server::api

@@ -8,16 +8,19 @@
 #include "db/store.hpp"
 #include "rt/bus/design_model/design_model_bus.hpp"
 #include "rt/loop/liftup.hpp"
-#include "server/api/gainset_service.hpp"
-#include "server/api/liftup_requirements.hpp"
-#include "server/api/model_service.hpp"
+#include "server/api/routes.hpp"
+#include "server/app/gainset_service.hpp"
+#include "server/app/liftup_requirements.hpp"
+#include "server/app/model_service.hpp"
 #include "server/app/app_context.hpp"
 #include "server/app/loop_config.hpp"
 #include "server/http/json_body.hpp"
 #include "server/http/problem.hpp"
 #include "server/jobs/job_pool.hpp"
 
-namespace server::app {
+namespace server::api {
+
+using namespace server::app;  // the domain this module maps to HTTP
 
 using nlohmann::json;
 using http::ApiError;
@@ -145,4 +148,4 @@ void register_simulation_routes(http::Router& router, AppContext& ctx) {
                R"({"gainset_id":1,"duration_s":0.8,"profile":"step"})", {}, {404, 422, 503}}});
 }
 
-}  // namespace server::app
+}  // namespace server::api

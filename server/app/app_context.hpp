@@ -1,16 +1,16 @@
 #pragma once
 /// @file
-/// What every API module needs: config, auth, store, stream hub, job pool, the rig (when present).
+/// What the services share: config, store, stream hub, job pool, auth, the rig (when present).
 
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "config/loader/server_config.hpp"
-#include "server/http/router.hpp"
 
 namespace db {
 class Store;
@@ -28,6 +28,7 @@ class JobPool;
 namespace server::app {
 
 class RigService;
+class IdentificationAnnouncer;
 
 inline constexpr const char* kSoftwareVersion = "0.1.0";
 
@@ -38,6 +39,8 @@ struct AppContext {
   stream::StreamHub* hub = nullptr;
   jobs::JobPool* jobs = nullptr;
   RigService* rig = nullptr;  ///< null when no rig is running (rig endpoints answer 503)
+  /// How identification jobs reach clients (the API layer's stream messages); required by a rig.
+  IdentificationAnnouncer* identification_announcer = nullptr;
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
 
   /// Logs an event in the store and broadcasts it to stream clients. Never throws (a failure to
@@ -46,24 +49,12 @@ struct AppContext {
                  std::optional<std::int64_t> run_id = std::nullopt) const;
 };
 
-/// The running rig; throws http::ApiError 503 naming the configured rig when none could be started.
+/// The running rig; throws Unavailable naming the configured rig when none could be started.
 RigService& running_rig(const AppContext& ctx);
 
 /// Current time, ns since the Unix epoch.
 std::int64_t now_ns();
 /// ISO 8601 UTC text of a time in ns since the epoch ("2026-12-11T23:40:00.123Z").
 std::string iso_time(std::int64_t ns);
-
-/// Route registration, one function per API module.
-void register_system_routes(http::Router& router, AppContext& ctx);
-void register_model_routes(http::Router& router, AppContext& ctx);
-void register_design_routes(http::Router& router, AppContext& ctx);
-void register_run_routes(http::Router& router, AppContext& ctx);
-void register_rig_routes(http::Router& router, AppContext& ctx);
-void register_simulation_routes(http::Router& router, AppContext& ctx);
-void register_identification_routes(http::Router& router, AppContext& ctx);
-void register_retune_routes(http::Router& router, AppContext& ctx);
-/// GET /api/openapi.json: registered last, describes every route in `router`.
-void register_openapi_route(http::Router& router);
 
 }  // namespace server::app

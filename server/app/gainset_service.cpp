@@ -1,10 +1,10 @@
-#include "server/api/gainset_service.hpp"
+#include "server/app/gainset_service.hpp"
 
 #include "rt/model/discretisation.hpp"
 #include "rt/model/radial_model.hpp"
-#include "server/api/json_matrix.hpp"
+#include "server/app/json_matrix.hpp"
 #include "server/app/app_context.hpp"
-#include "server/http/problem.hpp"
+#include "server/app/errors.hpp"
 
 namespace server::app {
 
@@ -13,7 +13,7 @@ using nlohmann::json;
 namespace {
 Eigen::MatrixXd stored(const db::GainSetRecord& g, const char* key) {
   if (!g.matrices.contains(key))
-    throw http::ApiError(422, "gain set " + std::to_string(g.id) + " has no matrix '" + key + "'", key);
+    throw Rejected("gain set " + std::to_string(g.id) + " has no matrix '" + key + "'", key);
   return matrix_from_json(g.matrices[key], key);
 }
 }  // namespace
@@ -26,7 +26,7 @@ StabilityVerdict check_gain_set_on_model(const db::GainSetRecord& g, const rt::m
   const double gain = g.matrices.value("integrator_gain_s", 1.0);
   const Eigen::Index n = d.phi.rows(), ng = phi_g.rows(), p = d.c.rows();
   if (ng != k.cols() || l.rows() != ng || k_i.rows() != d.gamma.cols() || d.c.cols() != n || c_g.rows() != p)
-    throw http::ApiError(422, "gain set " + std::to_string(g.id) + " does not fit the current model's dimensions");
+    throw Rejected("gain set " + std::to_string(g.id) + " does not fit the current model's dimensions");
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n + ng + p, n + ng + p);
   a.block(0, 0, n, n) = d.phi;
   a.block(0, n, n, ng) = -d.gamma * k;
@@ -49,7 +49,7 @@ rt::control::RadialGainSet radial_gain_set_from_record(const db::GainSetRecord& 
   if (n < 1 || n > rt::control::kMaxEstimatorStates || phi.cols() != n || gamma.rows() != n ||
       gamma.cols() != 4 || c.rows() != 4 || c.cols() != n || k.rows() != 4 || k.cols() != n ||
       k_i.rows() != 4 || k_i.cols() != 4 || l.rows() != n || l.cols() != 4)
-    throw http::ApiError(422, "gain set " + std::to_string(g.id) + " matrices do not form a 4-input, 4-output runtime gain set");
+    throw Rejected("gain set " + std::to_string(g.id) + " matrices do not form a 4-input, 4-output runtime gain set");
   rt::control::RadialGainSet out;
   out.n_states = n;
   out.sample_time_s = g.matrices.value("sample_time_s", 50e-6);

@@ -26,7 +26,7 @@ struct StabilityVerdict {
 StabilityVerdict check_gain_set_on_model(const db::GainSetRecord& gain_set,
                                          const rt::model::MachineParameters& plant);
 
-/// Throws ApiError 422 if the stored matrices do not form a runtime gain set.
+/// Throws Rejected if the stored matrices do not form a runtime gain set.
 rt::control::RadialGainSet radial_gain_set_from_record(const db::GainSetRecord& gain_set);
 rt::control::AxialPidGains axial_gains_from_record(const db::GainSetRecord& gain_set);
 

@@ -1,4 +1,4 @@
-#include "server/app/identification_progress.hpp"
+#include "server/app/identification_eta.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -146,7 +146,7 @@ json point_json(const rt::excite::PointRecord& r, std::size_t index) {
                          {"snr_db", snr_db_from_coherence(r.lock_in.coherence[c])}});
   }
   return {{"index", index},
-          {"input", api_input_name(r.input)},
+          {"input", input_name(r.input)},
           {"point_index", r.point_index},
           {"frequency_hz", r.frequency_hz},
           {"amplitude_a", r.amplitude_a},

@@ -11,18 +11,16 @@
 #include "rt/ident/flexible_model.hpp"
 #include "rt/ident/parameter_fit.hpp"
 #include "rt/ident/retune.hpp"
-#include "server/api/gainset_service.hpp"
-#include "server/api/json_matrix.hpp"
+#include "server/app/gainset_service.hpp"
+#include "server/app/json_matrix.hpp"
 #include "server/app/app_context.hpp"
+#include "server/app/errors.hpp"
 #include "server/app/identification_results.hpp"
-#include "server/http/json_body.hpp"
-#include "server/http/problem.hpp"
 #include "server/jobs/job_pool.hpp"
 
 namespace server::app {
 
 using nlohmann::json;
-using http::ApiError;
 
 namespace {
 
@@ -72,47 +70,31 @@ json identified_parameters(const json& parent, const rt::ident::FlexibleModelPar
   return out;
 }
 
-double number_field(const json& body, const char* field, double fallback, double min, double max) {
-  const auto v = http::optional_number(body, field);
-  if (!v) return fallback;
-  http::check_range(field, *v, min, max);
-  return *v;
-}
-
 }  // namespace
 
-json retune_from_identification(AppContext& ctx, const json& body, const std::string& actor) {
-  http::reject_unknown_fields(body, {"identification_run_id", "max_output_deviation_m", "max_input_a", "integral_weight",
-                                     "observer_input_noise_a", "observer_sensor_noise_m", "name"});
-  const auto run_id = http::optional_id(body, "identification_run_id");
-  if (!run_id) throw ApiError(400, "field 'identification_run_id' is required", "identification_run_id");
-  rt::ident::RetuneRequest request;
-  request.max_output_deviation_m = number_field(body, "max_output_deviation_m", request.max_output_deviation_m, 1e-7, 1e-3);
-  request.max_input_a = number_field(body, "max_input_a", request.max_input_a, 0.01, 100.0);
-  request.integral_weight = number_field(body, "integral_weight", request.integral_weight, 0.0, 1e15);
-  request.observer_input_noise_a = number_field(body, "observer_input_noise_a", request.observer_input_noise_a, 1e-6, 100.0);
-  request.observer_sensor_noise_m = number_field(body, "observer_sensor_noise_m", request.observer_sensor_noise_m, 1e-10, 1e-4);
-  const std::string name = http::optional_string(body, "name").value_or("retune");
-  if (name.empty() || name.size() > 64) throw ApiError(422, "field 'name' must be 1..64 characters", "name");
+json retune_from_identification(AppContext& ctx, const RetuneInput& in, const std::string& actor) {
+  const std::int64_t run_id = in.identification_run_id;
+  const rt::ident::RetuneRequest& request = in.design;
+  const std::string& name = in.name;
 
   db::RunRecord ident;
   try {
-    ident = ctx.store->get_run(*run_id);
+    ident = ctx.store->get_run(run_id);
   } catch (const db::NotFound&) {
-    throw ApiError(404, "no run " + std::to_string(*run_id), "identification_run_id");
+    throw NotFound("no run " + std::to_string(run_id), "identification_run_id");
   }
   if (ident.kind != "identification")
-    throw ApiError(422, "run " + std::to_string(*run_id) + " is a " + ident.kind + " run, not an identification", "identification_run_id");
+    throw FieldError("identification_run_id", std::to_string(run_id), "is a " + ident.kind + " run, not an identification");
   if (ident.status == "running")
-    throw ApiError(409, "identification run " + std::to_string(*run_id) + " is still running", "identification_run_id");
+    throw Busy("identification run " + std::to_string(run_id) + " is still running", "identification_run_id");
   std::vector<rt::ident::FrfPoint> frf;
   std::vector<rt::ident::Matrix4cd> overlay;
-  frf_points_from_rows(ctx.store->list_frf_points(*run_id), frf, overlay);
+  frf_points_from_rows(ctx.store->list_frf_points(run_id), frf, overlay);
   if (frf.size() < kMinFitFrequencies)
-    throw ApiError(422, "run " + std::to_string(*run_id) + " has " + std::to_string(frf.size()) +
-                            " radial FRF frequencies; the fit needs at least " + std::to_string(kMinFitFrequencies),
-                   "identification_run_id");
-  if (!ident.model_id) throw ApiError(422, "run " + std::to_string(*run_id) + " names no model", "identification_run_id");
+    throw FieldError("identification_run_id", std::to_string(run_id),
+                     "has " + std::to_string(frf.size()) + " radial FRF frequencies; the fit needs at least " +
+                         std::to_string(kMinFitFrequencies));
+  if (!ident.model_id) throw FieldError("identification_run_id", std::to_string(run_id), "names no model");
   const db::ModelRecord parent = ctx.store->get_model(*ident.model_id);
   const rt::model::MachineParameters machine = cfg::parse_machine_parameters(parent.parameters);
   const int latency = ident.config.value("latency_cycles", 1);
@@ -129,16 +111,16 @@ json retune_from_identification(AppContext& ctx, const json& body, const std::st
   try {
     fit = rt::ident::fit_model(frf, start);
   } catch (const std::invalid_argument& e) {
-    throw ApiError(422, std::string("model fit failed: ") + e.what(), "identification_run_id");
+    throw Rejected(std::string("model fit failed: ") + e.what(), "identification_run_id");
   }
   if (ctx.jobs) ctx.jobs->report_progress(0.5);
   rt::ident::RetuneResult design;
   try {
     design = rt::ident::retune_lqr(fit.model, request);
   } catch (const std::invalid_argument& e) {
-    throw ApiError(422, std::string("redesign refused: ") + e.what());
+    throw Rejected(std::string("redesign refused: ") + e.what());
   } catch (const rt::design::DesignError& e) {
-    throw ApiError(422, std::string("redesign failed: ") + e.what());
+    throw Rejected(std::string("redesign failed: ") + e.what());
   }
   if (ctx.jobs) ctx.jobs->report_progress(0.8);
   std::vector<double> f;
@@ -164,12 +146,12 @@ json retune_from_identification(AppContext& ctx, const json& body, const std::st
                          {"modal_gain", matrix_to_json(fit.modal_gain)}};
   // New model version (lineage rig_identified).
   json provenance = parent.provenance.is_object() ? parent.provenance : json::object();
-  provenance["flexible_model"] = {{"source", "identified"}, {"identification_run_id", *run_id}, {"parameters", flexible_json(fit.model)}};
+  provenance["flexible_model"] = {{"source", "identified"}, {"identification_run_id", run_id}, {"parameters", flexible_json(fit.model)}};
   provenance["fit"] = {{"final_rms", fit.final_rms}, {"max_magnitude_error_db", fit.max_magnitude_error_db},
                        {"max_phase_error_deg", fit.max_phase_error_deg}, {"converged", fit.converged}};
   for (const char* key : {"position_stiffness_n_per_m", "current_stiffness_n_per_a", "current_loop_bandwidth_rad_s"})
-    provenance[key] = {{"source", "identified"}, {"note", "fit to the FRF of run " + std::to_string(*run_id)}};
-  const db::ModelRecord model = ctx.store->create_model(kIdentifiedLineage, identified_parameters(parent.parameters, fit.model, *run_id),
+    provenance[key] = {{"source", "identified"}, {"note", "fit to the FRF of run " + std::to_string(run_id)}};
+  const db::ModelRecord model = ctx.store->create_model(kIdentifiedLineage, identified_parameters(parent.parameters, fit.model, run_id),
                                                         provenance, parent.id);
 
   // New gain set on it; the axial PID of the gain set used during the identification.
@@ -177,7 +159,7 @@ json retune_from_identification(AppContext& ctx, const json& body, const std::st
   input.model_id = model.id;
   input.name = name;
   input.method = "lqr_flexible";
-  input.inputs = {{"identification_run_id", *run_id},
+  input.inputs = {{"identification_run_id", run_id},
                   {"max_output_deviation_m", request.max_output_deviation_m},
                   {"max_input_a", request.max_input_a},
                   {"integral_weight", request.integral_weight},
@@ -207,7 +189,7 @@ json retune_from_identification(AppContext& ctx, const json& body, const std::st
                    {"dare_relative_residual", design.dare_relative_residual},
                    {"predicted", predicted},
                    {"predicted_on_measured", on_measured},
-                   {"identification_run_id", *run_id}};
+                   {"identification_run_id", run_id}};
   const db::GainSetRecord gs = ctx.store->create_gain_set(input);
 
   const auto limits = rt::ident::iso14839_3_sensitivity_limits();
@@ -221,14 +203,14 @@ json retune_from_identification(AppContext& ctx, const json& body, const std::st
                       {"limits", {{"ab", limits.ab}, {"bc", limits.bc}, {"cd", limits.cd}}},
                       {"source", limits.source},
                       {"predicted_on_measured", on_measured}});
-  json out = {{"model_id", model.id}, {"gainset_id", gs.id}, {"identification_run_id", *run_id},
+  json out = {{"model_id", model.id}, {"gainset_id", gs.id}, {"identification_run_id", run_id},
               {"fit", fit_json}, {"design", design_json}, {"gainset", gain_set_json(gs, false)}};
 
   db::RunStart retune_run;
   retune_run.kind = "retune";
   retune_run.model_id = model.id;
   retune_run.gain_set_id = gs.id;
-  retune_run.parent_run_id = *run_id;
+  retune_run.parent_run_id = run_id;
   retune_run.config = {{"request", input.inputs}, {"actor", actor}};
   retune_run.software_version = kSoftwareVersion;
   const auto run = ctx.store->begin_run(retune_run);

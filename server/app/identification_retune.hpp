@@ -12,18 +12,27 @@
 ///     copied from the gain set active during the identification), with predicted closed-loop and
 ///     observer poles, stability, predicted S_i peaks on the fitted model and on the measured G.
 ///  5. A run of kind "retune" with the answer as its metrics.
-/// Errors: 404 unknown run, 422 not an identification / too few FRF points / fit or design failed,
-/// 409 the identification is still running.
+/// Errors (errors.hpp): NotFound unknown run; FieldError not an identification, too few FRF points,
+/// no model; Rejected fit or design failed; Busy the identification is still running.
 
+#include <cstdint>
 #include <string>
 
 #include <nlohmann/json.hpp>
+
+#include "rt/ident/retune.hpp"
 
 namespace server::app {
 
 struct AppContext;
 
-/// Validates the body (400/422 naming the field) and does everything above. Returns the 201 body.
-nlohmann::json retune_from_identification(AppContext& ctx, const nlohmann::json& body, const std::string& actor);
+struct RetuneInput {
+  std::int64_t identification_run_id = 0;
+  rt::ident::RetuneRequest design;  ///< Bryson weights and observer noise of the redesign
+  std::string name = "retune";      ///< of the new gain set
+};
+
+/// Does everything above and returns the answer, which is also the retune run's metrics.
+nlohmann::json retune_from_identification(AppContext& ctx, const RetuneInput& input, const std::string& actor);
 
 }  // namespace server::app

@@ -1,15 +1,12 @@
 #pragma once
 /// @file
-/// Step VI in the server: one stepped-sine identification at a time on the live runtime, on its own
-/// thread (never an I/O thread), with live progress and points over the stream hub, and the
-/// evaluation (FRF, model overlay, first mode, ISO 14839-3/-2) stored with the run at the end —
-/// also after an abort (finished points are kept). Owned by the rig service, which stops it before
-/// it lands the rotor at shutdown.
-///
-/// Stream messages (docs/api.md): ident_progress (every 0.5 s wall and at the end), ident_point
-/// (every finished point), ident_done (evaluation stored).
+/// Step VI in the server: one identification at a time on the live runtime. start() checks the
+/// rig, opens the run and starts an IdentificationJob (identification_job.hpp) on its own thread
+/// (never an I/O thread). The job announces progress and points through the IdentificationAnnouncer
+/// in AppContext (the API layer's stream messages, docs/api.md) and stores the evaluation with the
+/// run at the end, also after an abort (finished points are kept). Owned by the rig service, which
+/// stops it before it lands the rotor at shutdown.
 
-#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -17,10 +14,12 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "db/records.hpp"
 #include "rt/model/machine_parameters.hpp"
+#include "server/app/identification_job.hpp"
+#include "server/app/identification_plan.hpp"
 
 namespace rt::loop {
 class RigRuntime;
@@ -40,42 +39,47 @@ struct IdentificationRig {
   std::function<std::optional<std::int64_t>()> recording_run_id;  ///< the lift-up run recording samples
 };
 
+/// What start() reports besides the job's first progress.
+struct IdentificationStart {
+  JobProgress progress;
+  std::vector<double> frequencies_hz;              ///< the sweep's grid
+  std::vector<rt::excite::ExcitationInput> inputs;
+  std::optional<std::int64_t> parent_run_id;       ///< the lift-up recording it runs in
+  double nominal_s = 0.0;                          ///< the plan's nominal length, rig s
+};
+
 class IdentificationService {
  public:
+  /// Throws std::logic_error when ctx has no identification announcer.
   IdentificationService(AppContext& ctx, IdentificationRig rig);
   ~IdentificationService();
   IdentificationService(const IdentificationService&) = delete;
   IdentificationService& operator=(const IdentificationService&) = delete;
 
-  /// Validates the body (400/422 naming the field), requires a levitating rotor and no running
-  /// identification (409), creates the run and starts the job. Returns the 202 body.
-  nlohmann::json start(const nlohmann::json& body, const std::string& actor);
-  /// Progress of a run (live while it runs, the stored final progress after). 404 if the run is
-  /// not an identification.
-  nlohmann::json status(std::int64_t run_id) const;
-  /// Requests a clean abort. 409 unless that run is running.
-  nlohmann::json abort(std::int64_t run_id, const std::string& actor);
-  /// GET /api/runs/{id}/frf: live points while running, the stored evaluation after.
-  nlohmann::json frf(std::int64_t run_id) const;
+  /// Requires a levitating rotor (WrongState) and no running identification (Busy; Unavailable
+  /// while shutting down), creates the run and starts the job.
+  IdentificationStart start(IdentificationRequest request, const std::string& actor);
+  /// The current or last job, if it belongs to `run_id` (live progress and points); null otherwise
+  /// (the run's stored form is then the answer).
+  std::shared_ptr<const IdentificationJob> job_of(std::int64_t run_id) const;
+  /// Requests a clean abort. NotFound unless an identification run; WrongState unless it is running.
+  void abort(std::int64_t run_id, const std::string& actor);
   /// Aborts a running job and joins its thread (shutdown; idempotent).
   void stop();
   bool running() const;
+  /// The machine the rig runs (limits of a request: T_s, clearance, drive current limit).
+  const rt::model::MachineParameters& machine() const { return rig_.machine; }
 
  private:
-  struct Job;
-  void run_job(std::shared_ptr<Job> job);
-  /// `final_status`: the status the job is about to take (the stored form is written before it is set).
-  nlohmann::json progress_json_locked(const Job& job, const std::string* final_status = nullptr) const;
-
   AppContext& ctx_;
   IdentificationRig rig_;
   mutable std::mutex mutex_;
-  std::shared_ptr<Job> job_;  // the current or last job
+  std::shared_ptr<IdentificationJob> job_;  // the current or last job
   std::thread thread_;
   bool stopped_ = false;
 };
 
-/// GET /api/runs/{id}/frf of a stored identification run (no live part). 404 if not one.
-nlohmann::json stored_frf_json(const AppContext& ctx, std::int64_t run_id);
+/// The stored run `run_id` if it is an identification; NotFound otherwise.
+db::RunRecord identification_run_record(const AppContext& ctx, std::int64_t run_id);
 
 }  // namespace server::app

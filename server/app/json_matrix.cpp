@@ -1,15 +1,14 @@
-#include "server/api/json_matrix.hpp"
+#include "server/app/json_matrix.hpp"
 
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
 
-#include "server/http/problem.hpp"
+#include "server/app/errors.hpp"
 
 namespace server::app {
 
 using nlohmann::json;
-using http::ApiError;
 
 json matrix_to_json(const Eigen::MatrixXd& m) {
   json rows = json::array();
@@ -31,21 +30,22 @@ json complex_vector_to_json(const Eigen::VectorXcd& v) {
 
 Eigen::MatrixXd matrix_from_json(const json& j, const std::string& field, int rows, int cols) {
   if (!j.is_array() || j.empty() || !j[0].is_array())
-    throw ApiError(400, "field '" + field + "' must be a non-empty array of rows", field);
+    throw FieldError(field, "", "must be a non-empty array of rows", FieldError::Kind::malformed);
   const auto n_rows = static_cast<Eigen::Index>(j.size());
   const auto n_cols = static_cast<Eigen::Index>(j[0].size());
   if ((rows >= 0 && n_rows != rows) || (cols >= 0 && n_cols != cols))
-    throw ApiError(422, "field '" + field + "' must be " + std::to_string(rows) + "×" + std::to_string(cols) +
-                            " (got " + std::to_string(n_rows) + "×" + std::to_string(n_cols) + ")", field);
+    throw FieldError(field, "", "must be " + std::to_string(rows) + "×" + std::to_string(cols) + " (got " +
+                                        std::to_string(n_rows) + "×" + std::to_string(n_cols) + ")");
   Eigen::MatrixXd m(n_rows, n_cols);
   for (Eigen::Index r = 0; r < n_rows; ++r) {
     const auto& row = j[static_cast<std::size_t>(r)];
     if (!row.is_array() || static_cast<Eigen::Index>(row.size()) != n_cols)
-      throw ApiError(400, "field '" + field + "' row " + std::to_string(r) + " has a different length", field);
+      throw FieldError(field, "", "row " + std::to_string(r) + " has a different length", FieldError::Kind::malformed);
     for (Eigen::Index c = 0; c < n_cols; ++c) {
       const auto& v = row[static_cast<std::size_t>(c)];
       if (!v.is_number() || !std::isfinite(v.get<double>()))
-        throw ApiError(400, "field '" + field + "' entry (" + std::to_string(r) + "," + std::to_string(c) + ") must be a finite number", field);
+        throw FieldError(field, "", "entry (" + std::to_string(r) + "," + std::to_string(c) + ") must be a finite number",
+                         FieldError::Kind::malformed);
       m(r, c) = v.get<double>();
     }
   }
@@ -53,21 +53,22 @@ Eigen::MatrixXd matrix_from_json(const json& j, const std::string& field, int ro
 }
 
 std::vector<std::complex<double>> complex_list_from_json(const json& j, const std::string& field) {
-  if (!j.is_array()) throw ApiError(400, "field '" + field + "' must be an array of numbers or {\"re\",\"im\"}", field);
+  if (!j.is_array())
+    throw FieldError(field, "", "must be an array of numbers or {\"re\",\"im\"}", FieldError::Kind::malformed);
   std::vector<std::complex<double>> out;
   for (std::size_t i = 0; i < j.size(); ++i) {
     const auto& v = j[i];
-    const std::string at = field + "[" + std::to_string(i) + "]";
     if (v.is_number()) {
       out.emplace_back(v.get<double>(), 0.0);
     } else if (v.is_object() && v.contains("re") && v["re"].is_number() &&
                (!v.contains("im") || v["im"].is_number())) {
       out.emplace_back(v["re"].get<double>(), v.value("im", 0.0));
     } else {
-      throw ApiError(400, "field '" + at + "' must be a number or {\"re\": x, \"im\": y}", field);
+      throw FieldError(field, "", "entry " + std::to_string(i) + " must be a number or {\"re\": x, \"im\": y}",
+                       FieldError::Kind::malformed);
     }
     if (!std::isfinite(out.back().real()) || !std::isfinite(out.back().imag()))
-      throw ApiError(422, "field '" + at + "' must be finite", field);
+      throw FieldError(field, "", "entry " + std::to_string(i) + " must be finite");
   }
   return out;
 }

@@ -1,5 +1,5 @@
 // Lift-up limits with their sources, and the per-metric verdicts of metrics.requirements.
-#include "server/api/liftup_requirements.hpp"
+#include "server/app/liftup_requirements.hpp"
 
 #include "rt/control/rig_state.hpp"
 

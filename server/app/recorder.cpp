@@ -8,7 +8,7 @@
 #include "config/loader/machine_config.hpp"
 #include "db/store.hpp"
 #include "server/app/app_context.hpp"
-#include "server/http/problem.hpp"
+#include "server/app/errors.hpp"
 
 namespace server::app {
 
@@ -29,7 +29,7 @@ Recorder::Recorder(AppContext& ctx) : ctx_(ctx) {}
 
 std::int64_t Recorder::begin(db::RunStart start) {
   std::lock_guard lock(mutex_);
-  if (run_id_) throw http::ApiError(409, "run " + std::to_string(*run_id_) + " is still recording");
+  if (run_id_) throw Busy("run " + std::to_string(*run_id_) + " is still recording");
   start.channels = telemetry_channel_specs();
   start.sample_rate_hz = kSampleRateHz;
   start.started_ns = now_ns();

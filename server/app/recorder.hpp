@@ -17,7 +17,7 @@
 
 #include "db/records.hpp"
 #include "rt/loop/liftup.hpp"
-#include "server/api/liftup_requirements.hpp"
+#include "server/app/liftup_requirements.hpp"
 #include "rt/telemetry/pretrigger_recorder.hpp"
 #include "rt/telemetry/sample.hpp"
 
@@ -33,7 +33,7 @@ std::vector<db::ChannelSpec> telemetry_channel_specs();
 class Recorder {
  public:
   explicit Recorder(AppContext& ctx);
-  /// Begins a run (channels and rate filled in); throws ApiError 409 if one is recording.
+  /// Begins a run (channels and rate filled in); throws Busy if one is recording.
   std::int64_t begin(db::RunStart start);
   void add(const rt::telemetry::Sample* samples, std::size_t n);
   void mark_levitating(double loop_time_s);

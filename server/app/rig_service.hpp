@@ -1,8 +1,8 @@
 #pragma once
 /// @file
-/// The server's side of the rig: owns the realtime runtime (rt/loop) over the chosen bus, the
-/// telemetry pump (drains the loop's ring → stream hub + recorder), and step V commands.
-/// Every command method throws http::ApiError 409 with the loop's reason when refused.
+/// The server's side of the rig, as the API sees it: state, step V commands, rotation runs, step VI.
+/// The one implementation is RuntimeRigService (runtime_rig_service.hpp). A command refused in
+/// the rig's state or by the loop throws WrongState (errors.hpp) with the loop's reason.
 
 #include <memory>
 #include <optional>
@@ -42,8 +42,8 @@ class RigService {
   virtual nlohmann::json reset(const std::string& actor) = 0;
   virtual nlohmann::json trip(const std::string& reason, const std::string& actor) = 0;
   /// Rotates at speed_rpm (0 stops) and records a "rotation" run of `revolutions` turns
-  /// (identification_rotation.hpp); 422 naming speed_rpm above the configured maximum, 422 naming
-  /// revolutions when the turns would take longer than kMaxRotationRecordS at that speed.
+  /// (rotation_run.hpp); FieldError naming speed_rpm above the configured maximum, or revolutions
+  /// when the turns would take longer than kMaxRotationRecordS at that speed.
   /// Answer: {accepted, cycle, run_id|null, revolutions|null}.
   virtual nlohmann::json rotate(const RotationRequest& request, const std::string& actor) = 0;
   virtual double max_speed_rpm() const = 0;

@@ -1,4 +1,4 @@
-#include "server/app/identification_rotation.hpp"
+#include "server/app/rotation_run.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,6 +8,7 @@
 #include "db/store.hpp"
 #include "rt/control/rig_state.hpp"
 #include "server/app/app_context.hpp"
+#include "server/app/errors.hpp"
 #include "server/app/identification_results.hpp"
 
 namespace server::app {
@@ -182,6 +183,73 @@ void RotationRunTap::finish_locked(const std::string& status, const std::string&
   } catch (const std::exception& e) {
     std::cerr << "bc-server: rotation run " << spec_.run_id << " not closed: " << e.what() << "\n";
   }
+}
+
+RotationRuns::RotationRuns(AppContext& ctx, SampleTaps& taps, double sample_time_s, double min_clearance_m,
+                           rt::loop::LevitationFrame frame)
+    : ctx_(ctx), taps_(taps), sample_time_s_(sample_time_s), min_clearance_m_(min_clearance_m), frame_(frame) {}
+
+void RotationRuns::check(const RotationRequest& request, double max_speed_rpm) {
+  const double speed_rpm = request.speed_rpm;
+  if (speed_rpm > max_speed_rpm)
+    throw FieldError("speed_rpm", figure(speed_rpm), "is above the maximum speed " + figure(max_speed_rpm) + " r/min");
+  if (speed_rpm == 0.0) return;
+  // The bound keeps a slow run with many turns from recording for minutes.
+  const double record_s = rotation_record_s(speed_rpm, request.revolutions);
+  if (record_s > kMaxRotationRecordS)
+    throw FieldError("revolutions", std::to_string(request.revolutions),
+                     "is too many: at " + figure(speed_rpm) + " r/min these turns take " + figure(record_s) +
+                         " s to record, above the " + figure(kMaxRotationRecordS) + " s limit: at most " +
+                         std::to_string(static_cast<int>(kMaxRotationRecordS * speed_rpm / 60.0)) +
+                         " turns at this speed");
+}
+
+std::int64_t RotationRuns::begin(const RotationRequest& request, const Context& context) {
+  end("speed changed");
+  // The rotation run: its own channels (orbit, αβ currents), recorded by a tap on the pump.
+  db::RunStart start;
+  start.kind = "rotation";
+  if (context.gain_set_id) start.gain_set_id = context.gain_set_id;
+  start.parent_run_id = context.parent_run_id;
+  RotationRunSpec spec;
+  spec.speed_rpm = request.speed_rpm;
+  spec.revolutions = request.revolutions;
+  spec.record_timeout_s = rotation_record_timeout_s(request.speed_rpm, request.revolutions);
+  start.config = {{"rig", context.rig},
+                  {"speed_rpm", request.speed_rpm},
+                  {"revolutions", request.revolutions},
+                  {"settle_s", spec.settle_s},
+                  {"timeout_s", spec.timeout_s},
+                  {"record_timeout_s", spec.record_timeout_s},
+                  {"actor", context.actor}};
+  start.software_version = kSoftwareVersion;
+  start.channels = rotation_channel_specs();
+  start.sample_rate_hz = 1.0 / sample_time_s_;
+  const auto run = ctx_.store->begin_run(start);
+  spec.run_id = run.id;
+  spec.run_started_ns = run.started_ns;
+  spec.min_clearance_m = min_clearance_m_;
+  spec.sample_rate_hz = start.sample_rate_hz;
+  spec.frame = frame_;
+  spec.from_cycle = context.from_cycle;
+  auto tap = std::make_shared<RotationRunTap>(ctx_, spec);
+  {
+    std::lock_guard lock(mutex_);
+    open_ = tap;
+  }
+  taps_.add(tap);
+  return run.id;
+}
+
+void RotationRuns::end(const std::string& reason) {
+  std::shared_ptr<RotationRunTap> tap;
+  {
+    std::lock_guard lock(mutex_);
+    tap = std::move(open_);
+  }
+  if (!tap) return;
+  tap->abort(reason);
+  taps_.remove(tap.get());
 }
 
 }  // namespace server::app

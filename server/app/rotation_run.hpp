@@ -1,7 +1,8 @@
 #pragma once
 /// @file
-/// Rotation test runs (paper section 5.2): after `POST /api/rig/rotate` the rig service
-/// opens a run of kind "rotation" and this tap records it from the telemetry pump.
+/// Rotation test runs (paper section 5.2): after `POST /api/rig/rotate` the rig service commands
+/// the speed and RotationRuns opens a run of kind "rotation", which a RotationRunTap records from
+/// the telemetry pump. At most one rotation run is open; a new speed or a stop ends it.
 ///
 /// Sequence: wait until the loop reports `rotating` and the measured speed is within 3 % of the
 /// command for `settle_s` (loop time), then record `revolutions` whole turns (rotor angle advanced
@@ -19,13 +20,16 @@
 #include <array>
 #include <complex>
 #include <cstdint>
+#include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "db/records.hpp"
 #include "rt/loop/frame_transform.hpp"
-#include "server/app/identification_sample_tap.hpp"
+#include "server/app/rig_service.hpp"
+#include "server/app/sample_taps.hpp"
 
 namespace server::app {
 
@@ -98,6 +102,41 @@ class RotationRunTap final : public SampleTap {
   std::size_t chunk_count_ = 0;
   std::int64_t chunk_first_ = 0, chunk_t0_ns_ = 0;
   std::uint64_t chunks_dropped_ = 0;
+};
+
+/// The rotation runs of one rig: checks a request before anything is commanded, opens the run and
+/// registers its tap, ends it early. Thread-safe.
+class RotationRuns {
+ public:
+  RotationRuns(AppContext& ctx, SampleTaps& taps, double sample_time_s, double min_clearance_m,
+               rt::loop::LevitationFrame frame);
+
+  /// Throws FieldError naming `speed_rpm` above `max_speed_rpm`, or `revolutions` whose recording
+  /// would take longer than kMaxRotationRecordS at that speed (with the most turns that fit).
+  static void check(const RotationRequest& request, double max_speed_rpm);
+
+  /// What the run records besides the request.
+  struct Context {
+    std::string actor;
+    std::string rig;                            ///< ctx.config.rig, stored in the run's config
+    std::int64_t gain_set_id = 0;               ///< 0: none loaded
+    std::optional<std::int64_t> parent_run_id;  ///< the lift-up recording the rotation happens in
+    std::uint64_t from_cycle = 0;               ///< the loop cycle of the rotate command
+  };
+  /// Opens the rotation run for a speed > 0 already commanded (ending any open one first) and
+  /// returns its id.
+  std::int64_t begin(const RotationRequest& request, const Context& context);
+  /// Ends the open run, if any, as `aborted` with `reason`.
+  void end(const std::string& reason);
+
+ private:
+  AppContext& ctx_;
+  SampleTaps& taps_;
+  double sample_time_s_;
+  double min_clearance_m_;
+  rt::loop::LevitationFrame frame_;
+  std::mutex mutex_;
+  std::shared_ptr<RotationRunTap> open_;
 };
 
 }  // namespace server::app

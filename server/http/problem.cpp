@@ -4,9 +4,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include "config/loader/machine_config.hpp"
-#include "db/errors.hpp"
-#include "rt/design/design_error.hpp"
 
 namespace server::http {
 
@@ -72,17 +69,6 @@ ApiResponse problem_from_exception(std::exception_ptr error, const std::string& 
     return problem_response(400, std::string("wrong JSON type: ") + e.what(), "", instance);
   } catch (const nlohmann::json::exception& e) {
     return problem_response(400, std::string("invalid JSON: ") + e.what(), "", instance);
-  } catch (const rt::design::DesignError& e) {
-    return problem_response(422, e.what(), e.field(), instance);
-  } catch (const cfg::ConfigError& e) {
-    return problem_response(422, e.what(), e.key(), instance);
-  } catch (const db::NotFound& e) {
-    return problem_response(404, e.what(), "", instance);
-  } catch (const db::Conflict& e) {
-    return problem_response(409, e.what(), "", instance);
-  } catch (const db::StorageError& e) {
-    std::cerr << "bc-server: storage error on " << instance << ": " << e.what() << "\n";
-    return problem_response(503, std::string("storage unavailable: ") + e.what(), "", instance);
   } catch (const std::invalid_argument& e) {
     return problem_response(422, e.what(), "", instance);
   } catch (const std::exception& e) {

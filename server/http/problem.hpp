@@ -1,7 +1,9 @@
 #pragma once
 /// @file
-/// RFC 9457 problem details. Handlers throw ApiError; exactly one place (problem_from_exception)
-/// turns any exception into an application/problem+json response.
+/// RFC 9457 problem details for the HTTP layer. The transport's own refusals (routing, auth, body
+/// limits, malformed JSON) throw ApiError; problem_from_exception maps those, JSON errors and
+/// anything unknown. What the domain throws is mapped by server/api/problems.cpp, which falls back
+/// to this one.
 
 #include <exception>
 #include <stdexcept>
@@ -31,8 +33,8 @@ const char* status_title(int status);
 ApiResponse problem_response(int status, const std::string& detail, const std::string& field,
                              const std::string& instance);
 
-/// Maps the current exception (ApiError, nlohmann parse/type errors, std::invalid_argument,
-/// std::out_of_range, anything else) to a problem response. Call inside a catch block.
+/// Maps an exception (ApiError, nlohmann parse/type errors, std::invalid_argument, anything else)
+/// to a problem response.
 ApiResponse problem_from_exception(std::exception_ptr error, const std::string& instance);
 
 }  // namespace server::http

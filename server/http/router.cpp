@@ -63,13 +63,18 @@ const Route& Router::match(ApiRequest& request) const {
   throw ApiError(404, "no such endpoint: " + request.path);
 }
 
-ApiResponse run_route(const Route& route, ApiRequest& request, const Authorizer& authorize) {
+ApiResponse run_route(const Route& route, ApiRequest& request, const Authorizer& authorize,
+                      const ProblemMapper& to_problem) {
   try {
     if (route.access != Access::public_) authorize(request, route.access);
     return route.handler(request);
   } catch (...) {
-    return problem_from_exception(std::current_exception(), request.path);
+    return to_problem(std::current_exception(), request.path);
   }
+}
+
+ApiResponse run_route(const Route& route, ApiRequest& request, const Authorizer& authorize) {
+  return run_route(route, request, authorize, problem_from_exception);
 }
 
 }  // namespace server::http

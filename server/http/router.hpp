@@ -3,6 +3,7 @@
 /// Method + path-pattern router with path parameters ("/api/runs/{id}"), the access level each
 /// route needs, and the metadata GET /api/openapi.json is generated from (so every route is listed).
 
+#include <exception>
 #include <functional>
 #include <optional>
 #include <string>
@@ -66,7 +67,14 @@ class Router {
   std::vector<Route> routes_;
 };
 
-/// Runs auth + handler and converts every exception to problem+json (the one place that does so).
+/// Turns the exception a handler threw into a problem response (server/api/problems.hpp is the
+/// application's; problem_from_exception the HTTP layer's own).
+using ProblemMapper = std::function<ApiResponse(std::exception_ptr, const std::string& instance)>;
+
+/// Runs auth + handler; every exception becomes problem+json through `to_problem`.
+ApiResponse run_route(const Route& route, ApiRequest& request, const Authorizer& authorize,
+                      const ProblemMapper& to_problem);
+/// The same with the HTTP layer's mapping (problem_from_exception).
 ApiResponse run_route(const Route& route, ApiRequest& request, const Authorizer& authorize);
 
 }  // namespace server::http

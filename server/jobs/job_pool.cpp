@@ -14,6 +14,16 @@ std::int64_t now_ns() {
 constexpr std::size_t kKeptFinishedJobs = 200;
 }  // namespace
 
+const char* to_string(JobState state) {
+  switch (state) {
+    case JobState::queued: return "queued";
+    case JobState::running: return "running";
+    case JobState::done: return "done";
+    case JobState::failed: return "failed";
+  }
+  return "failed";
+}
+
 JobPool::JobPool(int workers, std::size_t queue_limit, Listener on_change)
     : on_change_(std::move(on_change)), queue_limit_(queue_limit) {
   if (workers < 1) workers = 1;
@@ -34,14 +44,14 @@ std::optional<std::uint64_t> JobPool::submit(std::string kind, std::string actor
     info.id = next_id_++;
     info.kind = std::move(kind);
     info.actor = std::move(actor);
-    info.status = "queued";
+    info.status = JobState::queued;
     info.created_ns = now_ns();
     jobs_[info.id] = info;
     queue_.emplace_back(info.id, std::move(work));
     // Forget the oldest finished jobs so the record stays bounded.
     while (jobs_.size() > kKeptFinishedJobs) {
       auto it = jobs_.begin();
-      if (it->second.status == "queued" || it->second.status == "running") break;
+      if (it->second.status == JobState::queued || it->second.status == JobState::running) break;
       jobs_.erase(it);
     }
   }
@@ -74,7 +84,7 @@ void JobPool::worker() {
       item = std::move(queue_.front());
       queue_.pop_front();
       auto& info = jobs_[item.first];
-      info.status = "running";
+      info.status = JobState::running;
       copy = info;
     }
     notify(copy);
@@ -94,7 +104,7 @@ void JobPool::worker() {
     {
       std::lock_guard lock(mutex_);
       auto& info = jobs_[item.first];
-      info.status = failed ? "failed" : "done";
+      info.status = failed ? JobState::failed : JobState::done;
       info.detail = error;
       info.progress = 1.0;
       info.finished_ns = now_ns();

@@ -17,11 +17,15 @@
 
 namespace server::jobs {
 
+enum class JobState : std::uint8_t { queued, running, done, failed };
+/// "queued" | "running" | "done" | "failed" (GET /api/jobs, the `job` stream message).
+const char* to_string(JobState state);
+
 struct JobInfo {
   std::uint64_t id = 0;
   std::string kind;      ///< e.g. "POST /api/designs"
   std::string actor;     ///< token name
-  std::string status;    ///< "queued" | "running" | "done" | "failed"
+  JobState status = JobState::queued;
   double progress = 0.0; ///< 0..1
   std::string detail;    ///< failure reason
   std::int64_t created_ns = 0;

@@ -143,7 +143,7 @@ try {
     check('bode: three charts, reused across updates', before.length === 3 && after.length === 3 && after.every((n, k) => n === before[k]) && bp.node.dataset.points === '2', `${before.length} → ${after.length}, points ${bp.node.dataset.points}`);
     bp.destroy();
 
-    // Lift-up metrics with metrics.requirements (shape of server/api/liftup_requirements.hpp): the
+    // Lift-up metrics with metrics.requirements (shape of server/app/liftup_requirements.hpp): the
     // limit column and the verdict per row come from the server, each figure once.
     const { metricsTable } = await import('/js/traces.js');
     const tbl = metricsTable({ ends: [{ overshoot_m: 24e-6, final_error_m: 1e-6 }, { overshoot_m: 120e-6, final_error_m: 1e-6 }], pass: false, failures: ['ND overshoot_m 120 µm > 100 µm'],

@@ -1,8 +1,8 @@
 # Unit tests of the server's Beast-free parts (router, JSON bodies, problems, auth + control lease,
 # frame codec, stream hub fan-out and backpressure, static files). In the sanitizer build server/ is
 # not configured, so the same sources are compiled here.
-if(TARGET bc_server_core)
-  set(server_unit_deps bc_server_core)
+if(TARGET bc_server_api)
+  set(server_unit_deps bc_server_api)
 else()
   bc_add_library(bc_server_unit_core SOURCES
     ${PROJECT_SOURCE_DIR}/server/http/api_types.cpp ${PROJECT_SOURCE_DIR}/server/http/problem.cpp
@@ -10,22 +10,22 @@ else()
     ${PROJECT_SOURCE_DIR}/server/http/static_files.cpp ${PROJECT_SOURCE_DIR}/server/auth/token_hash.cpp
     ${PROJECT_SOURCE_DIR}/server/auth/authenticator.cpp ${PROJECT_SOURCE_DIR}/server/stream/frame_codec.cpp
     ${PROJECT_SOURCE_DIR}/server/stream/stream_hub.cpp ${PROJECT_SOURCE_DIR}/server/jobs/job_pool.cpp
-    ${PROJECT_SOURCE_DIR}/server/api/liftup_requirements.cpp
+    ${PROJECT_SOURCE_DIR}/server/app/liftup_requirements.cpp
     DEPS rt_telemetry rt_loop OpenSSL::Crypto nlohmann_json::nlohmann_json Threads::Threads)
   set(server_unit_deps bc_server_unit_core)
 endif()
 bc_add_gtest(server_unit_tests SOURCES server_unit_test.cpp DEPS ${server_unit_deps} LABELS unit)
 # Identification pieces of the server (plan parsing, time-left estimator, indirect FRF estimate).
-if(TARGET bc_server_core)
-  bc_add_gtest(server_identification_unit_tests SOURCES test_identification_units.cpp DEPS bc_server_core LABELS unit)
+if(TARGET bc_server_api)
+  bc_add_gtest(server_identification_unit_tests SOURCES test_identification_units.cpp DEPS bc_server_api LABELS unit)
 else()
   bc_add_gtest(server_identification_unit_tests SOURCES test_identification_units.cpp
-    ${PROJECT_SOURCE_DIR}/server/app/identification_progress.cpp ${PROJECT_SOURCE_DIR}/server/app/identification_plan.cpp
-    ${PROJECT_SOURCE_DIR}/server/app/identification_results.cpp
+    ${PROJECT_SOURCE_DIR}/server/app/identification_eta.cpp ${PROJECT_SOURCE_DIR}/server/app/identification_plan.cpp
+    ${PROJECT_SOURCE_DIR}/server/app/identification_results.cpp ${PROJECT_SOURCE_DIR}/server/api/identification_request.cpp
     DEPS bc_server_unit_core rt_ident rt_excite LABELS unit)
 endif()
-# Rotation runs (identification_rotation.*): turns, samples and 1× amplitude against closed forms,
+# Rotation runs (rotation_run.*): turns, samples and 1× amplitude against closed forms,
 # dropped samples, the recording timeout. Needs the server library (not in the sanitizer build).
-if(TARGET bc_server_core)
-  bc_add_gtest(server_rotation_run_tests SOURCES test_rotation_run.cpp DEPS bc_server_core LABELS unit)
+if(TARGET bc_server_app)
+  bc_add_gtest(server_rotation_run_tests SOURCES test_rotation_run.cpp DEPS bc_server_app LABELS unit)
 endif()

@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "rt/loop/liftup.hpp"
-#include "server/api/liftup_requirements.hpp"
+#include "server/app/liftup_requirements.hpp"
 #include "server/auth/authenticator.hpp"
 #include "server/auth/token_hash.hpp"
 #include "server/http/json_body.hpp"
@@ -400,7 +400,7 @@ TEST(JobPool, RunsOffThreadBoundedQueueAndRecordsFailures) {
   };
   ASSERT_TRUE(pool.submit("a", "t", blocker));
   // Wait until the first job runs so the queue holds only what we add next.
-  for (int i = 0; i < 1000 && pool.list().back().status != "running"; ++i)
+  for (int i = 0; i < 1000 && pool.list().back().status != jobs::JobState::running; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   ASSERT_TRUE(pool.submit("b", "t", [] {}));
   const auto failing = pool.submit("c", "t", [] { throw std::runtime_error("boom"); });
@@ -414,7 +414,7 @@ TEST(JobPool, RunsOffThreadBoundedQueueAndRecordsFailures) {
   pool.shutdown();
   const auto c = pool.get(*failing);
   ASSERT_TRUE(c);
-  EXPECT_EQ(c->status, "failed");
+  EXPECT_EQ(c->status, jobs::JobState::failed);
   EXPECT_EQ(c->detail, "boom");
 }
 

@@ -10,8 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include "rt/excite/stepped_sine.hpp"
-#include "server/app/identification_plan.hpp"
-#include "server/app/identification_progress.hpp"
+#include "server/api/identification_request.hpp"
+#include "server/app/identification_eta.hpp"
 #include "server/app/identification_results.hpp"
 #include "server/http/problem.hpp"
 
@@ -41,7 +41,7 @@ double nominal_point_s(const rt::excite::SteppedSineSchedule& s, int k) {
 
 int expect_api_error(const json& body, int status, const std::string& field) {
   try {
-    server::app::parse_identification_request(body, rt::model::MachineParameters{});
+    server::api::parse_identification_request(body, rt::model::MachineParameters{});
   } catch (const server::http::ApiError& e) {
     EXPECT_EQ(e.status(), status) << body.dump() << ": " << e.what();
     EXPECT_EQ(e.field(), field) << body.dump() << ": " << e.what();
@@ -118,13 +118,13 @@ TEST(IdentificationEta, CoarsePollingDoesNotBlurThePointDurations) {
 }
 
 TEST(IdentificationRequest, DefaultsAndFieldErrors) {
-  const auto r = server::app::parse_identification_request(json::object(), rt::model::MachineParameters{});
+  const auto r = server::api::parse_identification_request(json::object(), rt::model::MachineParameters{});
   EXPECT_EQ(r.plan.inputs.size(), 4u);
   EXPECT_DOUBLE_EQ(r.plan.start_hz, 1.0);
   EXPECT_DOUBLE_EQ(r.plan.stop_hz, 750.0);
   EXPECT_EQ(r.schedule.point_count, 36);
   EXPECT_FALSE(r.refine_mode);
-  const auto z = server::app::parse_identification_request(json{{"inputs", {"z", "x_ND"}}, {"points", 3}},
+  const auto z = server::api::parse_identification_request(json{{"inputs", {"z", "x_ND"}}, {"points", 3}},
                                                            rt::model::MachineParameters{});
   ASSERT_EQ(z.plan.inputs.size(), 2u);
   EXPECT_EQ(z.plan.inputs[0], rt::excite::ExcitationInput::axial);

@@ -1,4 +1,4 @@
-// Rotation runs (server/app/identification_rotation.*): the tap that records `revolutions` turns,
+// Rotation runs (server/app/rotation_run.*): the tap that records `revolutions` turns,
 // fed synthetic telemetry of a rotor at a known speed with a known 1× orbit, against a real store.
 // Checks: the turn count and sample count of N requested turns (closed form 60·N/n·f_s), the 1×
 // amplitude (x = A·cos θ gives |X₁| = A), turns counted across dropped samples, and a rotor that slows
@@ -15,7 +15,7 @@
 #include "db/store.hpp"
 #include "rt/control/rig_state.hpp"
 #include "server/app/app_context.hpp"
-#include "server/app/identification_rotation.hpp"
+#include "server/app/rotation_run.hpp"
 
 namespace {
 

@@ -1,0 +1,106 @@
+#include "server/api/identification_request.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "server/http/json_body.hpp"
+#include "server/http/problem.hpp"
+
+namespace server::api {
+
+using nlohmann::json;
+using http::ApiError;
+
+namespace {
+
+/// Reads an optional number in [min, max] into `target`.
+void number(const json& body, const char* field, double min, double max, double& target) {
+  if (auto v = http::optional_number(body, field)) {
+    http::check_range(field, *v, min, max);
+    target = *v;
+  }
+}
+
+void integer(const json& body, const char* field, int min, int max, int& target) {
+  if (auto v = http::optional_number(body, field)) {
+    if (*v != std::floor(*v)) throw ApiError(400, std::string("field '") + field + "' must be an integer", field);
+    http::check_range(field, *v, min, max);
+    target = static_cast<int>(*v);
+  }
+}
+
+/// The API's name of a SteppedSinePlan member (the plan bounds differ; every other name is shared).
+std::string api_field(const std::string& plan_field) {
+  if (plan_field == "start_hz") return "f_min_hz";
+  if (plan_field == "stop_hz") return "f_max_hz";
+  return plan_field;
+}
+
+}  // namespace
+
+app::IdentificationRequest parse_identification_request(const json& body, const rt::model::MachineParameters& machine) {
+  http::reject_unknown_fields(body, {"inputs", "f_min_hz", "f_max_hz", "points", "extra_frequencies_hz",
+                                     "target_displacement_m", "initial_amplitude_a", "min_amplitude_a",
+                                     "max_amplitude_a", "current_amplitude_limit_a", "displacement_limit_m",
+                                     "current_limit_a", "envelope_guard", "blocks", "settle_periods",
+                                     "max_relative_std", "max_measure_s", "refine_mode"});
+  app::IdentificationRequest out;
+  auto& p = out.plan;
+  const double nyquist_hz = 0.45 / machine.sample_time_s;
+  if (body.contains("inputs") && !body["inputs"].is_null()) {
+    const json& list = body["inputs"];
+    if (!list.is_array()) throw ApiError(400, "field 'inputs' must be an array of input names", "inputs");
+    if (list.empty()) throw ApiError(422, "field 'inputs' must name at least one input", "inputs");
+    p.inputs.clear();
+    for (const auto& item : list) {
+      if (!item.is_string()) throw ApiError(400, "field 'inputs' must hold strings (got " + item.dump() + ")", "inputs");
+      const auto name = item.get<std::string>();
+      const auto in = app::input_from_name(name);
+      if (!in) throw ApiError(422, "field 'inputs' has unknown input '" + name + "' (use x_D, y_D, x_ND, y_ND, z)", "inputs");
+      if (std::find(p.inputs.begin(), p.inputs.end(), *in) != p.inputs.end())
+        throw ApiError(422, "field 'inputs' names '" + name + "' twice", "inputs");
+      p.inputs.push_back(*in);
+    }
+  }
+  number(body, "f_min_hz", 0.1, nyquist_hz, p.start_hz);
+  number(body, "f_max_hz", 0.1, nyquist_hz, p.stop_hz);
+  if (p.stop_hz < p.start_hz)
+    throw ApiError(422, "field 'f_max_hz' (" + std::to_string(p.stop_hz) + ") must not be below f_min_hz (" +
+                            std::to_string(p.start_hz) + ")", "f_max_hz");
+  integer(body, "points", 1, rt::excite::kMaxPoints, p.points);
+  if (body.contains("extra_frequencies_hz") && !body["extra_frequencies_hz"].is_null()) {
+    const json& list = body["extra_frequencies_hz"];
+    if (!list.is_array()) throw ApiError(400, "field 'extra_frequencies_hz' must be an array of numbers", "extra_frequencies_hz");
+    for (const auto& f : list) {
+      if (!f.is_number()) throw ApiError(400, "field 'extra_frequencies_hz' must hold numbers (got " + f.dump() + ")", "extra_frequencies_hz");
+      http::check_range("extra_frequencies_hz", f.get<double>(), 0.1, nyquist_hz);
+      p.extra_frequencies_hz.push_back(f.get<double>());
+    }
+  }
+  number(body, "target_displacement_m", 1e-8, 50e-6, p.target_displacement_m);
+  number(body, "initial_amplitude_a", 1e-4, machine.drive_current_limit_a, p.initial_amplitude_a);
+  number(body, "min_amplitude_a", 1e-5, machine.drive_current_limit_a, p.min_amplitude_a);
+  number(body, "max_amplitude_a", 1e-4, machine.drive_current_limit_a, p.max_amplitude_a);
+  number(body, "current_amplitude_limit_a", 1e-3, machine.drive_current_limit_a, p.current_amplitude_limit_a);
+  number(body, "displacement_limit_m", 1e-6, machine.backup_clearance_m, p.displacement_limit_m);
+  number(body, "current_limit_a", 0.1, machine.drive_current_limit_a, p.current_limit_a);
+  number(body, "envelope_guard", 0.1, 1.0, p.envelope_guard);
+  integer(body, "blocks", 2, 64, p.blocks);
+  number(body, "settle_periods", 0.0, 100.0, p.settle_periods);
+  number(body, "max_relative_std", 1e-4, 1.0, p.max_relative_std);
+  number(body, "max_measure_s", 0.0, 10.0, p.max_measure_s);
+  if (body.contains("refine_mode") && !body["refine_mode"].is_null()) {
+    if (!body["refine_mode"].is_boolean()) throw ApiError(400, "field 'refine_mode' must be true or false", "refine_mode");
+    out.refine_mode = body["refine_mode"].get<bool>();
+  }
+  if (p.max_amplitude_a < p.min_amplitude_a)
+    throw ApiError(422, "field 'max_amplitude_a' must not be below min_amplitude_a", "max_amplitude_a");
+  try {
+    out.schedule = rt::excite::compile_plan(p, machine.sample_time_s);
+  } catch (const rt::excite::PlanError& e) {
+    throw ApiError(422, std::string("plan refused: ") + e.what(), api_field(e.field()));
+  }
+  return out;
+}
+
+}  // namespace server::api

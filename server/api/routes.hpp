@@ -1,0 +1,23 @@
+#pragma once
+/// @file
+/// Route registration, one function per API module (server/api/*_api.cpp). Each handler parses
+/// the request (server/http/json_body.hpp), calls the domain (server/app) and maps its answer to
+/// JSON; what the domain throws becomes a problem response in server/api/problems.cpp.
+
+#include "server/app/app_context.hpp"
+#include "server/http/router.hpp"
+
+namespace server::api {
+
+void register_system_routes(http::Router& router, app::AppContext& ctx);
+void register_model_routes(http::Router& router, app::AppContext& ctx);
+void register_design_routes(http::Router& router, app::AppContext& ctx);
+void register_run_routes(http::Router& router, app::AppContext& ctx);
+void register_rig_routes(http::Router& router, app::AppContext& ctx);
+void register_simulation_routes(http::Router& router, app::AppContext& ctx);
+void register_identification_routes(http::Router& router, app::AppContext& ctx);
+void register_retune_routes(http::Router& router, app::AppContext& ctx);
+/// GET /api/openapi.json: registered last, describes every route in `router`.
+void register_openapi_route(http::Router& router);
+
+}  // namespace server::api

@@ -24,6 +24,11 @@ else()
     ${PROJECT_SOURCE_DIR}/server/app/identification_results.cpp ${PROJECT_SOURCE_DIR}/server/api/identification_request.cpp
     DEPS bc_server_unit_core rt_ident rt_excite LABELS unit)
 endif()
+# The one error → problem mapping (server/api/problems.cpp). Needs the api library (not in the
+# sanitizer build).
+if(TARGET bc_server_api)
+  bc_add_gtest(server_problem_tests SOURCES test_problems.cpp DEPS bc_server_api LABELS unit)
+endif()
 # Rotation runs (rotation_run.*): turns, samples and 1× amplitude against closed forms,
 # dropped samples, the recording timeout. Needs the server library (not in the sanitizer build).
 if(TARGET bc_server_app)

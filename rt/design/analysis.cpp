@@ -20,50 +20,60 @@ Eigen::MatrixXcd resolvent_product(const Eigen::MatrixXd& c, const Eigen::Matrix
   return c.cast<Complex>() * shifted.partialPivLu().solve(b.cast<Complex>());
 }
 
-struct ControllerRealisation {
-  Eigen::MatrixXd a, b, c;
-};
+}  // namespace
 
-ControllerRealisation controller_realisation(const RadialDesign& d) {
-  const Eigen::Index n = d.discrete.phi.rows();
-  const Eigen::Index p = d.discrete.c.rows();
+ControllerMatrices controller_matrices(const RadialDesign& d) {
+  return {d.discrete.phi, d.discrete.gamma, d.discrete.c, d.k, d.k_i, d.l, d.request.integrator_gain_s};
+}
+
+ControllerMatrices controller_matrices(const rt::control::RadialGainSet& g) {
+  return {g.phi, g.gamma, g.c, g.k, g.k_i, g.l, g.integrator_gain_s};
+}
+
+ControllerRealisation controller_realisation(const ControllerMatrices& g) {
+  const Eigen::Index n = g.phi.rows();
+  const Eigen::Index p = g.c.rows();
   ControllerRealisation r;
   r.a = Eigen::MatrixXd::Zero(n + p, n + p);
-  r.a.topLeftCorner(n, n) = d.discrete.phi - d.discrete.gamma * d.k - d.l * d.discrete.c;
-  r.a.topRightCorner(n, p) = -d.discrete.gamma * d.k_i;
+  r.a.topLeftCorner(n, n) = g.phi - g.gamma * g.k - g.l * g.c;
+  r.a.topRightCorner(n, p) = -g.gamma * g.k_i;
   r.a.bottomRightCorner(p, p).setIdentity();
   r.b = Eigen::MatrixXd::Zero(n + p, p);
-  r.b.topRows(n) = d.l;
-  r.b.bottomRows(p) = d.request.integrator_gain_s * Eigen::MatrixXd::Identity(p, p);
-  r.c.resize(d.k.rows(), n + p);
-  r.c << -d.k, -d.k_i;
+  r.b.topRows(n) = g.l;
+  r.b.bottomRows(p) = g.integrator_gain_s * Eigen::MatrixXd::Identity(p, p);
+  r.c.resize(g.k.rows(), n + p);
+  r.c << -g.k, -g.k_i;
   return r;
 }
 
-}  // namespace
+Eigen::MatrixXd closed_loop_matrix(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& gamma, const Eigen::MatrixXd& c,
+                                   const ControllerMatrices& g) {
+  const Eigen::Index n = phi.rows(), m = gamma.cols(), p = c.rows(), ng = g.phi.rows();
+  const bool fits = phi.cols() == n && gamma.rows() == n && c.cols() == n && g.phi.cols() == ng &&
+                    g.gamma.rows() == ng && g.gamma.cols() == m && g.c.rows() == p && g.c.cols() == ng &&
+                    g.k.rows() == m && g.k.cols() == ng && g.k_i.rows() == m && g.k_i.cols() == p &&
+                    g.l.rows() == ng && g.l.cols() == p;
+  if (!fits) {
+    throw DesignError(DesignErrorCode::dimension_mismatch, "controller",
+                      "a " + std::to_string(ng) + "-state controller does not fit a plant with " + std::to_string(n) +
+                          " states, " + std::to_string(m) + " inputs and " + std::to_string(p) + " outputs");
+  }
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n + ng + p, n + ng + p);
+  a.block(0, 0, n, n) = phi;
+  a.block(0, n, n, ng) = -gamma * g.k;
+  a.block(0, n + ng, n, p) = -gamma * g.k_i;
+  a.block(n, 0, ng, n) = g.l * c;
+  a.block(n, n, ng, ng) = g.phi - g.gamma * g.k - g.l * g.c;
+  a.block(n, n + ng, ng, p) = -g.gamma * g.k_i;
+  a.block(n + ng, 0, p, n) = g.integrator_gain_s * c;
+  a.block(n + ng, n + ng, p, p).setIdentity();
+  return a;
+}
 
 ClosedLoopAnalysis analyse_closed_loop(const RadialDesign& d) {
-  const Eigen::Index n = d.discrete.phi.rows();
-  const Eigen::Index p = d.discrete.c.rows();
-  const Eigen::MatrixXd& phi = d.discrete.phi;
-  const Eigen::MatrixXd& gamma = d.discrete.gamma;
-  const Eigen::MatrixXd& c = d.discrete.c;
-  const double g = d.request.integrator_gain_s;
-  // x(k+1)  = Φx − ΓK x̂ − ΓK_I x_I
-  // x̂(k+1) = LC x + (Φ − ΓK − LC) x̂ − ΓK_I x_I
-  // x_I(k+1) = g C x + x_I
   ClosedLoopAnalysis analysis;
-  Eigen::MatrixXd& m = analysis.closed_loop_matrix;
-  m = Eigen::MatrixXd::Zero(2 * n + p, 2 * n + p);
-  m.block(0, 0, n, n) = phi;
-  m.block(0, n, n, n) = -gamma * d.k;
-  m.block(0, 2 * n, n, p) = -gamma * d.k_i;
-  m.block(n, 0, n, n) = d.l * c;
-  m.block(n, n, n, n) = phi - gamma * d.k - d.l * c;
-  m.block(n, 2 * n, n, p) = -gamma * d.k_i;
-  m.block(2 * n, 0, p, n) = g * c;
-  m.block(2 * n, 2 * n, p, p).setIdentity();
-  analysis.poles = m.eigenvalues();
+  analysis.closed_loop_matrix = closed_loop_matrix(d.discrete.phi, d.discrete.gamma, d.discrete.c, controller_matrices(d));
+  analysis.poles = analysis.closed_loop_matrix.eigenvalues();
   analysis.spectral_radius = analysis.poles.cwiseAbs().maxCoeff();
   analysis.stable = analysis.spectral_radius < 1.0;
   return analysis;
@@ -78,7 +88,7 @@ std::vector<FrequencyResponsePoint> frequency_responses(const RadialDesign& d, c
                         "= " + std::to_string(f) + ": must lie in (0, " + std::to_string(nyquist_hz) + ") Hz");
     }
   }
-  const ControllerRealisation controller = controller_realisation(d);
+  const ControllerRealisation controller = controller_realisation(controller_matrices(d));
   const Eigen::Index p = d.discrete.c.rows();
   const Eigen::MatrixXcd identity = Eigen::MatrixXcd::Identity(p, p);
   std::vector<FrequencyResponsePoint> points;

@@ -1,5 +1,7 @@
 #include "rt/design/design_error.hpp"
 
+#include <cmath>
+
 namespace rt::design {
 
 const char* to_string(DesignErrorCode code) {
@@ -15,6 +17,12 @@ const char* to_string(DesignErrorCode code) {
     case DesignErrorCode::unstable_result: return "unstable_result";
   }
   return "unknown";
+}
+
+void require_positive(const char* field, double value) {
+  if (!std::isfinite(value) || value <= 0.0) {
+    throw DesignError(DesignErrorCode::invalid_input, field, "= " + std::to_string(value) + ": must be finite and > 0");
+  }
 }
 
 }  // namespace rt::design

@@ -34,4 +34,8 @@ class DesignError : public std::runtime_error {
   std::string field_;
 };
 
+/// Throws DesignError (invalid_input) naming `field` unless `value` is finite and > 0: the one
+/// positivity check of design inputs (radial design, retune).
+void require_positive(const char* field, double value);
+
 }  // namespace rt::design

@@ -4,31 +4,39 @@
 
 namespace rt::design {
 
-rt::control::RadialGainSet to_radial_gain_set(const RadialDesign& design) {
-  const Eigen::Index n = design.discrete.phi.rows();
+rt::control::RadialGainSet make_radial_gain_set(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& gamma,
+                                                const Eigen::MatrixXd& c, const Eigen::MatrixXd& k,
+                                                const Eigen::MatrixXd& k_i, const Eigen::MatrixXd& l,
+                                                double sample_time_s, double integrator_gain_s) {
+  using rt::control::kRadialInputs;
+  using rt::control::kRadialOutputs;
+  const Eigen::Index n = phi.rows();
   if (n == 0 || n > rt::control::kMaxEstimatorStates) {
     throw DesignError(DesignErrorCode::dimension_mismatch, "n_states",
                       "= " + std::to_string(n) + ": must lie in [1, " +
                           std::to_string(rt::control::kMaxEstimatorStates) + "]");
   }
-  if (design.discrete.gamma.cols() != rt::control::kRadialInputs ||
-      design.discrete.c.rows() != rt::control::kRadialOutputs || design.k.rows() != rt::control::kRadialInputs ||
-      design.k.cols() != n || design.k_i.rows() != rt::control::kRadialInputs ||
-      design.k_i.cols() != rt::control::kRadialOutputs || design.l.rows() != n ||
-      design.l.cols() != rt::control::kRadialOutputs) {
+  if (phi.cols() != n || gamma.rows() != n || gamma.cols() != kRadialInputs || c.rows() != kRadialOutputs ||
+      c.cols() != n || k.rows() != kRadialInputs || k.cols() != n || k_i.rows() != kRadialInputs ||
+      k_i.cols() != kRadialOutputs || l.rows() != n || l.cols() != kRadialOutputs) {
     throw DesignError(DesignErrorCode::dimension_mismatch, "design", "needs 4 inputs, 4 outputs and consistent K, K_I, L");
   }
   rt::control::RadialGainSet set;
   set.n_states = static_cast<int>(n);
-  set.sample_time_s = design.sample_time_s;
-  set.integrator_gain_s = design.request.integrator_gain_s;
-  set.phi = design.discrete.phi;
-  set.gamma = design.discrete.gamma;
-  set.c = design.discrete.c;
-  set.k = design.k;
-  set.k_i = design.k_i;
-  set.l = design.l;
+  set.sample_time_s = sample_time_s;
+  set.integrator_gain_s = integrator_gain_s;
+  set.phi = phi;
+  set.gamma = gamma;
+  set.c = c;
+  set.k = k;
+  set.k_i = k_i;
+  set.l = l;
   return set;
+}
+
+rt::control::RadialGainSet to_radial_gain_set(const RadialDesign& design) {
+  return make_radial_gain_set(design.discrete.phi, design.discrete.gamma, design.discrete.c, design.k, design.k_i,
+                              design.l, design.sample_time_s, design.request.integrator_gain_s);
 }
 
 rt::control::AxialPidGains to_axial_pid_gains(const AxialPidDesign& design, double sample_time_s) {

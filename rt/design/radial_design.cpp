@@ -11,22 +11,23 @@
 #include "rt/model/radial_model.hpp"
 
 namespace rt::design {
+
+void validate_bryson_weights(double max_output_deviation_m, double max_input_a, double integral_weight,
+                             double integrator_gain_s) {
+  require_positive("max_output_deviation_m", max_output_deviation_m);
+  require_positive("max_input_a", max_input_a);
+  require_positive("integral_weight", integral_weight);
+  require_positive("integrator_gain_s", integrator_gain_s);
+}
+
 namespace {
 
 constexpr int kInputs = 4;
 constexpr int kOutputs = 4;
 
-void require_positive(const char* field, double value) {
-  if (!std::isfinite(value) || value <= 0.0) {
-    throw DesignError(DesignErrorCode::invalid_input, field, "= " + std::to_string(value) + ": must be finite and > 0");
-  }
-}
-
 void validate_request(const RadialDesignRequest& request) {
-  require_positive("max_output_deviation_m", request.max_output_deviation_m);
-  require_positive("max_input_a", request.max_input_a);
-  require_positive("integral_weight", request.integral_weight);
-  require_positive("integrator_gain_s", request.integrator_gain_s);
+  validate_bryson_weights(request.max_output_deviation_m, request.max_input_a, request.integral_weight,
+                          request.integrator_gain_s);
   require_positive("observer_factor", request.observer_factor);
   require_positive("observer_process_noise_a", request.observer_process_noise_a);
   require_positive("observer_sensor_noise_m", request.observer_sensor_noise_m);

@@ -91,6 +91,11 @@ struct RadialDesign {
   double observer_max_pole_error = 0.0;
 };
 
+/// The inputs of Bryson's rule (eqs 15-18) as every LQR design here takes them: m_n, u_max, w_I and
+/// the integrator gain g, each finite and > 0 (DesignError naming the field otherwise).
+void validate_bryson_weights(double max_output_deviation_m, double max_input_a, double integral_weight,
+                             double integrator_gain_s);
+
 /// Throws DesignError naming the field (e.g. "max_output_deviation_m", "requested_poles") on bad
 /// input, and std::invalid_argument (from the model) on invalid machine parameters.
 RadialDesign design_radial(const rt::model::MachineParameters& parameters, const RadialDesignRequest& request);

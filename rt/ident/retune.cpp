@@ -7,31 +7,26 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
+#include "rt/design/analysis.hpp"
+#include "rt/design/design_error.hpp"
+#include "rt/design/gain_set_conversion.hpp"
 #include "rt/design/riccati.hpp"
 #include "rt/model/discretisation.hpp"
 
 namespace rt::ident {
 
 namespace {
-void positive(const char* field, double v) {
-  if (!std::isfinite(v) || v <= 0.0) throw std::invalid_argument(std::string(field) + " = " + std::to_string(v) + ": must be finite and > 0");
-}
 double spectral_radius(const Eigen::VectorXcd& ev) { return ev.size() ? ev.cwiseAbs().maxCoeff() : 0.0; }
 }  // namespace
 
 std::vector<Matrix4cd> predicted_input_sensitivity(const rt::control::RadialGainSet& g,
                                                    const std::vector<Matrix4cd>& plant_loop,
                                                    const std::vector<double>& f_hz) {
-  const int n = g.n_states, nc = n + 4;
-  Eigen::MatrixXd ac = Eigen::MatrixXd::Zero(nc, nc), bc = Eigen::MatrixXd::Zero(nc, 4), cc(4, nc);
-  const Eigen::MatrixXd phi = g.phi, gam = g.gamma, c = g.c, k = g.k, l = g.l;
-  const Eigen::MatrixXd ki = g.k_i;
-  ac.topLeftCorner(n, n) = phi - gam * k - l * c;
-  ac.topRightCorner(n, 4) = -gam * ki;
-  ac.bottomRightCorner(4, 4) = Eigen::Matrix4d::Identity();
-  bc.topRows(n) = l;
-  bc.bottomRows(4) = g.integrator_gain_s * Eigen::Matrix4d::Identity();
-  cc << -k, -ki;
+  const int nc = g.n_states + 4;
+  const auto controller = rt::design::controller_realisation(rt::design::controller_matrices(g));
+  const Eigen::MatrixXd& ac = controller.a;
+  const Eigen::MatrixXd& bc = controller.b;
+  const Eigen::MatrixXd& cc = controller.c;
   std::vector<Matrix4cd> out;
   out.reserve(f_hz.size());
   for (std::size_t i = 0; i < f_hz.size(); ++i) {
@@ -45,12 +40,10 @@ std::vector<Matrix4cd> predicted_input_sensitivity(const rt::control::RadialGain
 }
 
 RetuneResult retune_lqr(const FlexibleModelParameters& p, const RetuneRequest& req) {
-  positive("max_output_deviation_m", req.max_output_deviation_m);
-  positive("max_input_a", req.max_input_a);
-  positive("integral_weight", req.integral_weight);
-  positive("integrator_gain_s", req.integrator_gain_s);
-  positive("observer_input_noise_a", req.observer_input_noise_a);
-  positive("observer_sensor_noise_m", req.observer_sensor_noise_m);
+  rt::design::validate_bryson_weights(req.max_output_deviation_m, req.max_input_a, req.integral_weight,
+                                      req.integrator_gain_s);
+  rt::design::require_positive("observer_input_noise_a", req.observer_input_noise_a);
+  rt::design::require_positive("observer_sensor_noise_m", req.observer_sensor_noise_m);
   if (p.latency_cycles < 1) throw std::invalid_argument("latency_cycles = " + std::to_string(p.latency_cycles) + ": the loop has at least 1");
   RetuneResult r;
   FlexibleModelParameters gs = p;
@@ -101,16 +94,9 @@ RetuneResult retune_lqr(const FlexibleModelParameters& p, const RetuneRequest& r
   r.observer_spectral_radius = spectral_radius(r.observer_poles);
   r.stable = r.controller_spectral_radius < 1.0 && r.observer_spectral_radius < 1.0;
 
-  rt::control::RadialGainSet& g = r.gains;
-  g.n_states = n;
-  g.sample_time_s = r.model.sample_time_s;
-  g.integrator_gain_s = req.integrator_gain_s;
-  g.phi = r.model.phi;
-  g.gamma = r.model.gamma;
-  g.c = r.model.c;
-  g.k = r.k;
-  g.k_i = r.k_i;
-  g.l = r.l;
+  r.gains = rt::design::make_radial_gain_set(r.model.phi, r.model.gamma, r.model.c, r.k, r.k_i, r.l,
+                                             r.model.sample_time_s, req.integrator_gain_s);
+  const rt::control::RadialGainSet& g = r.gains;
 
   r.frequencies_hz = req.analysis_frequencies_hz;
   if (r.frequencies_hz.empty()) {

@@ -61,8 +61,9 @@ struct RetuneResult {
   rt::control::RadialGainSet gains;        ///< for the loop (load_gains)
 };
 
-/// Throws std::invalid_argument naming the field (request or model) on bad input, and
-/// rt::design::DesignError if a Riccati equation has no stabilising solution.
+/// Throws rt::design::DesignError naming the request field on a bad request (the same checks as a
+/// radial design: rt::design::validate_bryson_weights) or when a Riccati equation has no
+/// stabilising solution, and std::invalid_argument naming the model field on a bad model.
 RetuneResult retune_lqr(const FlexibleModelParameters& model, const RetuneRequest& request = {});
 
 /// Predicted input sensitivity of a gain set on a (possibly different) plant FRF seen by the loop.

@@ -9,22 +9,27 @@
 
 namespace rt::excite {
 
+namespace {
+constexpr const char* kPositionChannel[kInputCount] = {"x_D", "y_D", "x_ND", "y_ND", "z"};
+constexpr const char* kCurrentChannel[kInputCount] = {"i_x_D", "i_y_D", "i_x_ND", "i_y_ND", "i_z"};
+}  // namespace
+
 const char* to_string(ExcitationInput input) {
-  switch (input) {
-    case ExcitationInput::x_d: return "x_d";
-    case ExcitationInput::y_d: return "y_d";
-    case ExcitationInput::x_nd: return "x_nd";
-    case ExcitationInput::y_nd: return "y_nd";
-    case ExcitationInput::axial: return "axial";
-  }
-  return "unknown";
+  const auto i = static_cast<int>(input);
+  return i < kInputCount ? kPositionChannel[i] : "unknown";
+}
+
+std::optional<ExcitationInput> input_from_name(std::string_view name) {
+  for (int i = 0; i < kInputCount; ++i)
+    if (name == kPositionChannel[i]) return static_cast<ExcitationInput>(i);
+  return std::nullopt;
 }
 
 const char* to_string(RunStatus status) {
   switch (status) {
     case RunStatus::idle: return "idle";
     case RunStatus::running: return "running";
-    case RunStatus::finished: return "finished";
+    case RunStatus::completed: return "completed";
     case RunStatus::aborted: return "aborted";
   }
   return "unknown";
@@ -44,9 +49,6 @@ PlanError::PlanError(std::string field, double value, const std::string& what)
     : std::invalid_argument(what), field_(std::move(field)), value_(value) {}
 
 namespace {
-
-constexpr const char* kPositionChannel[5] = {"x_D", "y_D", "x_ND", "y_ND", "z"};
-constexpr const char* kCurrentChannel[5] = {"i_x_D", "i_y_D", "i_x_ND", "i_y_ND", "i_z"};
 
 [[noreturn]] void bad(const char* field, double value, const char* reason) {
   std::ostringstream os;
@@ -97,12 +99,12 @@ SteppedSineSchedule compile_plan(const SteppedSinePlan& plan, double ts) {
     for (std::size_t j = 0; j < i; ++j)
       if (plan.inputs[j] == plan.inputs[i]) bad("inputs", v, "listed twice");
   }
-  require_positive("start_hz", plan.start_hz);
-  require_positive("stop_hz", plan.stop_hz);
-  if (plan.stop_hz < plan.start_hz) bad("stop_hz", plan.stop_hz, "must be >= start_hz");
-  if (plan.stop_hz > 0.25 / ts) bad("stop_hz", plan.stop_hz, "must be <= f_s/4 (lock-in needs >= 4 samples/period)");
+  require_positive("f_min_hz", plan.f_min_hz);
+  require_positive("f_max_hz", plan.f_max_hz);
+  if (plan.f_max_hz < plan.f_min_hz) bad("f_max_hz", plan.f_max_hz, "must be >= f_min_hz");
+  if (plan.f_max_hz > 0.25 / ts) bad("f_max_hz", plan.f_max_hz, "must be <= f_s/4 (lock-in needs >= 4 samples/period)");
   if (plan.points < 1 || plan.points > kMaxPoints) bad("points", plan.points, "must be 1..160");
-  if (plan.points == 1 && plan.stop_hz != plan.start_hz) bad("points", plan.points, "one point needs start_hz == stop_hz");
+  if (plan.points == 1 && plan.f_max_hz != plan.f_min_hz) bad("points", plan.points, "one point needs f_min_hz == f_max_hz");
   for (double f : plan.extra_frequencies_hz)
     if (!std::isfinite(f) || f <= 0.0 || f > 0.25 / ts) bad("extra_frequencies_hz", f, "must be in (0, f_s/4]");
   require_positive("target_displacement_m", plan.target_displacement_m);
@@ -142,7 +144,7 @@ SteppedSineSchedule compile_plan(const SteppedSinePlan& plan, double ts) {
   std::vector<double> requested;
   for (int k = 0; k < plan.points; ++k) {
     const double t = plan.points == 1 ? 0.0 : static_cast<double>(k) / (plan.points - 1);
-    requested.push_back(plan.start_hz * std::pow(plan.stop_hz / plan.start_hz, t));
+    requested.push_back(plan.f_min_hz * std::pow(plan.f_max_hz / plan.f_min_hz, t));
   }
   requested.insert(requested.end(), plan.extra_frequencies_hz.begin(), plan.extra_frequencies_hz.end());
   std::sort(requested.begin(), requested.end());
@@ -499,7 +501,7 @@ double SteppedSine::step(CycleSignals& sig) noexcept {
       if (ramp_pos_ >= ramp_length_) {
         amplitude_a_ = 0.0;
         phase_ = Phase::done;
-        status_.store(abort_reason() == AbortReason::none ? RunStatus::finished : RunStatus::aborted,
+        status_.store(abort_reason() == AbortReason::none ? RunStatus::completed : RunStatus::aborted,
                       std::memory_order_release);
       }
       break;

@@ -55,8 +55,10 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "rt/excite/lock_in.hpp"
@@ -73,14 +75,18 @@ inline constexpr int kMaxBackoffs = 6;   ///< guard back-offs per point (amplitu
 /// for, inside the guard band (costs at most one more adaptation where the response does not grow).
 inline constexpr double kNextPointGrowth = 2.0;
 
+/// The one name of each input, also the name of the sensor channel it excites (the same in the
+/// API, the stored runs and every message): "x_D", "y_D", "x_ND", "y_ND", "z".
 const char* to_string(ExcitationInput input);
+/// The input of that name; std::nullopt for any other text.
+std::optional<ExcitationInput> input_from_name(std::string_view name);
 
 /// What the operator asks for (JSON-able by the server; SI units).
 struct SteppedSinePlan {
   std::vector<ExcitationInput> inputs{ExcitationInput::x_d, ExcitationInput::y_d, ExcitationInput::x_nd,
                                       ExcitationInput::y_nd};
-  double start_hz = 1.0;                 ///< log grid from start_hz …
-  double stop_hz = 750.0;                ///< … to stop_hz
+  double f_min_hz = 1.0;                 ///< log grid from f_min_hz …
+  double f_max_hz = 750.0;                ///< … to f_max_hz
   int points = 36;                       ///< number of log-spaced points
   std::vector<double> extra_frequencies_hz;  ///< merged into the grid (e.g. a dense band at a mode)
   double target_displacement_m = 4e-6;   ///< adaptive amplitude: wanted first-harmonic |y|
@@ -170,7 +176,7 @@ struct PointRecord {
   LockInResult lock_in;
 };
 
-enum class RunStatus : std::uint8_t { idle = 0, running = 1, finished = 2, aborted = 3 };
+enum class RunStatus : std::uint8_t { idle = 0, running = 1, completed = 2, aborted = 3 };
 enum class AbortReason : std::uint8_t { none = 0, displacement_envelope = 1, current_envelope = 2, requested = 3 };
 const char* to_string(RunStatus status);
 const char* to_string(AbortReason reason);

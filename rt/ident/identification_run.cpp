@@ -37,7 +37,7 @@ IdentificationProgress progress_of(const excite::SteppedSine& g) {
   p.elapsed_s = static_cast<double>(g.samples_elapsed()) * s.sample_time_s;
   p.planned_s = s.nominal_duration_s();
   p.status = g.status();
-  p.fraction = p.status == RunStatus::finished ? 1.0 : std::min(1.0, p.planned_s > 0 ? p.elapsed_s / p.planned_s : 0.0);
+  p.fraction = p.status == RunStatus::completed ? 1.0 : std::min(1.0, p.planned_s > 0 ? p.elapsed_s / p.planned_s : 0.0);
   return p;
 }
 

@@ -14,7 +14,7 @@ namespace {
 
 json input_names(const std::vector<ExcitationInput>& inputs) {
   json out = json::array();
-  for (auto in : inputs) out.push_back(app::input_name(in));
+  for (auto in : inputs) out.push_back(rt::excite::to_string(in));
   return out;
 }
 
@@ -29,7 +29,7 @@ json progress_json(const app::JobProgress& p) {
   const bool done = p.finished();
   const double planned = p.elapsed_s + p.time_left_s;
   json current = nullptr;
-  if (p.current) current = {{"input", app::input_name(p.current->input)}, {"frequency_hz", p.current->frequency_hz}};
+  if (p.current) current = {{"input", rt::excite::to_string(p.current->input)}, {"frequency_hz", p.current->frequency_hz}};
   return {{"run_id", p.run_id},
           {"status", app::to_string(p.status)},
           {"phase", app::to_string(p.phase)},

@@ -29,13 +29,6 @@ void integer(const json& body, const char* field, int min, int max, int& target)
   }
 }
 
-/// The API's name of a SteppedSinePlan member (the plan bounds differ; every other name is shared).
-std::string api_field(const std::string& plan_field) {
-  if (plan_field == "start_hz") return "f_min_hz";
-  if (plan_field == "stop_hz") return "f_max_hz";
-  return plan_field;
-}
-
 }  // namespace
 
 app::IdentificationRequest parse_identification_request(const json& body, const rt::model::MachineParameters& machine) {
@@ -55,18 +48,18 @@ app::IdentificationRequest parse_identification_request(const json& body, const 
     for (const auto& item : list) {
       if (!item.is_string()) throw ApiError(400, "field 'inputs' must hold strings (got " + item.dump() + ")", "inputs");
       const auto name = item.get<std::string>();
-      const auto in = app::input_from_name(name);
+      const auto in = rt::excite::input_from_name(name);
       if (!in) throw ApiError(422, "field 'inputs' has unknown input '" + name + "' (use x_D, y_D, x_ND, y_ND, z)", "inputs");
       if (std::find(p.inputs.begin(), p.inputs.end(), *in) != p.inputs.end())
         throw ApiError(422, "field 'inputs' names '" + name + "' twice", "inputs");
       p.inputs.push_back(*in);
     }
   }
-  number(body, "f_min_hz", 0.1, nyquist_hz, p.start_hz);
-  number(body, "f_max_hz", 0.1, nyquist_hz, p.stop_hz);
-  if (p.stop_hz < p.start_hz)
-    throw ApiError(422, "field 'f_max_hz' (" + std::to_string(p.stop_hz) + ") must not be below f_min_hz (" +
-                            std::to_string(p.start_hz) + ")", "f_max_hz");
+  number(body, "f_min_hz", 0.1, nyquist_hz, p.f_min_hz);
+  number(body, "f_max_hz", 0.1, nyquist_hz, p.f_max_hz);
+  if (p.f_max_hz < p.f_min_hz)
+    throw ApiError(422, "field 'f_max_hz' (" + std::to_string(p.f_max_hz) + ") must not be below f_min_hz (" +
+                            std::to_string(p.f_min_hz) + ")", "f_max_hz");
   integer(body, "points", 1, rt::excite::kMaxPoints, p.points);
   if (body.contains("extra_frequencies_hz") && !body["extra_frequencies_hz"].is_null()) {
     const json& list = body["extra_frequencies_hz"];
@@ -98,7 +91,7 @@ app::IdentificationRequest parse_identification_request(const json& body, const 
   try {
     out.schedule = rt::excite::compile_plan(p, machine.sample_time_s);
   } catch (const rt::excite::PlanError& e) {
-    throw ApiError(422, std::string("plan refused: ") + e.what(), api_field(e.field()));
+    throw ApiError(422, std::string("plan refused: ") + e.what(), e.field());
   }
   return out;
 }

@@ -2,10 +2,9 @@
 /// @file
 /// The POST /api/identifications body → the request the domain runs (identification_plan.hpp).
 ///
-/// Request names map onto rt::excite::SteppedSinePlan: f_min_hz → start_hz, f_max_hz → stop_hz,
-/// inputs ["x_D","y_D","x_ND","y_ND","z"] → ExcitationInput (app::input_from_name); the rest keep
-/// their names. Wrong type / unknown field → 400, out of range → 422, naming the API's field (also
-/// for what compile_plan refuses: rt::excite::PlanError names the plan's member).
+/// Every field has the name of its rt::excite::SteppedSinePlan member; inputs are the names of
+/// rt::excite::to_string ("x_D", "y_D", "x_ND", "y_ND", "z"). Wrong type / unknown field → 400, out
+/// of range → 422, naming the field (also for what compile_plan refuses: rt::excite::PlanError).
 
 #include <nlohmann/json.hpp>
 

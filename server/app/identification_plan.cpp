@@ -6,40 +6,27 @@
 namespace server::app {
 
 using nlohmann::json;
-using rt::excite::ExcitationInput;
-
-namespace {
-constexpr const char* kInputNames[rt::excite::kInputCount] = {"x_D", "y_D", "x_ND", "y_ND", "z"};
-}  // namespace
-
-const char* input_name(ExcitationInput input) { return kInputNames[static_cast<int>(input)]; }
-
-std::optional<ExcitationInput> input_from_name(const std::string& name) {
-  for (int i = 0; i < rt::excite::kInputCount; ++i)
-    if (name == kInputNames[i]) return static_cast<ExcitationInput>(i);
-  return std::nullopt;
-}
 
 rt::excite::SteppedSinePlan refinement_plan(const rt::excite::SteppedSinePlan& plan, double coarse_mode_hz) {
   rt::excite::SteppedSinePlan dense = plan;
   dense.extra_frequencies_hz = rt::ident::refinement_frequencies(coarse_mode_hz, kRefineBandFraction, kRefinePoints);
   dense.points = 1;
-  dense.start_hz = dense.stop_hz = dense.extra_frequencies_hz.front();
+  dense.f_min_hz = dense.f_max_hz = dense.extra_frequencies_hz.front();
   return dense;
 }
 
 double refinement_rig_s_estimate(const IdentificationRequest& request, const IdentificationEta& eta) {
   if (!request.refine_mode) return 0.0;
-  const double f_guess = kRefineGuessFraction * request.plan.stop_hz;
+  const double f_guess = kRefineGuessFraction * request.plan.f_max_hz;
   return kRefinePoints * request.schedule.input_count * eta.point_s_near(f_guess);
 }
 
 json plan_json(const rt::excite::SteppedSinePlan& p, bool refine_mode) {
   json inputs = json::array();
-  for (auto in : p.inputs) inputs.push_back(input_name(in));
+  for (auto in : p.inputs) inputs.push_back(rt::excite::to_string(in));
   return {{"inputs", inputs},
-          {"f_min_hz", p.start_hz},
-          {"f_max_hz", p.stop_hz},
+          {"f_min_hz", p.f_min_hz},
+          {"f_max_hz", p.f_max_hz},
           {"points", p.points},
           {"extra_frequencies_hz", p.extra_frequencies_hz},
           {"target_displacement_m", p.target_displacement_m},

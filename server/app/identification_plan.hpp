@@ -8,11 +8,8 @@
 /// it, the time left assumes the refinement near kRefineGuessFraction · f_max.
 ///
 /// The excitation inputs and outputs have one name each at every boundary (API, stored run
-/// config, messages): x_D, y_D, x_ND, y_ND (radial, D = drive end) and z (axial); input_name maps
-/// rt::excite::ExcitationInput onto them.
-
-#include <optional>
-#include <string>
+/// config, messages): rt::excite::to_string / input_from_name, x_D, y_D, x_ND, y_ND (radial, D =
+/// drive end) and z (axial).
 
 #include <nlohmann/json.hpp>
 
@@ -32,11 +29,6 @@ struct IdentificationRequest {
   rt::excite::SteppedSineSchedule schedule;  ///< compiled for the machine's T_s
   bool refine_mode = false;                  ///< second pass around the first mode found
 };
-
-/// "x_D" … "z".
-const char* input_name(rt::excite::ExcitationInput input);
-/// The input called `name`, if any.
-std::optional<rt::excite::ExcitationInput> input_from_name(const std::string& name);
 
 /// The refinement pass around `coarse_mode_hz`: the request's plan with kRefinePoints frequencies
 /// in ±kRefineBandFraction instead of its grid.

@@ -21,7 +21,8 @@ using cd = std::complex<double>;
 
 namespace {
 
-constexpr const char* kRadialOutputs[] = {"x_D", "y_D", "x_ND", "y_ND"};
+/// Sensor j (0..3) of the radial outputs, named as the input at the same place.
+const char* radial_output(int j) { return rt::excite::to_string(static_cast<rt::excite::ExcitationInput>(j)); }
 
 json complex_json(cd v) { return json::array({v.real(), v.imag()}); }
 cd complex_from(const json& j) { return {j.at(0).get<double>(), j.at(1).get<double>()}; }
@@ -90,7 +91,7 @@ json iso14839_3_json(const rt::control::RadialGainSet& gains, const std::vector<
   const SensitivityPeaks peaks = sensitivity_peaks(s, f);
   json axes = json::array();
   for (int j = 0; j < 4; ++j)
-    axes.push_back({{"axis", kRadialOutputs[j]}, {"peak", peaks.peak[j]}, {"peak_hz", peaks.peak_hz[j]},
+    axes.push_back({{"axis", radial_output(j)}, {"peak", peaks.peak[j]}, {"peak_hz", peaks.peak_hz[j]},
                     {"zone", zone_text(rt::ident::classify(peaks.peak[j], limits))}});
   const double worst = peaks.worst;
   return {{"quantity", "peak |S_i,jj| per axis: (I - H G)^-1 with H the active gain set's controller and G the measured plant"},
@@ -138,7 +139,7 @@ json point_json(const rt::excite::PointRecord& r, std::size_t index) {
   for (int c = first; c <= last; ++c) {
     const cd y = r.lock_in.mean[c];
     const cd h = std::abs(u) > 0 ? y / u : cd{0.0, 0.0};
-    responses.push_back({{"output", axial ? "z" : kRadialOutputs[c]},
+    responses.push_back({{"output", axial ? "z" : radial_output(c)},
                          {"response_m_per_a", complex_json(h)},
                          {"magnitude_db", magnitude_db(h)},
                          {"phase_deg", phase_deg(h)},
@@ -146,7 +147,7 @@ json point_json(const rt::excite::PointRecord& r, std::size_t index) {
                          {"snr_db", snr_db_from_coherence(r.lock_in.coherence[c])}});
   }
   return {{"index", index},
-          {"input", input_name(r.input)},
+          {"input", rt::excite::to_string(r.input)},
           {"point_index", r.point_index},
           {"frequency_hz", r.frequency_hz},
           {"amplitude_a", r.amplitude_a},
@@ -286,7 +287,7 @@ std::string frf_csv(const std::vector<db::FrfPoint>& rows) {
     for (int i = 0; i < 4; ++i)
       for (int j = 0; j < 4; ++j) {
         const cd g = complex_from(b["G"][i][j]), s = complex_from(b["S_i"][i][j]), gm = complex_from(b["G_model"][i][j]);
-        csv << r.frequency_hz << ',' << kRadialOutputs[i] << ',' << kRadialOutputs[j] << ',' << g.real() << ',' << g.imag()
+        csv << r.frequency_hz << ',' << radial_output(i) << ',' << radial_output(j) << ',' << g.real() << ',' << g.imag()
             << ',' << magnitude_db(g) << ',' << phase_deg(g) << ',' << s.real() << ',' << s.imag() << ','
             << b["coherence"][i][j].get<double>() << ',' << b["relative_std"][i][j].get<double>() << ',' << gm.real()
             << ',' << gm.imag() << '\n';

@@ -27,7 +27,7 @@ static void BM_FullIdentificationVirtualTime(benchmark::State& state) {
     state.counters["rig_time_s"] = out.rig_time_s;
     state.counters["planned_rig_time_s"] = session.generator().schedule().nominal_duration_s();
     state.counters["points"] = static_cast<double>(out.records.size());
-    state.counters["finished"] = out.status == excite::RunStatus::finished ? 1.0 : 0.0;
+    state.counters["completed"] = out.status == excite::RunStatus::completed ? 1.0 : 0.0;
     g_records = out.records;
   }
 }

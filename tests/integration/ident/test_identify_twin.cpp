@@ -39,7 +39,7 @@ TEST(IdentifyTwin, FullPlanFrfModeFitAndRetune) {
   const ident::IdentificationOutcome pass1 = identify(rig, plan);
   std::printf("pass 1: %s, %zu points, rig %.1f s, wall %.2f s\n", excite::to_string(pass1.status), pass1.records.size(),
               pass1.rig_time_s, pass1.wall_time_s);
-  ASSERT_EQ(pass1.status, excite::RunStatus::finished) << excite::to_string(pass1.abort_reason) << " " << pass1.stop_detail;
+  ASSERT_EQ(pass1.status, excite::RunStatus::completed) << excite::to_string(pass1.abort_reason) << " " << pass1.stop_detail;
   ASSERT_EQ(rig.loop->state(), control::RigState::levitating);
   const ident::ModeEstimate coarse = ident::estimate_first_mode(ident::estimate_frf(pass1.records).radial);
   ASSERT_GT(coarse.coarse_frequency_hz, 0.0) << coarse.note;
@@ -48,9 +48,9 @@ TEST(IdentifyTwin, FullPlanFrfModeFitAndRetune) {
   excite::SteppedSinePlan dense = plan;
   dense.extra_frequencies_hz = ident::refinement_frequencies(coarse.coarse_frequency_hz, 0.08, 21);
   dense.points = 1;
-  dense.start_hz = dense.stop_hz = dense.extra_frequencies_hz.front();
+  dense.f_min_hz = dense.f_max_hz = dense.extra_frequencies_hz.front();
   const ident::IdentificationOutcome pass2 = identify(rig, dense);
-  ASSERT_EQ(pass2.status, excite::RunStatus::finished);
+  ASSERT_EQ(pass2.status, excite::RunStatus::completed);
   std::vector<excite::PointRecord> all = pass1.records;
   all.insert(all.end(), pass2.records.begin(), pass2.records.end());
   const ident::FrfEstimate est = ident::estimate_frf(all);
@@ -132,10 +132,10 @@ TEST(IdentifyTwin, FullPlanFrfModeFitAndRetune) {
 
   // 4. Measured sensitivity with the retuned controller: ISO 14839-3 zone A or B.
   excite::SteppedSinePlan check;
-  check.start_hz = 5.0;
+  check.f_min_hz = 5.0;
   check.points = 24;
   const ident::IdentificationOutcome pass3 = identify(rig, check);
-  ASSERT_EQ(pass3.status, excite::RunStatus::finished);
+  ASSERT_EQ(pass3.status, excite::RunStatus::completed);
   const ident::FrfEstimate after = ident::estimate_frf(pass3.records);
   // The loop's estimator is fed the applied current (excitation included), so U/D is not the
   // classical input sensitivity; ISO 14839-3 wants (I − H·G)⁻¹ with the injection unknown to the
@@ -186,12 +186,12 @@ TEST(IdentifyTwin, AxialFrfMatchesTheTwinsLinearisedAxialChannel) {
 
   excite::SteppedSinePlan plan;
   plan.inputs = {excite::ExcitationInput::axial};
-  plan.start_hz = 10.0;
+  plan.f_min_hz = 10.0;
   plan.points = 16;
   const ident::IdentificationOutcome run = identify(rig, plan);
   std::printf("axial: %s, %zu points, rig %.1f s, wall %.2f s\n", excite::to_string(run.status), run.records.size(),
               run.rig_time_s, run.wall_time_s);
-  ASSERT_EQ(run.status, excite::RunStatus::finished) << excite::to_string(run.abort_reason) << " " << run.stop_detail;
+  ASSERT_EQ(run.status, excite::RunStatus::completed) << excite::to_string(run.abort_reason) << " " << run.stop_detail;
   ASSERT_EQ(rig.loop->state(), control::RigState::levitating);
   const ident::FrfEstimate est = ident::estimate_frf(run.records);
   ASSERT_EQ(est.axial.size(), 16u);

@@ -21,8 +21,8 @@ constexpr double kTs = 50e-6;
 SteppedSinePlan coarse_plan() {
   SteppedSinePlan p;
   p.inputs = {ExcitationInput::x_d, ExcitationInput::y_nd};
-  p.start_hz = 20.0;
-  p.stop_hz = 700.0;
+  p.f_min_hz = 20.0;
+  p.f_max_hz = 700.0;
   p.points = 6;
   p.settle_min_s = 0.005;
   p.block_min_s = 0.005;
@@ -68,8 +68,8 @@ TEST(SteppedSinePlan, CoherentGridHasWholePeriodsPerBlock) {
 
 TEST(SteppedSinePlan, BadFieldsAreNamed) {
   SteppedSinePlan p = coarse_plan();
-  p.stop_hz = 6000.0;
-  expect_throws_naming(p, "stop_hz");
+  p.f_max_hz = 6000.0;
+  expect_throws_naming(p, "f_max_hz");
   p = coarse_plan();
   p.points = 0;
   expect_throws_naming(p, "points");
@@ -102,7 +102,7 @@ TEST(SteppedSine, AdaptsAmplitudeRampsAndPublishesEveryPointWithoutAllocating) {
   std::uint64_t n = 0;
   std::uint32_t published = 0;
   std::array<std::uint64_t, 12> published_at{};
-  while (gen->status() != RunStatus::finished && n < 10'000'000) {
+  while (gen->status() != RunStatus::completed && n < 10'000'000) {
     CycleSignals sig;
     double u_active = last_u[0] + last_u[3];
     for (int c = 0; c < 4; ++c) sig.position_m[c] = 20e-6 * u_active;
@@ -115,7 +115,7 @@ TEST(SteppedSine, AdaptsAmplitudeRampsAndPublishesEveryPointWithoutAllocating) {
     if (gen->records_published() > published && published < published_at.size()) published_at[published++] = n;
   }
   EXPECT_EQ(allocations.count(), 0u);
-  ASSERT_EQ(gen->status(), RunStatus::finished);
+  ASSERT_EQ(gen->status(), RunStatus::completed);
   EXPECT_EQ(gen->abort_reason(), AbortReason::none);
   ASSERT_EQ(gen->records_published(), 12u);
   // Target 4 µm at 20 µm/A → 0.2 A; the rule converges within the adaptation budget.
@@ -231,8 +231,8 @@ struct GuardRun {
 GuardRun run_with_resonance(double envelope_guard, std::unique_ptr<SteppedSine>& gen) {
   SteppedSinePlan p = coarse_plan();
   p.inputs = {ExcitationInput::x_d};
-  p.start_hz = 100.0;
-  p.stop_hz = 600.0;
+  p.f_min_hz = 100.0;
+  p.f_max_hz = 600.0;
   p.points = 4;
   p.extra_frequencies_hz = {300.0};
   p.envelope_guard = envelope_guard;
@@ -278,11 +278,11 @@ TEST(SteppedSine, GuardBacksOffAtALightlyDampedModeWhereTheEnvelopeWouldAbort) {
   EXPECT_EQ(at.input, ExcitationInput::x_d);
   const std::string text = describe(at, AbortReason::current_envelope);
   EXPECT_NE(text.find("i_y_D"), std::string::npos) << text;
-  EXPECT_NE(text.find("> 8 A at x_d 300."), std::string::npos) << text;
+  EXPECT_NE(text.find("> 8 A at x_D 300."), std::string::npos) << text;
 
   const GuardRun guarded = run_with_resonance(0.8, gen);
   EXPECT_EQ(guarded.allocations, 0u);
-  EXPECT_EQ(guarded.status, RunStatus::finished) << to_string(guarded.reason);
+  EXPECT_EQ(guarded.status, RunStatus::completed) << to_string(guarded.reason);
   EXPECT_EQ(guarded.records, 5u);
   EXPECT_GE(guarded.backoffs_at_f0, 1);
   EXPECT_LE(guarded.backoffs_at_f0, kMaxBackoffs);

@@ -51,7 +51,7 @@ std::vector<excite::PointRecord> run_closed_loop(const ident::FlexibleModelParam
   control::RadialVector sent = control::RadialVector::Zero();
   std::mt19937_64 rng(3);
   std::normal_distribution<double> noise(0.0, noise_m);
-  while (gen->status() != excite::RunStatus::finished && gen->status() != excite::RunStatus::aborted) {
+  while (gen->status() != excite::RunStatus::completed && gen->status() != excite::RunStatus::aborted) {
     control::RadialVector y = plant.c * x;
     for (int i = 0; i < 4; ++i) y(i) += noise(rng);
     control::RadialVector u = ctrl.update(y, control::RadialVector::Zero(), sent);
@@ -66,14 +66,14 @@ std::vector<excite::PointRecord> run_closed_loop(const ident::FlexibleModelParam
     w = u;
     sent = u;
   }
-  EXPECT_EQ(gen->status(), excite::RunStatus::finished);
+  EXPECT_EQ(gen->status(), excite::RunStatus::completed);
   return ident::collect_records(*gen);
 }
 
 excite::SteppedSinePlan quick_plan() {
   excite::SteppedSinePlan plan;
-  plan.start_hz = 20.0;
-  plan.stop_hz = 750.0;
+  plan.f_min_hz = 20.0;
+  plan.f_max_hz = 750.0;
   plan.points = 16;
   plan.extra_frequencies_hz = ident::refinement_frequencies(580.0, 0.06, 9);
   plan.settle_min_s = 0.02;

@@ -25,8 +25,8 @@ constexpr double kTs = 50e-6;
 
 rt::excite::SteppedSineSchedule small_schedule() {
   rt::excite::SteppedSinePlan plan;
-  plan.start_hz = 5.0;
-  plan.stop_hz = 700.0;
+  plan.f_min_hz = 5.0;
+  plan.f_max_hz = 700.0;
   plan.points = 6;
   return rt::excite::compile_plan(plan, kTs);
 }
@@ -120,8 +120,8 @@ TEST(IdentificationEta, CoarsePollingDoesNotBlurThePointDurations) {
 TEST(IdentificationRequest, DefaultsAndFieldErrors) {
   const auto r = server::api::parse_identification_request(json::object(), rt::model::MachineParameters{});
   EXPECT_EQ(r.plan.inputs.size(), 4u);
-  EXPECT_DOUBLE_EQ(r.plan.start_hz, 1.0);
-  EXPECT_DOUBLE_EQ(r.plan.stop_hz, 750.0);
+  EXPECT_DOUBLE_EQ(r.plan.f_min_hz, 1.0);
+  EXPECT_DOUBLE_EQ(r.plan.f_max_hz, 750.0);
   EXPECT_EQ(r.schedule.point_count, 36);
   EXPECT_FALSE(r.refine_mode);
   const auto z = server::api::parse_identification_request(json{{"inputs", {"z", "x_ND"}}, {"points", 3}},

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -9,7 +10,6 @@
 
 namespace rt::twin {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 constexpr std::size_t kAxial = static_cast<std::size_t>(bus::DriveIndex::axial);
 constexpr std::size_t kLevD = static_cast<std::size_t>(bus::DriveIndex::levitation_d);
 constexpr std::size_t kLevNd = static_cast<std::size_t>(bus::DriveIndex::levitation_nd);
@@ -297,7 +297,7 @@ void DigitalTwin::current_sample() {
     if (p.motor.coulomb_friction_nm > 0.0) drag += p.motor.coulomb_friction_nm * std::tanh(omega_ / 0.1);
     omega_ += (motor_torque + contact_torque - drag) / jp * h;
     theta_ += omega_ * h;
-    if (theta_ >= 2.0 * kPi || theta_ < 0.0) theta_ -= 2.0 * kPi * std::floor(theta_ / (2.0 * kPi));
+    if (theta_ >= 2.0 * std::numbers::pi || theta_ < 0.0) theta_ -= 2.0 * std::numbers::pi * std::floor(theta_ / (2.0 * std::numbers::pi));
   };
 
   if (clamped_) {
@@ -512,7 +512,7 @@ std::vector<Eigen::Matrix4cd> DigitalTwin::linearised_plant_frf(const std::vecto
   const Eigen::MatrixXcd gamma = plant.gamma.cast<std::complex<double>>();
   const Eigen::MatrixXcd c = plant.c.cast<std::complex<double>>();
   for (double f : frequencies_hz) {
-    const std::complex<double> z = std::polar(1.0, 2.0 * kPi * f * plant.sample_time_s);
+    const std::complex<double> z = std::polar(1.0, 2.0 * std::numbers::pi * f * plant.sample_time_s);
     const Eigen::MatrixXcd m = z * Eigen::MatrixXcd::Identity(n, n) - phi;
     result.emplace_back(c * m.partialPivLu().solve(gamma));
   }
@@ -564,7 +564,7 @@ std::vector<std::complex<double>> DigitalTwin::linearised_axial_frf(const std::v
   const Eigen::MatrixXcd phi_c = phi.cast<std::complex<double>>();
   const Eigen::VectorXcd gamma_c = gamma.cast<std::complex<double>>();
   for (double f : frequencies_hz) {
-    const std::complex<double> z = std::polar(1.0, 2.0 * kPi * f * parameters_.simulation.cycle_time_s);
+    const std::complex<double> z = std::polar(1.0, 2.0 * std::numbers::pi * f * parameters_.simulation.cycle_time_s);
     const Eigen::MatrixXcd m = z * Eigen::MatrixXcd::Identity(n, n) - phi_c;
     result.push_back((c * m.partialPivLu().solve(gamma_c))(0));
   }

@@ -5,16 +5,12 @@
 #include <string>
 #include <stdexcept>
 
+#include "rt/control/planar_magnitude.hpp"
 #include "rt/model/axial_model.hpp"
 #include "rt/model/discretisation.hpp"
 #include "rt/model/radial_model.hpp"
 
 namespace rt::bus {
-
-namespace {
-// sqrt(x² + y²) without std::hypot's overflow protection (slow, and these are µm and A)
-inline double magnitude(double x, double y) { return std::sqrt(x * x + y * y); }
-}  // namespace
 
 namespace {
 constexpr std::uint16_t kSwitchOnDisabled = 0x0040;
@@ -77,7 +73,7 @@ BusStatus DesignModelBus::exchange(const ProcessOutputs& outputs, ProcessInputs&
     rt::loop::XyPair xy{0.0, 0.0};
     if (status_[lev[e]] == kOperationEnabled)
       xy = rt::loop::dq_to_xy({milliamps_to_amps(o.current_ref_a_ma), milliamps_to_amps(o.current_ref_b_ma)}, theta_e);
-    const double mag = magnitude(xy.x, xy.y);
+    const double mag = rt::control::planar_magnitude(xy.x, xy.y);
     const double scale = mag > limit ? limit / mag : 1.0;
     i_ref_xy_(2 * e) = xy.x * scale;
     i_ref_xy_(2 * e + 1) = xy.y * scale;
@@ -113,7 +109,7 @@ void DesignModelBus::enforce_stops() {
   const double c = config_.machine.backup_clearance_m;
   for (int e = 0; e < 2; ++e) {
     const int px = 4 + 2 * e, py = px + 1, vx = 8 + 2 * e, vy = vx + 1;
-    const double r = magnitude(x_(px), x_(py));
+    const double r = rt::control::planar_magnitude(x_(px), x_(py));
     if (r > c) {
       const double nx = x_(px) / r, ny = x_(py) / r;
       x_(px) = nx * c;

@@ -1,11 +1,9 @@
 // Steps II-III: POST /api/designs (job pool); gain sets: list, get, activate.
 #include "config/loader/machine_config.hpp"
 #include "db/store.hpp"
-#include "rt/design/analysis.hpp"
-#include "rt/design/axial_pid.hpp"
-#include "rt/design/gain_set_conversion.hpp"
 #include "rt/design/radial_design.hpp"
 #include "server/api/routes.hpp"
+#include "server/app/design_service.hpp"
 #include "server/app/gainset_service.hpp"
 #include "server/app/json_matrix.hpp"
 #include "server/app/model_service.hpp"
@@ -15,13 +13,6 @@
 #include "server/http/problem.hpp"
 
 namespace server::api {
-
-using namespace server::app;  // the domain this module maps to HTTP
-
-using nlohmann::json;
-using http::ApiError;
-using http::ApiRequest;
-using http::ApiResponse;
 
 namespace {
 
@@ -60,12 +51,6 @@ void parse_observer_method(const json& body, rt::design::RadialDesignRequest& re
     http::check_range("observer_sensor_noise_m", *v, 1e-12, 1e-3);
     req.observer_sensor_noise_m = *v;
   }
-}
-
-json complex_list_json(const std::vector<std::complex<double>>& v) {
-  json out = json::array();
-  for (auto z : v) out.push_back(complex_to_json(z));
-  return out;
 }
 
 ApiResponse post_design(AppContext& ctx, ApiRequest& r) {
@@ -123,67 +108,7 @@ ApiResponse post_design(AppContext& ctx, ApiRequest& r) {
   parse_observer_method(body, req);
   const std::string name = http::optional_string(body, "name").value_or(*method_text);
 
-  // The design itself (DesignError → 422 naming the field).
-  const auto design = rt::design::design_radial(params, req);
-  const auto analysis = rt::design::analyse_closed_loop(design);
-  const auto axial = rt::design::design_axial_pid(params.axial);
-  (void)rt::design::to_radial_gain_set(design);  // must fit the runtime's bounded matrices
-
-  db::GainSetInput input;
-  input.model_id = model_record.id;
-  input.name = name;
-  input.method = *method_text;
-  input.inputs = {{"m_n", design.request.max_output_deviation_m},
-                  {"u_max_a", design.request.max_input_a},
-                  {"integral_weight", design.request.integral_weight},
-                  {"integrator_gain_s", design.request.integrator_gain_s},
-                  {"observer_method", rt::design::to_string(design.request.observer_method)},
-                  {"placement_method", rt::design::to_string(design.request.placement_method)}};
-  if (design.observer_method == rt::design::ObserverMethod::kalman) {
-    input.inputs["observer_process_noise_a"] = design.request.observer_process_noise_a;
-    input.inputs["observer_sensor_noise_m"] = design.request.observer_sensor_noise_m;
-  } else {
-    input.inputs["observer_factor"] = design.request.observer_factor;
-  }
-  if (method == rt::design::DesignMethod::pole_placement)
-    input.inputs["poles"] = complex_list_json(design.request.requested_poles);
-  if (!design.request.requested_observer_poles.empty())
-    input.inputs["observer_poles"] = complex_list_json(design.request.requested_observer_poles);
-  input.matrices = {{"K", matrix_to_json(design.k)},
-                    {"K_I", matrix_to_json(design.k_i)},
-                    {"L", matrix_to_json(design.l)},
-                    {"Phi", matrix_to_json(design.discrete.phi)},
-                    {"Gamma", matrix_to_json(design.discrete.gamma)},
-                    {"C", matrix_to_json(design.discrete.c)},
-                    {"sample_time_s", design.sample_time_s},
-                    {"integrator_gain_s", design.request.integrator_gain_s},
-                    {"axial", {{"k_p_a_per_m", axial.k_p_a_per_m},
-                               {"k_i_a_per_m_s", axial.k_i_a_per_m_s},
-                               {"k_d_a_s_per_m", axial.k_d_a_s_per_m},
-                               {"derivative_filter_s", axial.derivative_filter_s}}}};
-  if (design.q.size() > 0) {
-    input.matrices["Q_diag"] = matrix_to_json(design.q.diagonal());
-    input.matrices["R_diag"] = matrix_to_json(design.r.diagonal());
-  }
-  input.closed_loop_poles = complex_vector_to_json(design.closed_loop_poles);
-  input.observer_poles = complex_vector_to_json(design.observer_poles);
-  input.stable = analysis.stable;
-  input.verdict = {{"spectral_radius", design.spectral_radius},
-                   {"observer_spectral_radius", design.observer_spectral_radius},
-                   {"closed_loop_spectral_radius", analysis.spectral_radius},
-                   {"dare_relative_residual", design.dare_relative_residual},
-                   {"dare_reciprocal_condition", design.dare_reciprocal_condition},
-                   {"controller_eigenvector_condition", design.controller_eigenvector_condition},
-                   {"controller_max_pole_error", design.controller_max_pole_error},
-                   {"observer_eigenvector_condition", design.observer_eigenvector_condition},
-                   {"observer_max_pole_error", design.observer_max_pole_error},
-                   {"placement_method_used", rt::design::to_string(design.placement_method_used)},
-                   {"observer_method", rt::design::to_string(design.observer_method)},
-                   {"observer_method_used", rt::design::to_string(design.observer_method_used)},
-                   {"observer_dare_relative_residual", design.observer_dare_relative_residual},
-                   {"checked_on_model_id", model_record.id}};
-  auto record = ctx.store->create_gain_set(input);
-  ctx.log_event("gain_set", r.principal->name, {{"action", "designed"}, {"gain_set_id", record.id}, {"method", record.method}, {"stable", record.stable}});
+  const auto record = create_design(ctx, {model_record, params}, method, *method_text, req, name, r.principal->name);
   return ApiResponse::json(201, gain_set_json(record, true).dump());
 }
 

@@ -19,13 +19,6 @@
 
 namespace server::api {
 
-using namespace server::app;  // the domain this module maps to HTTP
-
-using nlohmann::json;
-using http::ApiError;
-using http::ApiRequest;
-using http::ApiResponse;
-
 namespace {
 
 IdentificationService& identification(AppContext& ctx) {

@@ -12,13 +12,6 @@
 
 namespace server::api {
 
-using namespace server::app;  // the domain this module maps to HTTP
-
-using nlohmann::json;
-using http::ApiError;
-using http::ApiRequest;
-using http::ApiResponse;
-
 json model_json(const db::ModelRecord& record) {
   json out = {{"id", record.id},
               {"name", record.name},

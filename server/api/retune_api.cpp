@@ -7,12 +7,6 @@
 
 namespace server::api {
 
-using namespace server::app;  // the domain this module maps to HTTP
-
-using http::ApiError;
-using http::ApiRequest;
-using http::ApiResponse;
-
 namespace {
 
 double number_field(const nlohmann::json& body, const char* field, double fallback, double min, double max) {

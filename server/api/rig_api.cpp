@@ -10,13 +10,6 @@
 
 namespace server::api {
 
-using namespace server::app;  // the domain this module maps to HTTP
-
-using nlohmann::json;
-using http::ApiError;
-using http::ApiRequest;
-using http::ApiResponse;
-
 namespace {
 RigService& rig(AppContext& ctx) { return running_rig(ctx); }
 

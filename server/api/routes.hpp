@@ -4,10 +4,21 @@
 /// the request (server/http/json_body.hpp), calls the domain (server/app) and maps its answer to
 /// JSON; what the domain throws becomes a problem response in server/api/problems.cpp.
 
+#include <nlohmann/json.hpp>
+
 #include "server/app/app_context.hpp"
+#include "server/http/problem.hpp"
 #include "server/http/router.hpp"
 
 namespace server::api {
+
+// Every API module maps the domain to HTTP: the domain's names and the request and response
+// types are used unqualified there.
+using namespace server::app;
+using nlohmann::json;
+using http::ApiError;
+using http::ApiRequest;
+using http::ApiResponse;
 
 void register_system_routes(http::Router& router, app::AppContext& ctx);
 void register_model_routes(http::Router& router, app::AppContext& ctx);

@@ -18,13 +18,6 @@
 
 namespace server::api {
 
-using namespace server::app;  // the domain this module maps to HTTP
-
-using nlohmann::json;
-using http::ApiError;
-using http::ApiRequest;
-using http::ApiResponse;
-
 namespace {
 
 constexpr double kMaxRunOffsetS = 1e8;  // ~3 years: keeps started_ns + offset inside int64

@@ -16,14 +16,6 @@
 
 namespace server::api {
 
-using namespace server::app;  // the domain this module maps to HTTP
-
-using nlohmann::json;
-using http::Access;
-using http::ApiError;
-using http::ApiRequest;
-using http::ApiResponse;
-
 namespace {
 
 json control_json(const auth::ControlStatus& s) {
@@ -49,7 +41,7 @@ json event_json(const db::EventRecord& e) {
 }  // namespace
 
 void register_system_routes(http::Router& router, AppContext& ctx) {
-  router.add({"GET", "/api/health", Access::public_, http::Execution::io_thread,
+  router.add({"GET", "/api/health", http::Access::public_, http::Execution::io_thread,
               [&ctx](ApiRequest&) {
                 const double uptime = std::chrono::duration<double>(std::chrono::steady_clock::now() - ctx.started).count();
                 // Background writes (recorded samples, events) fail without a caller to tell: a
@@ -73,7 +65,7 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
               {"Liveness: version, rig selector, uptime, storage write failures (status degraded after one in the last "
                "minute). No token needed.", "", {}, {}}});
 
-  router.add({"GET", "/api/whoami", Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/whoami", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 json body = {{"name", r.principal->name},
                              {"role", r.principal->role},
@@ -82,11 +74,11 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
               },
               {"The caller's token name and role, and whether it holds control.", "", {}, {}}});
 
-  router.add({"GET", "/api/control", Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/control", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest&) { return ApiResponse::json(200, control_json(ctx.auth->control_status()).dump()); },
               {"Who holds control (one operator at a time) and when the lease expires.", "", {}, {}}});
 
-  router.add({"POST", "/api/control/take", Access::operator_role, http::Execution::io_thread,
+  router.add({"POST", "/api/control/take", http::Access::operator_role, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_fields(http::parse_json_object_body(r), {});
                 const bool had = ctx.auth->holds_control(r.principal->name);
@@ -96,7 +88,7 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
               },
               {"Take (or renew) the control lease. 409 while another operator holds it.", "{}", {}, {409}}});
 
-  router.add({"POST", "/api/control/release", Access::operator_role, http::Execution::io_thread,
+  router.add({"POST", "/api/control/release", http::Access::operator_role, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_fields(http::parse_json_object_body(r), {});
                 const bool had = ctx.auth->holds_control(r.principal->name);
@@ -106,7 +98,7 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
               },
               {"Release the control lease. 409 if another operator holds it.", "{}", {}, {409}}});
 
-  router.add({"GET", "/api/events", Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/events", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_query(r, {"kind", "run_id", "page_size", "page_token"});
                 db::EventQuery q;
@@ -131,7 +123,7 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
               },
               {"Event log, newest first, cursor pagination.", "", {"kind", "run_id", "page_size", "page_token"}, {400, 422}}});
 
-  router.add({"GET", "/api/jobs", Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/jobs", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest&) {
                 json list = json::array();
                 if (ctx.jobs)
@@ -140,7 +132,7 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
               },
               {"Jobs (design, simulation, export) with status and progress, newest first.", "", {}, {}}});
 
-  router.add({"GET", "/api/jobs/{id}", Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/jobs/{id}", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 const auto id = http::parse_path_id(r, "id");
                 auto j = ctx.jobs ? ctx.jobs->get(static_cast<std::uint64_t>(id)) : std::nullopt;

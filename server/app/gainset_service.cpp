@@ -1,5 +1,8 @@
 #include "server/app/gainset_service.hpp"
 
+#include "rt/design/analysis.hpp"
+#include "rt/design/design_error.hpp"
+#include "rt/design/gain_set_conversion.hpp"
 #include "rt/model/discretisation.hpp"
 #include "rt/model/radial_model.hpp"
 #include "server/app/json_matrix.hpp"
@@ -21,21 +24,14 @@ Eigen::MatrixXd stored(const db::GainSetRecord& g, const char* key) {
 StabilityVerdict check_gain_set_on_model(const db::GainSetRecord& g, const rt::model::MachineParameters& plant) {
   const auto model = rt::model::build_radial_model(plant);
   const auto d = rt::model::discretise_zoh(model.continuous, plant.sample_time_s);
-  const Eigen::MatrixXd phi_g = stored(g, "Phi"), gamma_g = stored(g, "Gamma"), c_g = stored(g, "C");
-  const Eigen::MatrixXd k = stored(g, "K"), k_i = stored(g, "K_I"), l = stored(g, "L");
-  const double gain = g.matrices.value("integrator_gain_s", 1.0);
-  const Eigen::Index n = d.phi.rows(), ng = phi_g.rows(), p = d.c.rows();
-  if (ng != k.cols() || l.rows() != ng || k_i.rows() != d.gamma.cols() || d.c.cols() != n || c_g.rows() != p)
+  rt::design::ControllerMatrices controller{stored(g, "Phi"), stored(g, "Gamma"), stored(g, "C"), stored(g, "K"),
+                                            stored(g, "K_I"),  stored(g, "L"),     g.matrices.value("integrator_gain_s", 1.0)};
+  Eigen::MatrixXd a;
+  try {
+    a = rt::design::closed_loop_matrix(d.phi, d.gamma, d.c, controller);
+  } catch (const rt::design::DesignError&) {
     throw Rejected("gain set " + std::to_string(g.id) + " does not fit the current model's dimensions");
-  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n + ng + p, n + ng + p);
-  a.block(0, 0, n, n) = d.phi;
-  a.block(0, n, n, ng) = -d.gamma * k;
-  a.block(0, n + ng, n, p) = -d.gamma * k_i;
-  a.block(n, 0, ng, n) = l * d.c;
-  a.block(n, n, ng, ng) = phi_g - gamma_g * k - l * c_g;
-  a.block(n, n + ng, ng, p) = -gamma_g * k_i;
-  a.block(n + ng, 0, p, n) = gain * d.c;
-  a.block(n + ng, n + ng, p, p) = Eigen::MatrixXd::Identity(p, p);
+  }
   StabilityVerdict v;
   v.spectral_radius = spectral_radius(a);
   v.stable = v.spectral_radius < 1.0;
@@ -43,24 +39,32 @@ StabilityVerdict check_gain_set_on_model(const db::GainSetRecord& g, const rt::m
 }
 
 rt::control::RadialGainSet radial_gain_set_from_record(const db::GainSetRecord& g) {
-  const Eigen::MatrixXd phi = stored(g, "Phi"), gamma = stored(g, "Gamma"), c = stored(g, "C");
-  const Eigen::MatrixXd k = stored(g, "K"), k_i = stored(g, "K_I"), l = stored(g, "L");
-  const int n = static_cast<int>(phi.rows());
-  if (n < 1 || n > rt::control::kMaxEstimatorStates || phi.cols() != n || gamma.rows() != n ||
-      gamma.cols() != 4 || c.rows() != 4 || c.cols() != n || k.rows() != 4 || k.cols() != n ||
-      k_i.rows() != 4 || k_i.cols() != 4 || l.rows() != n || l.cols() != 4)
+  try {
+    return rt::design::make_radial_gain_set(stored(g, "Phi"), stored(g, "Gamma"), stored(g, "C"), stored(g, "K"),
+                                            stored(g, "K_I"), stored(g, "L"), g.matrices.value("sample_time_s", 50e-6),
+                                            g.matrices.value("integrator_gain_s", 1.0));
+  } catch (const rt::design::DesignError&) {
     throw Rejected("gain set " + std::to_string(g.id) + " matrices do not form a 4-input, 4-output runtime gain set");
-  rt::control::RadialGainSet out;
-  out.n_states = n;
-  out.sample_time_s = g.matrices.value("sample_time_s", 50e-6);
-  out.integrator_gain_s = g.matrices.value("integrator_gain_s", 1.0);
-  out.phi = phi;
-  out.gamma = gamma;
-  out.c = c;
-  out.k = k;
-  out.k_i = k_i;
-  out.l = l;
-  return out;
+  }
+}
+
+json stored_gain_set_matrices(const rt::control::RadialGainSet& gains) {
+  const int n = gains.n_states;
+  return {{"K", matrix_to_json(gains.k.topLeftCorner(4, n))},
+          {"K_I", matrix_to_json(gains.k_i)},
+          {"L", matrix_to_json(gains.l.topLeftCorner(n, 4))},
+          {"Phi", matrix_to_json(gains.phi.topLeftCorner(n, n))},
+          {"Gamma", matrix_to_json(gains.gamma.topLeftCorner(n, 4))},
+          {"C", matrix_to_json(gains.c.topLeftCorner(4, n))},
+          {"sample_time_s", gains.sample_time_s},
+          {"integrator_gain_s", gains.integrator_gain_s}};
+}
+
+json stored_axial_gains(const rt::control::AxialPidGains& axial) {
+  return {{"k_p_a_per_m", axial.k_p_a_per_m},
+          {"k_i_a_per_m_s", axial.k_i_a_per_m_s},
+          {"k_d_a_s_per_m", axial.k_d_a_s_per_m},
+          {"derivative_filter_s", axial.derivative_filter_s}};
 }
 
 rt::control::AxialPidGains axial_gains_from_record(const db::GainSetRecord& g) {

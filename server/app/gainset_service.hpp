@@ -1,14 +1,12 @@
 #pragma once
 /// @file
 /// Gain sets as stored (db::GainSetRecord.matrices) ⇄ runtime gain sets, and the stability check
-/// of a stored gain set on another (the current) model.
+/// of a stored gain set on another (the current) model: the complete discrete loop of the current
+/// model's plant under the gain set's own estimator (rt::design::closed_loop_matrix, the one
+/// definition) must have a spectral radius below 1.
 ///
-/// The check builds the complete discrete loop of the plant (Φ, Γ, C of the current model) with the
-/// gain set's predictor estimator (its own Φ_g, Γ_g, C_g) and integrators, state [x; x̂; x_I]:
-///   x(k+1)   = Φ x − Γ K x̂ − Γ K_I x_I
-///   x̂(k+1)  = L C x + (Φ_g − Γ_g K − L C_g) x̂ − Γ_g K_I x_I
-///   x_I(k+1) = g C x + x_I
-/// and requires its spectral radius below 1.
+/// Stored form: "Phi", "Gamma", "C", "K", "K_I", "L" (arrays of rows), "sample_time_s",
+/// "integrator_gain_s", and "axial" {k_p_a_per_m, k_i_a_per_m_s, k_d_a_s_per_m, derivative_filter_s}.
 
 #include <nlohmann/json.hpp>
 
@@ -29,6 +27,10 @@ StabilityVerdict check_gain_set_on_model(const db::GainSetRecord& gain_set,
 /// Throws Rejected if the stored matrices do not form a runtime gain set.
 rt::control::RadialGainSet radial_gain_set_from_record(const db::GainSetRecord& gain_set);
 rt::control::AxialPidGains axial_gains_from_record(const db::GainSetRecord& gain_set);
+/// The stored form of a runtime gain set (the inverse of radial_gain_set_from_record), and of the
+/// axial PID gains ("axial").
+nlohmann::json stored_gain_set_matrices(const rt::control::RadialGainSet& gains);
+nlohmann::json stored_axial_gains(const rt::control::AxialPidGains& axial);
 
 nlohmann::json gain_set_json(const db::GainSetRecord& record, bool with_matrices);
 

@@ -1,21 +1,9 @@
 #pragma once
 /// @file
-/// Honest time left of a stepped-sine identification.
-///
-/// The schedule's nominal length (ramp + settle + `blocks` lock-in blocks per point) leaves out the
-/// amplitude adaptation repeats, the coherence-driven measurement extensions and the envelope
-/// guard's back-offs, so a real run takes ~2.1× its nominal length (docs/ident.md: 352–357 s against
-/// 166 s for the default plan with the lift-up controller on the twin; 1.6× with a retuned one). This
-/// estimator learns the real durations while the run goes:
-///   - point k of a later input is predicted to take the mean measured time of point k on the inputs
-///     already finished (the same frequency behaves alike on every input);
-///   - a point without such history is predicted as nominal_k × r, with the running ratio
-///     r = (t_done + r₀·W) / (n_done + W) (measured over nominal time of all finished points,
-///     r₀ = `prior_ratio` weighted by W = `prior_weight_s` nominal seconds until points finish);
-///   - rig time converts to wall time by the rate observed so far (twin in virtual time runs
-///     faster than real time; on the rig the rate is 1).
-/// Each point's duration comes from the generator's own sample stamp (`PointRecord::end_sample`),
-/// not from the polls, so how often progress is polled does not blur what is learned.
+/// Honest time left of a stepped-sine identification: it learns each point's real duration while
+/// the run goes (the nominal schedule leaves out adaptation repeats, coherence extensions and the
+/// envelope guard's back-offs). The algorithm and how well it predicts are in docs/ident.md,
+/// "Time left"; the prior 2.1 and its weight of 5 nominal seconds are the defaults below.
 
 #include <cstdint>
 #include <vector>

@@ -166,16 +166,7 @@ json retune_from_identification(AppContext& ctx, const RetuneInput& in, const st
                   {"integrator_gain_s", request.integrator_gain_s},
                   {"observer_input_noise_a", request.observer_input_noise_a},
                   {"observer_sensor_noise_m", request.observer_sensor_noise_m}};
-  const auto& gains = design.gains;
-  const int n = gains.n_states;
-  input.matrices = {{"K", matrix_to_json(gains.k.topLeftCorner(4, n))},
-                    {"K_I", matrix_to_json(gains.k_i)},
-                    {"L", matrix_to_json(gains.l.topLeftCorner(n, 4))},
-                    {"Phi", matrix_to_json(gains.phi.topLeftCorner(n, n))},
-                    {"Gamma", matrix_to_json(gains.gamma.topLeftCorner(n, 4))},
-                    {"C", matrix_to_json(gains.c.topLeftCorner(4, n))},
-                    {"sample_time_s", gains.sample_time_s},
-                    {"integrator_gain_s", gains.integrator_gain_s}};
+  input.matrices = stored_gain_set_matrices(design.gains);
   if (ident.gain_set_id) {
     const auto used = ctx.store->get_gain_set(*ident.gain_set_id);
     if (used.matrices.contains("axial")) input.matrices["axial"] = used.matrices["axial"];

@@ -5,7 +5,7 @@
 /// defaults of the controller design (paper eqs 15-18). Plain data; `validate_machine_parameters`
 /// checks sign, range and consistency and names every offending field with its value.
 ///
-/// Geometry (DESIGN.md): q = [x, y, α_x, α_y] at the centre of mass, y vertical (gravity along −y);
+/// Geometry (docs/twin.md, "Coordinates"): q = [x, y, α_x, α_y] at the centre of mass, y vertical (gravity along −y);
 /// D = drive end with bearing at −a and sensor at −c, ND = non-drive end with bearing at +b and
 /// sensor at +d. a, b, c, d are given as positive distances from the centre of mass.
 

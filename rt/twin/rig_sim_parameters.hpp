@@ -8,7 +8,7 @@
 /// config/rig-sim.json and deliberately differs from machine.json by a few percent.
 ///
 /// Axial positions along the rotor are signed coordinates z (m) from the centre of mass:
-/// the D end is at negative z, the ND end at positive z (DESIGN.md: D bearing at −a, sensor at −c).
+/// the D end is at negative z, the ND end at positive z (D bearing at −a, sensor at −c; docs/twin.md, "Coordinates").
 
 #include <cstdint>
 

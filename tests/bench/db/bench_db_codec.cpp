@@ -230,8 +230,8 @@ int main(int argc, char** argv) {
       const double wall = wall_s() - w0, cpu = process_cpu_s() - c0;
       const double seconds = static_cast<double>(longest->sample_count) / longest->sample_rate_hz;
       const std::int64_t mid = chunks[chunks.size() / 2].t0_ns;
-      const std::int64_t from = std::max(chunks.front().t0_ns, mid - 5'000'000'000ll);
-      const std::int64_t to = from + 10'000'000'000ll - 1;
+      const std::int64_t from = std::max<std::int64_t>(chunks.front().t0_ns, mid - 5'000'000'000);
+      const std::int64_t to = from + std::int64_t{10'000'000'000} - 1;
       const ReadTimes t = time_reads(store, run.id, from, to);
       std::printf("| %s | %.0f ms | %.0f ms | **%.0fx** | %.1f / %.1f ms | %.1f / %.1f ms | %.1f / %.1f ms |\n",
                   compact ? "compact" : "float32", wall * 1e3, cpu * 1e3, seconds / cpu, t.raw_wall_ms, t.raw_cpu_ms,

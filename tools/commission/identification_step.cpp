@@ -45,8 +45,8 @@ void run_cycles(rt::loop::RigLoop& loop, rt::loop::CycleClock& clock, double sec
 json run_identification(const rt::model::MachineParameters& machine, const rt::twin::RigSimParameters& rig,
                         const ControllerUnderTest& controller, const IdentificationOptions& options) {
   rt::excite::SteppedSinePlan plan;
-  plan.start_hz = options.f_min_hz;
-  plan.stop_hz = options.f_max_hz;
+  plan.f_min_hz = options.f_min_hz;
+  plan.f_max_hz = options.f_max_hz;
   plan.points = options.points;
   const rt::excite::SteppedSineSchedule schedule = rt::excite::compile_plan(plan, machine.sample_time_s);
 
@@ -80,7 +80,7 @@ json run_identification(const rt::model::MachineParameters& machine, const rt::t
   std::vector<rt::excite::PointRecord> records = outcome.records;
   double rig_time_s = outcome.rig_time_s;
   rt::ident::FrfEstimate frf = rt::ident::estimate_frf(records);
-  const bool finished = outcome.status == rt::excite::RunStatus::finished;
+  const bool finished = outcome.status == rt::excite::RunStatus::completed;
   if (finished && options.refine_mode) {
     const rt::ident::ModeEstimate coarse = rt::ident::estimate_first_mode(frf.radial);
     if (coarse.coarse_frequency_hz > 0.0) {
@@ -97,7 +97,7 @@ json run_identification(const rt::model::MachineParameters& machine, const rt::t
       const double centre = 0.5 * (below + above);
       dense.extra_frequencies_hz = rt::ident::refinement_frequencies(centre, (above - below) / (above + below), 31);
       dense.points = 1;  // the grid is the dense band alone
-      dense.start_hz = dense.stop_hz = dense.extra_frequencies_hz.front();
+      dense.f_min_hz = dense.f_max_hz = dense.extra_frequencies_hz.front();
       outcome = sweep(rt::excite::compile_plan(dense, machine.sample_time_s));
       records.insert(records.end(), outcome.records.begin(), outcome.records.end());
       rig_time_s += outcome.rig_time_s;

@@ -1,8 +1,8 @@
-# End-to-end browser test (label "browser"): node drives headless Debian Chromium through
-# playwright-core (installed by `npm ci` in web/) against a real bc-server process on the twin.
+# Browser tests (label "browser"): node drives headless Debian Chromium through playwright-core
+# (installed by `npm ci` in web/). The server tests run a real bc-server process on the twin.
 find_program(NODE_EXECUTABLE node)
 if(NOT NODE_EXECUTABLE)
-  message(WARNING "node not found: browser test not registered")
+  message(WARNING "node not found: browser tests not registered")
   return()
 endif()
 if(DEFINED ENV{BC_SERVER_BIN})
@@ -12,18 +12,25 @@ elseif(TARGET bc-server)
 else()
   set(bc_server_bin "${CMAKE_SOURCE_DIR}/build/release/server/bc-server")
 endif()
-add_test(NAME browser_e2e
-  COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e.mjs
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(browser_e2e PROPERTIES
-  LABELS browser
-  TIMEOUT 300
-  SKIP_RETURN_CODE 77
-  ENVIRONMENT "BC_SERVER_BIN=${bc_server_bin};PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1"
-  RUN_SERIAL TRUE)
 
-# The UI's pure functions (telemetry decoder, decimation, pole parser, samples adapter) in the same
-# headless Chromium; needs no server.
+# A browser test against bc-server: serial (the wall-clock twin and the browser share the cores with
+# whatever else runs), skipped (exit 77) while the server binary does not exist.
+function(bc_browser_server_test name script timeout_s)
+  add_test(NAME ${name}
+    COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/${script}
+    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(${name} PROPERTIES
+    LABELS browser
+    TIMEOUT ${timeout_s}
+    SKIP_RETURN_CODE 77
+    ENVIRONMENT "BC_SERVER_BIN=${bc_server_bin};PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1"
+    RUN_SERIAL TRUE)
+endfunction()
+
+bc_browser_server_test(browser_e2e e2e.mjs 300)
+
+# The UI's pure functions and widgets (telemetry decoder, decimation, pole parser, samples adapter)
+# in the same headless Chromium; needs no server.
 add_test(NAME browser_units
   COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/units.mjs
   WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})

@@ -9,17 +9,13 @@
 //   viewer:   sign in → every control disabled, with the reason shown.
 // Fails on any browser console error or page error. Screenshots go to tests/browser/artifacts/.
 // Exit 77 (CTest SKIP) when the server binary does not exist yet.
-import { createRequire } from 'node:module';
-import { mkdirSync, mkdtempSync, rmSync, readFileSync } from 'node:fs';
-import { tmpdir } from 'node:os';
-import { dirname, join, resolve } from 'node:path';
+import { mkdirSync, readFileSync } from 'node:fs';
+import { dirname, join } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { startServer, api } from './server_harness.mjs';
+import { startServerOrSkip, api, rigState, tripCause, waitRig as waitRigState } from './server_harness.mjs';
+import { repo, launchChromium, watchedPage, signIn, go } from './chromium_harness.mjs';
 
 const here = dirname(fileURLToPath(import.meta.url));
-const repo = resolve(here, '..', '..');
-const require = createRequire(join(repo, 'web', 'package.json'));
-const { chromium } = require('playwright-core');
 const artifacts = join(here, 'artifacts');
 mkdirSync(artifacts, { recursive: true });
 const bin = process.env.BC_SERVER_BIN || join(repo, 'build', 'release', 'server', 'bc-server');
@@ -30,26 +26,8 @@ const t0 = Date.now();
 function log(msg) { console.log(`[${((Date.now() - t0) / 1000).toFixed(1)} s] ${msg}`); }
 function check(cond, what) { if (!cond) throw new Error(`${step}: ${what}`); }
 
-async function newPage(context, label) {
-  const page = await context.newPage();
-  page.setDefaultTimeout(30000);   // generous: the test machine may be shared and loaded
-  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(`${label} console error at ${step}: ${m.text()} (${m.location().url || ''})`); });
-  page.on('pageerror', (e) => consoleErrors.push(`${label} page error at ${step}: ${e.message}`));
-  return page;
-}
+const newPage = (context, label) => watchedPage(context, consoleErrors, () => `${label} at ${step}`);
 async function shot(page, name) { await page.screenshot({ path: join(artifacts, `${name}.png`), fullPage: true, timeout: 60000 }); log(`screenshot ${name}.png`); }
-async function signIn(page, url, tok) {
-  await page.goto(url + '/');
-  await page.waitForSelector('#login:not([hidden])');
-  await page.fill('#login-token', tok);
-  await page.click('#login-submit');
-  await page.waitForSelector('#login[hidden]', { state: 'attached' });
-  await page.waitForFunction(() => !document.querySelector('#session-role').textContent.includes('not signed in'));
-}
-async function go(page, hash, readySelector) {
-  await page.evaluate((h) => { location.hash = h; }, hash);
-  if (readySelector) await page.waitForSelector(readySelector);
-}
 /** The orbit canvas's last drawn point "x,y" (µm) and point count, set by the UI on every draw. */
 async function orbitState(page, id) {
   return page.$eval(id, (c) => ({ points: Number(c.dataset.points || 0), last: c.dataset.last || '' }));
@@ -57,7 +35,7 @@ async function orbitState(page, id) {
 /** The rig state and, after a trip, its cause and the loop's timing counters (for failure messages). */
 async function tripText() {
   const st = await rigStateVia(server);
-  return `rig ${st.state}` + (st.last_trip ? `, last trip ${st.last_trip.cause} at cycle ${st.last_trip.cycle}, overruns ${st.counters?.overruns}, late wake-ups ${st.counters?.late_wakeups}` : '');
+  return `rig ${st.state}${tripCause(st)}`;
 }
 /** Waits until an operator button is enabled; on timeout the error names the reason the UI shows. */
 async function waitEnabled(page, sel, ms = 30000) {
@@ -73,33 +51,18 @@ async function identificationEnd(page) {
     return ['finished', 'completed'].includes(s) && document.querySelector('#iso3-zone') ? s : false;
   }, null, { timeout: 120000 }).then(h => h.jsonValue());
 }
-async function rigStateVia(server) { return (await api(server, 'viewer', 'GET', '/api/rig/state')).json; }
+const rigStateVia = rigState;
 async function waitRig(server, states, ms = 20000) {
-  const end = Date.now() + ms;
-  for (;;) {
-    const s = await rigStateVia(server);
-    if (states.includes(s.state)) return s;
-    if (Date.now() > end || (s.state === 'tripped' && !states.includes('tripped'))) {
-      const why = s.last_trip ? ` (trip cause ${s.last_trip.cause} at cycle ${s.last_trip.cycle}; overruns ${s.counters?.overruns})` : '';
-      throw new Error(`${step}: rig state ${s.state}, expected ${states.join('|')} within ${ms} ms${why}`);
-    }
-    await new Promise(r => setTimeout(r, 100));
-  }
+  try { return await waitRigState(server, states, ms); } catch (e) { throw new Error(`${step}: ${e.message}`); }
 }
 
 let server = null;
-let browser = null;
-const userData = mkdtempSync(join(tmpdir(), 'bc-chromium-'));
+let chromium = null, browser = null;
 try {
-  try { server = await startServer({ repo, bin, log: !!process.env.BC_E2E_SERVER_LOG }); }
-  catch (e) { if (e.code === 'NO_SERVER') { console.log(`SKIP: ${e.message}`); process.exit(77); } throw e; }
+  server = await startServerOrSkip({ repo, bin, log: !!process.env.BC_E2E_SERVER_LOG });
   log(`bc-server at ${server.url}`);
-  browser = await chromium.launchPersistentContext(userData, {
-    executablePath: '/usr/bin/chromium', headless: true, acceptDownloads: true,
-    viewport: { width: 1400, height: 1000 },
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-      '--disable-component-update', '--disable-sync', '--no-first-run'],
-  });
+  chromium = await launchChromium({ acceptDownloads: true });
+  browser = chromium.context;
 
   // ---------------- operator ----------------
   step = 'operator sign-in';
@@ -170,7 +133,7 @@ try {
     // wall-clock loop on a loaded machine).
     const s = await rigStateVia(server);
     check(s.state === 'landed', `rig must be landed before lift-up, is ${s.state}` +
-      (s.last_trip ? ` (last trip: ${s.last_trip.cause} at cycle ${s.last_trip.cycle}; overruns ${s.counters?.overruns})` : ''));
+      tripCause(s));
   }
   await op.waitForSelector(`#liftup-gainset option[value="${gainsetId}"]`, { state: 'attached' });
   check(await op.inputValue('#liftup-gainset') === String(gainsetId), 'step V preselects the active (LQR) gain set');
@@ -213,7 +176,7 @@ try {
   {
     const s = await rigStateVia(server);
     check(s.state === 'levitating', `rig must still levitate for step VI, is ${s.state}` +
-      (s.last_trip ? ` (last trip: ${s.last_trip.cause} at cycle ${s.last_trip.cycle}; overruns ${s.counters?.overruns})` : ''));
+      tripCause(s));
   }
   await waitEnabled(op, '#btn-ident-start');
   // Short plan: the four radial inputs (G needs all four), 4 log points over 100–750 Hz plus three at
@@ -460,8 +423,7 @@ try {
   if (server) console.error(`--- server output (tail) ---\n${server.output().slice(-4000)}`);
   process.exitCode = 1;
 } finally {
-  if (browser) await browser.close().catch(() => {});
-  rmSync(userData, { recursive: true, force: true });
+  if (chromium) await chromium.close();
   if (server) {
     const r = await server.stop().catch((e) => { console.error(e.message); process.exitCode = 1; return null; });
     if (r && r.code !== 0 && r.signal === null) { console.error(`bc-server exit code ${r.code} after SIGTERM`); process.exitCode = 1; }

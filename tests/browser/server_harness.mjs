@@ -17,7 +17,7 @@ export function freePort() {
   });
 }
 
-export async function startServer({ repo, bin, log }) {
+export async function startServer({ repo, bin, log, web = process.env.BC_WEB_DIR || join(repo, 'web') }) {
   if (!existsSync(bin)) throw Object.assign(new Error(`bc-server not found at ${bin} (set BC_SERVER_BIN)`), { code: 'NO_SERVER' });
   const dir = mkdtempSync(join(tmpdir(), 'bc-browser-'));
   const port = await freePort();
@@ -26,7 +26,7 @@ export async function startServer({ repo, bin, log }) {
   delete base._comment;
   const serverJson = {
     ...base,
-    bind: '127.0.0.1', port, db: join(dir, 'bc.sqlite'), config_dir: join(repo, 'config'), web_dir: join(repo, 'web'),
+    bind: '127.0.0.1', port, db: join(dir, 'bc.sqlite'), config_dir: join(repo, 'config'), web_dir: web,
     rig: 'sim',
     tokens: [
       { name: 'e2e-operator', role: 'operator', token: tokens.operator },
@@ -44,6 +44,9 @@ export async function startServer({ repo, bin, log }) {
   proc.stdout.on('data', keep);
   proc.stderr.on('data', keep);
   const exited = new Promise((resolve) => proc.on('exit', (code, signal) => resolve({ code, signal })));
+  // A test that dies (an uncaught error) must not leave its server running.
+  const orphanGuard = () => { if (proc.exitCode === null && proc.signalCode === null) proc.kill('SIGKILL'); };
+  process.on('exit', orphanGuard);
   const url = `http://127.0.0.1:${port}`;
   const deadline = Date.now() + 20000;
   for (;;) {
@@ -68,6 +71,12 @@ export async function startServer({ repo, bin, log }) {
   };
 }
 
+/** startServer for a test: exits 77 (CTest SKIP) when the binary does not exist yet. */
+export async function startServerOrSkip(options) {
+  try { return await startServer(options); }
+  catch (e) { if (e.code === 'NO_SERVER') { console.log(`SKIP: ${e.message}`); process.exit(77); } throw e; }
+}
+
 /** Calls the REST API directly (used only to check what the UI did, never to do it for the UI). */
 export async function api(server, role, method, path, body) {
   const r = await fetch(server.url + path, {
@@ -79,3 +88,34 @@ export async function api(server, role, method, path, body) {
   return { status: r.status, json, text };
 }
 
+
+/** GET /api/rig/state as a viewer. */
+export async function rigState(server) { return (await api(server, 'viewer', 'GET', '/api/rig/state')).json; }
+
+/** The last trip of rig state `s` and the loop's timing counters, for failure messages ('' if none). */
+export function tripCause(s) {
+  return s && s.last_trip ? ` (trip cause ${s.last_trip.cause} at cycle ${s.last_trip.cycle}; overruns ${s.counters?.overruns}, late wake-ups ${s.counters?.late_wakeups})` : '';
+}
+
+/** Waits until the rig is in one of `states`; throws naming the state (and a trip's cause) if it is not
+ *  within `ms`, or at once when it trips and tripped was not asked for. */
+export async function waitRig(server, states, ms = 20000) {
+  const end = Date.now() + ms;
+  for (;;) {
+    const s = await rigState(server);
+    if (states.includes(s.state)) return s;
+    if (Date.now() > end || (s.state === 'tripped' && !states.includes('tripped'))) {
+      throw new Error(`rig state ${s.state}, expected ${states.join('|')} within ${ms} ms${tripCause(s)}`);
+    }
+    await new Promise(r => setTimeout(r, 50));
+  }
+}
+
+/** Takes control, designs the e2e test's LQR (m_n 25 µm, u_max 2 A) and activates it; returns its id. */
+export async function activateLqr(server) {
+  const must = async (r, what) => { const a = await r; if (a.status >= 300) throw new Error(`${what}: ${a.status} ${a.text}`); return a.json; };
+  await must(api(server, 'operator', 'POST', '/api/control/take', {}), 'take control');
+  const design = await must(api(server, 'operator', 'POST', '/api/designs', { method: 'lqr', m_n: 25e-6, u_max_a: 2 }), 'design');
+  await must(api(server, 'operator', 'POST', `/api/gainsets/${design.id}/activate`, {}), 'activate');
+  return design.id;
+}

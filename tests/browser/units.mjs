@@ -4,16 +4,7 @@
 // - min/max decimation keeps a one-sample spike and the window's extremes;
 // - the pole-list parser (and its error naming the line);
 // - the run-samples adapter (raw and decimated answers of GET /api/runs/{id}/samples).
-import { createRequire } from 'node:module';
-import { readFileSync, mkdtempSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
-import { dirname, join, resolve, extname } from 'node:path';
-import { fileURLToPath } from 'node:url';
-
-const here = dirname(fileURLToPath(import.meta.url));
-const repo = resolve(here, '..', '..');
-const require = createRequire(join(repo, 'web', 'package.json'));
-const { chromium } = require('playwright-core');
+import { launchChromium, serveWeb } from './chromium_harness.mjs';
 
 // docs/api.md: u8 opcode 1, u8 version 1, u16 N, u32 M, u64 t0_ns, u32 period_ns, u32 seq,
 // u16×N ids padded to 4 bytes, f32 × M × N sample-major. Little-endian.
@@ -31,24 +22,14 @@ function frame({ ids, t0_ns, period_ns, seq, rows }) {
 const frameBytes = frame({ ids: [2, 3, 9], t0_ns: 1_500_000_000n, period_ns: 500_000, seq: 7,
   rows: [[-3e-4, 1e-6, 1.97], [-2.9e-4, 2e-6, 2.5], [-2.8e-4, -1e-6, 3.25]] });
 
-const types = { '.js': 'text/javascript', '.css': 'text/css' };
-const userData = mkdtempSync(join(tmpdir(), 'bc-chromium-units-'));
-const browser = await chromium.launchPersistentContext(userData, {
-  executablePath: '/usr/bin/chromium', headless: true,
-  args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run'],
-});
+const browser = await launchChromium();
 let failures = 0;
 try {
-  const page = await browser.newPage();
+  const page = await browser.context.newPage();
   const errors = [];
   page.on('pageerror', (e) => errors.push(e.message));
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
-  await page.route('http://units.local/**', (route) => {
-    const path = new URL(route.request().url()).pathname;
-    if (path === '/') return route.fulfill({ contentType: 'text/html', body: '<!doctype html><main id="main"></main><div id="problems"></div>' });
-    try { return route.fulfill({ contentType: types[extname(path)] || 'application/octet-stream', body: readFileSync(join(repo, 'web', path)) }); }
-    catch { return route.fulfill({ status: 404, body: '' }); }
-  });
+  await serveWeb(page, 'http://units.local', '<!doctype html><main id="main"></main><div id="problems"></div>');
   await page.goto('http://units.local/');
   const results = await page.evaluate(async (bytes) => {
     const out = [];
@@ -170,7 +151,6 @@ try {
   failures++;
 } finally {
   await browser.close();
-  rmSync(userData, { recursive: true, force: true });
 }
 console.log(failures ? `${failures} failed` : 'all passed');
 process.exit(failures ? 1 : 0);

@@ -3,7 +3,8 @@
 // - the binary telemetry decoder against a frame built here byte by byte from docs/api.md's table;
 // - min/max decimation keeps a one-sample spike and the window's extremes;
 // - the pole-list parser (and its error naming the line);
-// - the run-samples adapter (raw and decimated answers of GET /api/runs/{id}/samples).
+// - the run-samples adapter (raw and decimated answers of GET /api/runs/{id}/samples);
+// - the ordering of rig states and identification progress from REST and the stream.
 import { launchChromium, serveWeb } from './chromium_harness.mjs';
 
 // docs/api.md: u8 opcode 1, u8 version 1, u16 N, u32 M, u64 t0_ns, u32 period_ns, u32 seq,
@@ -139,6 +140,28 @@ try {
     const nrows = [...nested.querySelectorAll('#metrics tbody tr')].map(r => r.children[0].textContent);
     check('metrics: a rig run\'s nested lift-up block is judged from its requirements', nrows.join('|') === 'D · overshoot_m|ND · overshoot_m|samples' && nested.querySelector('#metrics-overall').textContent === 'PASS', nrows.join('|'));
     check('metrics: figures without a requirement listed once, no limit', row('D · final_error_m').length === 1 && row('D · final_error_m')[0][2] === '—', JSON.stringify(rowsOf));
+    // ---- ordering of what arrives from REST and the stream ----
+    const { session, setRig, olderRigState, rigClockMayRestart } = await import('/js/session.js');
+    check('rig order: an older time_s is older, an equal one is not',
+      olderRigState({ time_s: 4.9 }, { time_s: 5 }) && !olderRigState({ time_s: 5 }, { time_s: 5 }) && !olderRigState({ time_s: 5.1 }, { time_s: 5 }));
+    check('rig order: cycles when time_s is missing; unstamped is older than stamped',
+      olderRigState({ counters: { cycles: 9 } }, { counters: { cycles: 10 } }) && olderRigState({ state: 'landed' }, { time_s: 1 }) && !olderRigState({ time_s: 1 }, null));
+    setRig({ state: 'levitating', time_s: 12.5 });
+    setRig({ state: 'lifting', time_s: 12.1 });   // computed before, arrived after
+    const kept = session.rig.state;
+    setRig({ state: 'landing', time_s: 13 });
+    const moved = session.rig.state;
+    rigClockMayRestart();                          // the stream closed: a restarted server may follow
+    setRig({ state: 'landed', time_s: 0.2 });
+    check('rig order: a late older state is ignored, a newer one shown, a restarted clock accepted',
+      kept === 'levitating' && moved === 'landing' && session.rig.state === 'landed', `${kept} → ${moved} → ${session.rig.state}`);
+    const { olderProgress } = await import('/js/ident_data.js');
+    const pr = (status, t) => ({ run_id: 3, status, rig_elapsed_s: t });
+    check('ident progress order: by rig time elapsed; an ended run never goes back to running',
+      olderProgress(pr('running', 4), pr('running', 5)) && !olderProgress(pr('running', 6), pr('running', 5))
+      && olderProgress(pr('running', 9), pr('completed', 8)) && !olderProgress(pr('completed', 8), pr('running', 9))
+      && !olderProgress({ ...pr('running', 1), run_id: 4 }, pr('completed', 8)));
+
     return out;
   }, frameBytes);
   for (const r of results) {

@@ -1,7 +1,7 @@
 // Shell: sign-in, top bar (rig state, counters, control lease, TRIP on every page), hash router.
 import { get, post, setToken, token, ApiError } from './api.js';
 import { el, clear, showProblem, clearProblems, refreshGuards } from './ui.js';
-import { session, disabledReason, refreshWho, refreshControl, refreshRig, takeControl, releaseControl, setRig, signOut } from './session.js';
+import { session, disabledReason, refreshWho, refreshControl, refreshRig, takeControl, releaseControl, setRig, rigClockMayRestart, signOut } from './session.js';
 import { stream } from './stream.js';
 import * as dashboard from './pages/dashboard.js';
 import * as model from './pages/model.js';
@@ -142,6 +142,7 @@ window.addEventListener('hashchange', route);
 
 stream.on('state', (msg) => { const { op, ...s } = msg; setRig(s); });
 stream.on('status', (s) => {
+  if (!s.connected) rigClockMayRestart();
   const node = $('stream-status');
   node.dataset.ok = String(!!s.connected);
   node.textContent = s.connected ? 'stream ●' : `stream ○ ${s.detail || ''}`;

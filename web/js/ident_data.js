@@ -6,6 +6,20 @@ import { dbDeg } from './bode.js';
 
 export const RADIAL = ['x_D', 'y_D', 'x_ND', 'y_ND'];
 export const INPUTS = [...RADIAL, 'z'];
+export const FINISHED = new Set(['finished', 'completed', 'aborted', 'failed']);
+
+/**
+ * Whether progress `next` of an identification run is older than the `held` one. The progress of a
+ * run comes from the stream (ident_progress) and from GET /api/identifications/{id}, which can arrive
+ * late: an ended run never goes back to running, and otherwise the rig time elapsed orders them.
+ */
+export function olderProgress(next, held) {
+  if (!held || !next || held.run_id !== next.run_id) return false;
+  const ended = (p) => FINISHED.has(p.status);
+  if (ended(held) !== ended(next)) return ended(held);
+  const t = (p) => (Number.isFinite(p.rig_elapsed_s) ? p.rig_elapsed_s : -Infinity);
+  return t(next) < t(held);
+}
 
 /**
  * Live per-experiment curve of one (output, input) pair from the finished points ("points" of

@@ -102,18 +102,31 @@ export function rigCard() {
   return { node: body, destroy: off };
 }
 
-/** Event log: the stored events (GET /api/events) plus live ones from the stream. */
+/**
+ * Event log: the stored events (GET /api/events) plus live ones from the stream, newest first. The
+ * two overlap (an event pushed while the page of stored ones was being read is in both) and can arrive
+ * in either order: each event is shown once, at its place by event time.
+ */
 export function eventLog() {
   const list = el('div.events', { id: 'event-log' });
-  const line = (e) => el('div.ev' + (e.kind === 'trip' ? '.trip' : ''),
+  const shown = new Set();
+  const line = (e) => el('div.ev' + (e.kind === 'trip' ? '.trip' : ''), { dataset: { time: e.time || '' } },
     el('span.t', e.time ? fmt.time(e.time) : ''), el('b', e.kind || 'event'), ' ', e.actor ? `by ${e.actor} ` : '',
     e.details && (typeof e.details === 'string' || Object.keys(e.details).length)
       ? el('span.hint', typeof e.details === 'string' ? e.details : JSON.stringify(e.details)) : '');
+  const add = (e) => {
+    const key = `${e.time}|${e.kind}|${e.actor}|${JSON.stringify(e.details ?? null)}`;
+    if (shown.has(key)) return;
+    shown.add(key);
+    // ISO 8601 UTC times of one format sort as strings.
+    const later = [...list.children].find(n => (n.dataset.time || '') < (e.time || ''));
+    list.insertBefore(line(e), later || null);
+    while (list.children.length > 200) list.lastChild.remove();
+  };
   get('/api/events' + qs({ page_size: 50 })).then((r) => {
-    const evs = Array.isArray(r) ? r : (r.events || []);
-    list.append(...evs.map(line));
+    for (const e of (Array.isArray(r) ? r : (r.events || []))) add(e);
   }).catch(showProblem);
-  const off = stream.on('event', (e) => { list.prepend(line(e)); while (list.children.length > 200) list.lastChild.remove(); });
+  const off = stream.on('event', add);
   return { node: list, destroy: off };
 }
 

@@ -9,10 +9,8 @@ import { el, opButton, guardInputs, progressBar, clear, showProblem, fmt } from 
 import { session } from '../session.js';
 import { stream } from '../stream.js';
 import { bodePlot } from '../bode.js';
-import { RADIAL, INPUTS, liveCurve, frfCurves, progressText } from '../ident_data.js';
+import { RADIAL, INPUTS, FINISHED, liveCurve, frfCurves, progressText, olderProgress } from '../ident_data.js';
 import { downloadButton, apiRequestExample } from './common.js';
-
-const FINISHED = new Set(['finished', 'completed', 'aborted', 'failed']);
 
 /** Stored identification runs, newest first. */
 export async function identificationRuns() {
@@ -121,7 +119,9 @@ export async function mount(main, _params, query) {
   const barText = bar.node.querySelector('.hint');
   barText.id = 'ident-progress-text';
   function showProgress(p) {
-    progress = p; lastProgressAt = performance.now();
+    lastProgressAt = performance.now();
+    if (olderProgress(p, progress)) return;   // a late answer: the stream already told us more
+    progress = p;
     const f = FINISHED.has(p.status) ? 1 : (p.fraction ?? 0);
     bar.set(f, progressText(p));
     bar.node.dataset.fraction = String(p.fraction ?? 0);

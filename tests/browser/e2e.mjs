@@ -97,7 +97,7 @@ try {
   await op.click('#btn-paper-poles');
   await op.waitForFunction(() => document.querySelector('#pp-poles').value.trim() !== '', null, { timeout: 60000 });
   const paperPoles = (await op.inputValue('#pp-poles')).trim().split('\n').map(Number);
-  // DESIGN.md / paper section 6: every pole at z = exp(−√(K_x/m)·T_s) = 0.98806 (16-fold).
+  // The paper, section 6: every pole at z = exp(−√(K_x/m)·T_s) = 0.98806 (16-fold).
   check(paperPoles.length === 16 && paperPoles.every(z => Math.abs(z - 0.98806) < 5e-5), `16 poles at 0.98806 (got ${paperPoles.join(', ')})`);
   await op.waitForFunction(() => document.querySelector('#design-result h2').textContent.includes("paper's initial choice"));
   await shot(op, '03b-step2-pole-placement');
@@ -211,8 +211,17 @@ try {
   }
   check(live.f > 0 || finalFraction > live.f, `progress bar moved (live ${live.f}, final ${finalFraction})`);
   const iso3 = (await op.textContent('#iso3-zone')).trim();
-  log(`identification: ${await op.textContent('#ident-progress-text')}; mode ${await op.textContent('#ident-mode')}; ISO 14839-3 zone ${iso3}`);
-  check(/^[ABCD]$/.test(iso3), `ISO 14839-3 zone shown (got "${iso3}")`);
+  const iso2 = (await op.textContent('#iso2-zone')).trim();
+  log(`identification: ${await op.textContent('#ident-progress-text')}; mode ${await op.textContent('#ident-mode')}; ISO 14839-3 zone ${iso3}, ISO 14839-2 zone ${iso2}`);
+  // The twin under the step II LQR: peak |S| 2.59 at 195.6 Hz (docs/ui.md "Measured"), inside zone A
+  // (A/B at 3); its levitated orbit about 1 µm against the A/B ring at 90 µm.
+  check(iso3 === 'A' && iso2 === 'A', `ISO 14839-3 and 14839-2 zone A for the twin under the step II LQR (got "${iso3}", "${iso2}")`);
+  {
+    // The zone shown is the one the shown peak and limits give (the page shows the server's figures).
+    const peak = Number(await op.$eval('#iso3-table tr:last-child td.num', (n) => n.textContent));
+    const limits = (await op.textContent('#iso3')).match(/A\/B ([\d.]+) · B\/C ([\d.]+) · C\/D ([\d.]+)/);
+    check(limits && peak > 1 && peak < Number(limits[1]), `worst peak |S| ${peak} below the A/B limit ${limits && limits[1]}`);
+  }
   await shot(op, '14-step6-result');
   step = 'FRF export';
   {
@@ -242,7 +251,8 @@ try {
   const stable = (await op.textContent('#retune-stable')).trim();
   const newGainset = await op.textContent('#btn-retune-activate');
   log(`retune: ${newGainset.trim()}, stable ${stable}, predicted ISO 14839-3 zone ${zone}, residual ${await op.textContent('#retune-residual')}`);
-  check(/^[ABCD]$/.test(zone) && /#\d+/.test(newGainset), `retune shows a new gain set with its predicted zone (${newGainset}, zone "${zone}")`);
+  // Retuned on the identified twin: stable, predicted peak |S| 2.12 (docs/ui.md "Measured"), zone A.
+  check(zone === 'A' && stable === 'yes' && /#\d+/.test(newGainset), `retune shows a new stable gain set with predicted zone A (${newGainset}, stable "${stable}", zone "${zone}")`);
   await shot(op, '16-retune');
 
   step = 'activate the retuned gain set';
@@ -279,21 +289,22 @@ try {
   check(identRun2 !== identRun, `a second identification run (#${identRun2} after #${identRun})`);
   {
     // While it runs the server refuses gain-set switches (409): the activate button of another gain
-    // set waits, saying why, instead of drawing the refusal.
+    // set waits, saying why, instead of drawing the refusal. Checked while the server itself says
+    // identifying (the run measures the levitation orbit first, for up to 3 s, before the rig enters
+    // identifying), before and after the page is read.
     step = 'activate waits while identifying';
     await go(op, `#/gainsets/${gainsetId}`, '#btn-activate');
-    // (the run measures the levitation orbit first, for up to 3 s, before the rig enters identifying)
+    await waitRig(server, ['identifying'], 20000);
     const why = await op.waitForFunction(() => {
-      const w = document.querySelector('#btn-activate').parentElement.querySelector('.why').textContent;
-      return w.includes('identifying') ? w : false;
-    }, null, { timeout: 20000 }).then(h => h.jsonValue()).catch(() => null);
-    const job = (await api(server, 'viewer', 'GET', `/api/identifications/${identRun2}`)).json;
-    log(`gain set #${gainsetId} activate while run #${identRun2} runs (${job.status}): "${why}"`);
-    if (why === null) check(job.status !== 'running', `activate of gain set #${gainsetId} waits while identifying (rig ${await tripText()})`);
-    else {
-      check(await op.isDisabled('#btn-activate'), 'activate disabled while identifying');
-      await shot(op, '16c-activate-waits-identifying');
-    }
+      const b = document.querySelector('#btn-activate');
+      const w = b.parentElement.querySelector('.why').textContent;
+      return b.disabled && w.startsWith('rig is identifying') ? w : false;
+    }, null, { timeout: 5000 }).then(h => h.jsonValue()).catch(() => null);
+    const after = await rigStateVia(server);
+    log(`gain set #${gainsetId} activate while run #${identRun2} identifies (rig ${after.state}): "${why}"`);
+    check(why !== null, `activate of gain set #${gainsetId} disabled with the reason "rig is identifying" while the rig identifies (shows "${await op.$eval('#btn-activate', (b) => b.parentElement.querySelector('.why').textContent)}", disabled ${await op.isDisabled('#btn-activate')})`);
+    check(after.state === 'identifying', `the rig still identified when the page was read (${await tripText()})`);
+    await shot(op, '16c-activate-waits-identifying');
     step = 'step VI second identification (run B)';
     await go(op, '#/step/6', '#btn-ident-start');
     await op.waitForFunction((id) => document.querySelector('#ident-run').value === String(id), identRun2, { timeout: 10000 });
@@ -341,13 +352,13 @@ try {
     const head = await op.textContent('#rotation-result p');
     const table = await op.$$eval('#rotation-metrics tbody tr', (rows) => rows.map(r => [...r.children].map(c => c.textContent).join(' ')));
     log(`rotation: ${head}; ${table.join('; ')}`);
-    // A trip of the wall-clock twin under load ends the run "failed"; the UI must say so (it does, in
-    // the run's status line) — the rotation figures are then those recorded until the trip.
-    check(/rotation run #\d+ · (completed|failed)/.test(head) && table.length === 2, `rotation run result shown (${head})`);
+    check(/rotation run #\d+ · completed/.test(head) && table.length === 2, `rotation run completed (${head}; ${await tripText()})`);
     const turns = await op.$eval('#rotation-turns', (n) => ({ requested: n.dataset.requested, recorded: n.dataset.recorded, text: n.textContent }));
-    check(turns.requested === '5', `the rotate request carried 5 turns (${turns.text})`);
-    if (/completed/.test(head)) check(turns.recorded === '5', `5 turns recorded (${turns.text})`);
-    if (!/completed/.test(head)) log(`WARNING rotation run did not complete: ${head} (rig ${JSON.stringify((await rigStateVia(server)).last_trip)})`);
+    check(turns.requested === '5' && turns.recorded === '5', `5 of the 5 requested turns recorded (${turns.text})`);
+    // 300 r/min on the twin: 1× amplitude about 0.1 µm, orbit 0-peak about 1.2 µm (docs/ui.md
+    // "Measured") against the A/B ring at 90 µm.
+    const zones = await op.$$eval('#rotation-metrics tbody tr .zone', (z) => z.map(n => n.textContent));
+    check(zones.length === 2 && zones.every(z => z === 'A'), `rotation orbit in ISO 14839-2 zone A at both ends (${zones.join(', ')})`);
   }
   await shot(op, '17-step5-rotation');
 

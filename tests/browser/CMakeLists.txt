@@ -30,9 +30,11 @@ endfunction()
 bc_browser_server_test(browser_e2e e2e.mjs 300)
 # The rig badge never goes back to an older state while REST answers arrive 400 ms late.
 bc_browser_server_test(browser_rig_order test_rig_order.mjs 120)
+# Lift up, Land and TRIP leave the browser within 200 ms of the click with both cores busy.
+bc_browser_server_test(browser_command_latency test_command_latency.mjs 120)
 
-# The UI's pure functions and widgets (telemetry decoder, decimation, ordering rules, pole parser,
-# samples adapter) in the same headless Chromium; needs no server.
+# The UI's pure functions and widgets (telemetry decoder, decimation, strip chart, ordering rules,
+# pole parser, samples adapter) in the same headless Chromium; needs no server.
 add_test(NAME browser_units
   COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/units.mjs
   WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})

@@ -4,7 +4,9 @@
 // - min/max decimation keeps a one-sample spike and the window's extremes;
 // - the pole-list parser (and its error naming the line);
 // - the run-samples adapter (raw and decimated answers of GET /api/runs/{id}/samples);
-// - the ordering of rig states and identification progress from REST and the stream.
+// - the ordering of rig states and identification progress from REST and the stream;
+// - the live strip chart (a drawn spike; an incrementally drawn chart equals one drawn in one go)
+//   and the redraw rate under late animation frames.
 import { launchChromium, serveWeb } from './chromium_harness.mjs';
 
 // docs/api.md: u8 opcode 1, u8 version 1, u16 N, u32 M, u64 t0_ns, u32 period_ns, u32 seq,
@@ -162,6 +164,70 @@ try {
       && olderProgress(pr('running', 9), pr('completed', 8)) && !olderProgress(pr('completed', 8), pr('running', 9))
       && !olderProgress({ ...pr('running', 1), run_id: 4 }, pr('completed', 8)));
 
+    // ---- live strip chart ----
+    const { stripChart, niceRange } = await import('/js/strip_chart.js');
+    const nr = niceRange(-1, 1), nr0 = niceRange(5, 5);
+    check('strip: y range padded onto a 1-2-5 step', nr.lo === -1.5 && nr.hi === 1.5 && nr.step === 0.5 && nr0.lo < 5 && nr0.hi > 5, JSON.stringify([nr, nr0]));
+    const sbuf = new RollingBuffer(['s'], 20000);
+    const pushSine = (t0, n, spikeAt = -1) => {
+      const col = new Float32Array(n);
+      for (let k = 0; k < n; k++) col[k] = Math.sin(2 * Math.PI * (t0 + k / 2000)) + (k === spikeAt ? 5 : 0);
+      sbuf.push({ names: ['s'], t0_s: t0, period_s: 1 / 2000, m: n, columns: [col] });
+    };
+    const opts = { title: 't', unit: 'u', buffer: sbuf, channels: [{ name: 's', label: 's', scale: 1, color: '#ff0000' }], initialWindow: 2 };
+    const live = stripChart(opts), fresh = stripChart(opts);
+    host.style.width = '700px';
+    host.append(live.node, fresh.node);
+    pushSine(0, 4000);
+    live.draw();
+    // Forty 20 ms blocks drawn one by one (each draw paints the new columns and moves the film),
+    // with a one-sample spike in the 25th; then a chart drawn in one go from the same ring.
+    for (let b = 0; b < 40; b++) { pushSine(2 + b * 0.02, 40, b === 25 ? 17 : -1); live.draw(); }
+    fresh.draw();
+    const pix = (sc) => sc.snapshot();
+    const A = pix(live), B = pix(fresh);
+    let differ = 0;
+    let where = "";
+    for (let k = 0; k < A.data.length; k += 4) if (A.data[k] !== B.data[k] || A.data[k + 1] !== B.data[k + 1] || A.data[k + 2] !== B.data[k + 2]) { differ++; if (!where) where = `first at x ${(k >> 2) % A.width}, y ${Math.floor((k >> 2) / A.width)}: ${A.data.slice(k, k + 3).join()} vs ${B.data.slice(k, k + 3).join()}`; }
+    check('strip: drawn frame by frame equals drawn in one go', A.width === B.width && differ === 0, `${differ} of ${A.width * A.height} pixels differ${where ? ", " + where : ""}`);
+    // The spike (sin + 5 at t = 2.5085 s) is the top of the drawing, at its value's row of the fitted
+    // range (the sine alone would reach only the row of 1).
+    const spike = Math.fround(Math.sin(2 * Math.PI * 2.5085) + 5), range = niceRange(-1, spike);
+    const rowOf = (v) => (range.hi - v) / (range.hi - range.lo) * A.height;
+    let top = A.height;   // the first row with a pixel of the trace's colour (#ff0000)
+    for (let k = 0; k < A.data.length && top === A.height; k += 4) if (A.data[k] > 200 && A.data[k + 1] < 60 && A.data[k + 2] < 60) top = Math.floor((k >> 2) / A.width);
+    check('strip: a one-sample spike is drawn at its value', Math.abs(top - rowOf(spike)) <= 1 && rowOf(1) - top > 50,
+      `top drawn row ${top}, spike's row ${rowOf(spike).toFixed(1)}, row of 1: ${rowOf(1).toFixed(1)}`);
+    live.destroy(); fresh.destroy(); live.node.remove(); fresh.node.remove();
+
+    const { RedrawRate, FRAME_MS } = await import('/js/redraw_rate.js');
+    const rr = new RedrawRate();
+    // Samples arrive every 20 ms (the stream's 50 frames/s); the view asks for a frame once a redraw
+    // is allowed (rr.wait), and the frame runs at the next vsync plus `late_ms`.
+    let now = 0;
+    const run = (seconds, late_ms, cost_ms) => {
+      let redrawn = 0;
+      const end = now + seconds * 1000;
+      for (let block = now; block < end;) {
+        const asked = block + rr.wait(block);
+        const at = Math.ceil(asked / FRAME_MS + 1e-9) * FRAME_MS + late_ms;
+        rr.frame(at, asked); rr.drew(cost_ms); redrawn++;
+        block = Math.ceil(at / 20) * 20;   // the next block after the redraw
+      }
+      now = end;
+      return redrawn / seconds;
+    };
+    const fast = run(3, 1, 0.5);
+    const onTime = rr.divider;
+    run(4, 2.5 * FRAME_MS, 0.5);                // every frame late: a busy machine
+    const busy = rr.divider;
+    const slow = run(2, 2.5 * FRAME_MS, 0.5);
+    run(8, 1, 0.5);
+    const backFast = rr.divider;
+    run(3, 1, 6);                               // on time, but each redraw costs over a quarter of a frame
+    check('redraw rate: every sample block on time, at most 7.5/s while frames are late or redraws costly, back after',
+      onTime === 1 && fast > 45 && busy === 8 && slow <= 7.5 && backFast === 1 && rr.divider >= 2 && rr.maxRedrawsPerSecond <= 30,
+      `${onTime} (${fast.toFixed(1)}/s) → ${busy} (${slow.toFixed(1)}/s) → ${backFast} → ${rr.divider}`);
     return out;
   }, frameBytes);
   for (const r of results) {

@@ -1,5 +1,5 @@
-// Plots. Time series use uPlot (columnar data, min/max-decimated to about two points per pixel so 20+
-// channels stay cheap at 60 fps). XY plots (orbits, z-plane) are drawn on a plain 2D canvas: a
+// Plots. Recorded time series use uPlot (columnar data, min/max-decimated to about two points per
+// pixel); the live traces are strip charts of their own (strip_chart.js). XY plots (orbits, z-plane) are drawn on a plain 2D canvas: a
 // polyline of a few thousand points is far below a millisecond there, and a square canvas keeps the
 // 1:1 aspect ratio an orbit needs.
 import uPlot from '../vendor/uPlot.esm.js';
@@ -20,8 +20,10 @@ export class RollingBuffer {
     this.size = 0;
   }
   clear() { this.head = 0; this.size = 0; }
-  /** Appends one telemetry block {names, t0_s, period_s, m, columns}. */
+  /** Appends one telemetry block {names, t0_s, period_s, m, columns}. A block older than the newest
+   *  sample (a restarted server's clock) starts the ring afresh, so it stays in time order. */
   push(block) {
+    if (this.size && block.t0_s < this.latestTime()) this.clear();
     const map = block.names.map(n => this.index.has(n) ? this.index.get(n) : -1);
     for (let s = 0; s < block.m; s++) {
       const h = this.head;
@@ -32,16 +34,20 @@ export class RollingBuffer {
     }
   }
   latestTime() { return this.size ? this.t[(this.head - 1 + this.cap) % this.cap] : 0; }
-  /** Index range (oldest→newest, as ring offsets) of samples with t in [from, to]. Calls fn(i). */
-  forEach(from, to, fn) {
-    const start = (this.head - this.size + this.cap) % this.cap;
-    for (let k = 0; k < this.size; k++) {
-      const i = (start + k) % this.cap;
-      const t = this.t[i];
-      if (t < from) continue;
-      if (t > to) break;
-      fn(i);
-    }
+  /** Ring slot of the k-th oldest sample. */
+  slot(k) { return (this.head - this.size + k + 2 * this.cap) % this.cap; }
+  /** Age order (0 = oldest) of the first sample at or after time t; size when none. */
+  firstAtOrAfter(t) {
+    let lo = 0, hi = this.size;
+    while (lo < hi) { const mid = (lo + hi) >> 1; if (this.t[this.slot(mid)] < t) lo = mid + 1; else hi = mid; }
+    return lo;
+  }
+  /** Copies channel `name` (× scale) of the samples with t in [from, latest] into out; returns the count. */
+  copyRecent(name, from, out, scale = 1) {
+    const v = this.v[this.index.get(name)];
+    let n = 0;
+    for (let k = this.firstAtOrAfter(from); k < this.size && n < out.length; k++) out[n++] = v[this.slot(k)] * scale;
+    return n;
   }
 }
 
@@ -53,12 +59,9 @@ export function decimateWindow(buf, names, from, to, buckets, scale = 1) {
   const idx = names.map(n => buf.index.get(n));
   const width = (to - from) / buckets;
   const { cap, size } = buf;
-  const start = (buf.head - size + cap) % cap;
+  const start = buf.slot(0);
   const at = (k) => buf.t[(start + k) % cap];
-  // Binary search for the first sample at or after `from` (the ring is in time order).
-  let lo = 0, hi = size;
-  while (lo < hi) { const mid = (lo + hi) >> 1; if (at(mid) < from) lo = mid + 1; else hi = mid; }
-  const first = lo;
+  const first = buf.firstAtOrAfter(from);
   // Bucket of every sample once, then one tight loop per channel over the typed arrays.
   const n = size - first;
   const bucketOf = new Int32Array(n);
@@ -120,108 +123,94 @@ export function timePlot({ title, unit, series, height = 220, xLabel = 't (s)', 
   return { node: host, plot, setData: (d, reset = true) => plot.setData(d, reset), destroy: () => { ro.disconnect(); plot.destroy(); } };
 }
 
-/**
- * Live rolling traces: window length, pause (zoom by drag only while paused, as in PlotJuggler),
- * drawn from a RollingBuffer on requestAnimationFrame. channels: [{name, label, scale, color}].
- */
-export function rollingPlot({ title, unit, buffer, channels, windows = [0.5, 1, 2, 5, 10], initialWindow = 2, height = 220 }) {
-  let windowS = initialWindow;
-  let paused = false;
-  const tp = timePlot({ title, unit, height, series: channels.map((c, i) => ({ label: c.label, color: c.color || COLORS[i], digits: c.digits })) });
-  const sel = el('select', { onchange: () => { windowS = Number(sel.value); } },
-    windows.map(w => el('option', { value: String(w), selected: w === initialWindow }, `${w} s`)));
-  const pauseBtn = el('button', { type: 'button', onclick: () => setPaused(!paused) }, 'Pause');
-  const hint = el('span.hint', 'live');
-  function setPaused(p) {
-    paused = p;
-    drawnEnd = NaN;   // redraw on resume even without new samples (the view may have been zoomed)
-    pauseBtn.textContent = p ? 'Resume' : 'Pause';
-    hint.textContent = p ? 'paused — drag to zoom, double-click to reset' : 'live';
-    tp.plot.cursor.drag.setScale = p;
-  }
-  tp.plot.cursor.drag.setScale = false;
-  const node = el('div', el('div.row', el('label', 'window ', sel), pauseBtn, hint), tp.node);
-  const names = channels.map(c => c.name);
-  const scale = channels[0]?.scale ?? 1;
-  let raf = 0;
-  let drawnEnd = NaN, drawnWindow = NaN;
-  function frame() {
-    raf = requestAnimationFrame(frame);
-    if (paused || !node.isConnected || !buffer.size) return;
-    const tEnd = buffer.latestTime();
-    // Redraw only when new samples arrived (or the window changed): the stream delivers blocks at
-    // about 50 Hz, so most animation frames have nothing new to show.
-    if (tEnd === drawnEnd && windowS === drawnWindow) return;
-    drawnEnd = tEnd; drawnWindow = windowS;
-    // One bucket (a min and a max point) per two pixel columns: the band still reads as the signal's
-    // envelope, at half the path length (the cost that dominates in uPlot, issue #322).
-    const buckets = Math.max(100, Math.floor(tp.plot.bbox.width / (devicePixelRatio || 1) / 2));
-    tp.setData(decimateWindow(buffer, names, tEnd - windowS, tEnd, buckets, scale), true);
-  }
-  raf = requestAnimationFrame(frame);
-  return { node, destroy() { cancelAnimationFrame(raf); tp.destroy(); }, setPaused, get paused() { return paused; } };
-}
-
 // ---- canvas XY plots --------------------------------------------------------------------------------------
-function squareCanvas(px = 360) {
+function squareCanvas(px = 360, contextOptions = {}) {
   const c = el('canvas');
   const dpr = window.devicePixelRatio || 1;
   c.width = px * dpr; c.height = px * dpr;
   c.style.maxWidth = `${px}px`;
-  const ctx = c.getContext('2d');
+  const ctx = c.getContext('2d', contextOptions);
   ctx.scale(dpr, dpr);
   return { c, ctx, px };
 }
 
 /**
  * Orbit (x horizontal, y vertical, µm, 1:1) of one bearing end with the backup-clearance circle and
- * the ISO 14839-2 zone rings. rings: [{radius_um, label, color, dash}]. draw(xs_um, ys_um).
+ * the ISO 14839-2 zone rings. rings: [{radius_um, label, color, dash}]. draw(xs_um, ys_um[, n]).
+ * Grid and rings are an opaque canvas drawn once per scale. The trace is drawn on a small transparent
+ * canvas laid over it, only as large as the box around the trace (in steps of SPRITE_STEP px) and
+ * moved there by a transform, so a redraw makes the browser copy and composite a few thousand pixels
+ * for a levitated rotor's orbit instead of the whole plot.
  */
+const SPRITE_STEP = 32;
 export function orbitPlot({ title, limit_um, rings }) {
-  const { c, ctx, px } = squareCanvas(360);
+  const back = squareCanvas(360, { alpha: false });
+  const { px } = back, dpr = window.devicePixelRatio || 1;
+  const sprite = el('canvas.orbit-trace');
+  const ctx = sprite.getContext('2d');
   const readout = el('div.hint.mono', '—');
   const legend = el('div.legend', rings.map(r => el('span', el('i', { style: `background:${r.color}` }), `${r.label} ${r.radius_um.toFixed(0)} µm`)));
-  const node = el('div.orbit', el('h3', title), c, legend, readout);
+  const node = el('div.orbit', el('h3', title), el('div.orbit-stack', back.c, sprite), legend, readout);
   const pad = 28;
   let s = (px - 2 * pad) / (2 * limit_um);
+  let spriteW = 0, spriteH = 0;   // CSS px
   const X = (x) => px / 2 + x * s;
   const Y = (y) => px / 2 - y * s;
-  function frame() {
-    ctx.clearRect(0, 0, px, px);
-    ctx.strokeStyle = '#263039'; ctx.lineWidth = 1;
+  function background() {
+    const b = back.ctx;
+    b.fillStyle = '#0d1013'; b.fillRect(0, 0, px, px);
+    b.strokeStyle = '#263039'; b.lineWidth = 1;
     const step = [1, 2, 5, 10, 20, 50, 100].find(st => limit_um / st <= 4) || 100;
-    ctx.font = '10px monospace'; ctx.fillStyle = '#9aa8b5';
+    b.font = '10px monospace'; b.fillStyle = '#9aa8b5';
     for (let g = -Math.floor(limit_um / step) * step; g <= limit_um; g += step) {
-      ctx.beginPath(); ctx.moveTo(X(g), Y(-limit_um)); ctx.lineTo(X(g), Y(limit_um)); ctx.stroke();
-      ctx.beginPath(); ctx.moveTo(X(-limit_um), Y(g)); ctx.lineTo(X(limit_um), Y(g)); ctx.stroke();
-      if (g !== 0) { ctx.fillText(String(g), X(g) - 10, px - 8); ctx.fillText(String(g), 2, Y(g) + 3); }
+      b.beginPath(); b.moveTo(X(g), Y(-limit_um)); b.lineTo(X(g), Y(limit_um)); b.stroke();
+      b.beginPath(); b.moveTo(X(-limit_um), Y(g)); b.lineTo(X(limit_um), Y(g)); b.stroke();
+      if (g !== 0) { b.fillText(String(g), X(g) - 10, px - 8); b.fillText(String(g), 2, Y(g) + 3); }
     }
-    ctx.fillText('x (µm)', px - 44, px / 2 - 4); ctx.fillText('y (µm)', px / 2 + 4, 12);
+    b.fillText('x (µm)', px - 44, px / 2 - 4); b.fillText('y (µm)', px / 2 + 4, 12);
     for (const r of rings) {
-      ctx.strokeStyle = r.color; ctx.setLineDash(r.dash || []); ctx.lineWidth = r.width || 1;
-      ctx.beginPath(); ctx.arc(X(0), Y(0), r.radius_um * s, 0, 2 * Math.PI); ctx.stroke();
-      ctx.setLineDash([]);
+      b.strokeStyle = r.color; b.setLineDash(r.dash || []); b.lineWidth = r.width || 1;
+      b.beginPath(); b.arc(X(0), Y(0), r.radius_um * s, 0, 2 * Math.PI); b.stroke();
+      b.setLineDash([]);
     }
   }
-  function draw(xs, ys) {
-    frame();
-    const n = Math.min(xs.length, ys.length);
-    if (!n) { readout.textContent = 'no data'; return; }
+  /** Draws the trace of the first n points; label: also update the readout and the data-* attributes. */
+  function draw(xs, ys, n = Math.min(xs.length, ys.length), { label = true } = {}) {
+    if (!n) { ctx.clearRect(0, 0, sprite.width, sprite.height); readout.textContent = 'no data'; return; }
+    let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
+    for (let i = 0; i < n; i++) {
+      const x = X(xs[i]), y = Y(ys[i]);
+      if (x < x0) x0 = x; if (x > x1) x1 = x; if (y < y0) y0 = y; if (y > y1) y1 = y;
+    }
+    // The line's width and the marker's radius reach 5 px beyond the points; the box stays on the plot.
+    x0 = Math.max(0, Math.floor(x0 - 5)); y0 = Math.max(0, Math.floor(y0 - 5));
+    x1 = Math.min(px, Math.ceil(x1 + 5)); y1 = Math.min(px, Math.ceil(y1 + 5));
+    const w = Math.min(px, Math.ceil((x1 - x0) / SPRITE_STEP) * SPRITE_STEP), h = Math.min(px, Math.ceil((y1 - y0) / SPRITE_STEP) * SPRITE_STEP);
+    x0 = Math.min(x0, px - w); y0 = Math.min(y0, px - h);
+    if (w !== spriteW || h !== spriteH) {
+      spriteW = w; spriteH = h;
+      sprite.width = Math.round(w * dpr); sprite.height = Math.round(h * dpr);
+      // Sizes and offsets in cqw (hundredths of the plot's shown width): the plot may be shown smaller.
+      sprite.style.width = `${(w / px) * 100}cqw`; sprite.style.height = `${(h / px) * 100}cqw`;
+    } else ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.clearRect(0, 0, sprite.width, sprite.height);
+    ctx.setTransform(dpr, 0, 0, dpr, -x0 * dpr, -y0 * dpr);
+    sprite.style.transform = `translate(${(x0 / px) * 100}cqw, ${(y0 / px) * 100}cqw)`;
     ctx.strokeStyle = '#4fb3ff'; ctx.lineWidth = 1.2;
     ctx.beginPath();
     for (let i = 0; i < n; i++) { const x = X(xs[i]), y = Y(ys[i]); if (i) ctx.lineTo(x, y); else ctx.moveTo(x, y); }
     ctx.stroke();
     const lx = xs[n - 1], ly = ys[n - 1];
     ctx.fillStyle = '#ffffff'; ctx.beginPath(); ctx.arc(X(lx), Y(ly), 3.5, 0, 2 * Math.PI); ctx.fill();
-    const r = Math.hypot(lx, ly);
-    readout.textContent = `x ${lx.toFixed(1)} µm   y ${ly.toFixed(1)} µm   |r| ${r.toFixed(1)} µm`;
-    c.dataset.points = String(n);
-    c.dataset.last = `${lx.toFixed(2)},${ly.toFixed(2)}`;
+    if (!label) return;
+    readout.textContent = `x ${lx.toFixed(1)} µm   y ${ly.toFixed(1)} µm   |r| ${Math.hypot(lx, ly).toFixed(1)} µm`;
+    sprite.dataset.points = String(n);
+    sprite.dataset.last = `${lx.toFixed(2)},${ly.toFixed(2)}`;
   }
-  frame();
+  background();
   /** Changes the half-width of the view (µm); the next draw uses it. */
-  function setLimit(l) { limit_um = l; s = (px - 2 * pad) / (2 * limit_um); frame(); }
-  return { node, draw, canvas: c, setLimit };
+  function setLimit(l) { limit_um = l; s = (px - 2 * pad) / (2 * limit_um); background(); }
+  return { node, draw, canvas: sprite, setLimit };
 }
 
 /**

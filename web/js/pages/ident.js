@@ -4,106 +4,18 @@
 // builds up live from ident_point messages and, once the run has ended, shows the stored indirect
 // estimate G with the design model overlaid; the first bending mode and the ISO 14839-3 / 14839-2
 // zones as the server evaluated them; a second stored run can be overlaid; FRF export as CSV and .mat.
-import { get, post, qs } from '../api.js';
-import { el, opButton, guardInputs, progressBar, clear, showProblem, fmt } from '../ui.js';
+import { get, post } from '../api.js';
+import { el, opButton, progressBar, clear, showProblem, fmt } from '../ui.js';
 import { session } from '../session.js';
 import { stream } from '../stream.js';
 import { bodePlot } from '../bode.js';
 import { RADIAL, INPUTS, FINISHED, liveCurve, frfCurves, progressText, olderProgress } from '../ident_data.js';
-import { downloadButton, apiRequestExample } from './common.js';
-
-/** Stored identification runs, newest first. */
-export async function identificationRuns() {
-  const r = await get('/api/runs' + qs({ kind: 'identification', page_size: 100 }));
-  return r.runs || [];
-}
-
-/** Zone cell coloured by zone letter. */
-export function zoneCell(z) { return el('span.zone', { dataset: { zone: z || '' } }, z || '—'); }
-
-/** ISO 14839-3 (sensitivity peaks per axis) and 14839-2 (orbit) tables, with limits and source. */
-export function isoViews(iso3, iso2) {
-  const lim = (l, f) => (l ? `A/B ${f(l.ab)} · B/C ${f(l.bc)} · C/D ${f(l.cd)}` : '—');
-  const s3 = iso3 ? el('div#iso3',
-    el('h3', 'ISO 14839-3: sensitivity peak per axis'),
-    el('p.hint', iso3.quantity || ''),
-    el('table#iso3-table', el('thead', el('tr', el('th', 'axis'), el('th.num', 'peak'), el('th.num', 'peak (dB)'), el('th.num', 'at (Hz)'), el('th', 'zone'))),
-      el('tbody', (iso3.axes || []).map(a => el('tr', { dataset: { axis: a.axis } }, el('td', a.axis), el('td.num', fmt.g(a.peak, 4)),
-        el('td.num', Number.isFinite(a.peak) ? (20 * Math.log10(a.peak)).toFixed(1) : '—'), el('td.num', fmt.g(a.peak_hz, 4)), el('td', zoneCell(a.zone)))),
-      el('tr', el('th', 'worst'), el('td.num', fmt.g(iso3.worst_peak, 4)), el('td'), el('td'), el('td#iso3-zone', zoneCell(iso3.zone))))),
-    el('p.hint', `zone limits (peak |S|): ${lim(iso3.limits, v => fmt.g(v, 3))}. Source: ${iso3.source || '—'}`))
-    : el('p.hint', 'ISO 14839-3: not evaluated (needs the finished estimate).');
-  const s2 = iso2 ? el('div#iso2',
-    el('h3', 'ISO 14839-2: orbit during the run'),
-    el('p.hint', iso2.quantity || ''),
-    el('table#iso2-table', el('thead', el('tr', el('th', 'end'), el('th.num', 'peak (µm)'), el('th', 'zone'))),
-      el('tbody', (iso2.ends || []).map(e => el('tr', el('td', e.end), el('td.num', fmt.um(e.peak_m, 2)), el('td', zoneCell(e.zone)))),
-        el('tr', el('th', 'overall'), el('td'), el('td#iso2-zone', zoneCell(iso2.zone))))),
-    el('p.hint', `zone limits (0-peak): ${lim(iso2.limits, v => `${fmt.um(v, 0)} µm`)}. Source: ${iso2.source || '—'}`))
-    : el('p.hint', 'ISO 14839-2: not evaluated yet.');
-  return el('div', s3, s2);
-}
-
-function numberInput(id, field, { step = 'any', min, max, placeholder = 'server default' } = {}) {
-  return el('input', { type: 'number', step, min, max, id, placeholder, dataset: { field } });
-}
+import { identificationRuns, isoViews } from '../ident_widgets.js';
+import { identPlanForm } from './ident_plan_form.js';
+import { downloadButton } from './common.js';
 
 export async function mount(main, _params, query) {
-  // ---- plan form ------------------------------------------------------------------------------------
-  const inputBoxes = INPUTS.map(name => el('input', { type: 'checkbox', value: name, checked: name !== 'z', id: `ident-in-${name}` }));
-  const fMin = numberInput('ident-fmin', 'f_min_hz');
-  const fMax = numberInput('ident-fmax', 'f_max_hz');
-  const points = numberInput('ident-points', 'points', { step: '1', min: '1', max: '160' });
-  const target = numberInput('ident-target', 'target_displacement_m');
-  const curCap = numberInput('ident-current-cap', 'current_amplitude_limit_a');
-  // Abort envelope: any cycle with a current demand above current_limit_a or a sensor above
-  // displacement_limit_m stops the excitation (the rotor stays up). The server caps them at the
-  // drive current limit and the backup clearance of the machine model (422 naming the field).
-  const curLimit = numberInput('ident-current-limit', 'current_limit_a', { min: '0.1' });
-  const dispLimit = numberInput('ident-displacement-limit', 'displacement_limit_m', { min: '1' });
-  const envelopeNote = el('span.hint#ident-envelope-max', '');
-  const extra = el('input', { type: 'text', id: 'ident-extra', placeholder: 'e.g. 560, 600, 640', dataset: { field: 'extra_frequencies_hz' }, size: 18 });
-  const refine = el('input', { type: 'checkbox', id: 'ident-refine', dataset: { field: 'refine_mode' } });
-  const form = el('div',
-    el('div.row', el('span', 'inputs'), INPUTS.map((n, k) => el('label', inputBoxes[k], ` ${n}`))),
-    el('div.row', el('label', 'band ', fMin, ' – ', fMax, ' Hz'), el('label', 'points per input ', points)),
-    el('div.row', el('label', 'target |y| ', target, ' µm'), el('label', 'current amplitude cap ', curCap, ' A')),
-    el('div.row', el('span', 'abort envelope'), el('label', 'current demand ', curLimit, ' A'),
-      el('label', 'displacement ', dispLimit, ' µm'), envelopeNote),
-    el('div.row', el('label', 'extra frequencies ', extra, ' Hz'), el('label', refine, ' refine around the mode (second pass)')));
-  guardInputs(form, [...inputBoxes, fMin, fMax, points, target, curCap, curLimit, dispLimit, extra, refine]);
-  // Defaults shown as placeholders come from the request example the API publishes (OpenAPI).
-  apiRequestExample('/api/identifications').then((ex) => {
-    if (!ex) return;
-    const ph = (input, v, scale = 1) => { if (Number.isFinite(v)) input.placeholder = String(+(v * scale).toPrecision(6)); };
-    ph(fMin, ex.f_min_hz); ph(fMax, ex.f_max_hz); ph(points, ex.points); ph(target, ex.target_displacement_m, 1e6); ph(curCap, ex.current_amplitude_limit_a);
-    ph(curLimit, ex.current_limit_a); ph(dispLimit, ex.displacement_limit_m, 1e6);
-    if (Array.isArray(ex.inputs)) for (const b of inputBoxes) b.checked = ex.inputs.includes(b.value);
-  });
-  // The envelope's upper bounds are the machine model's (the server checks them, this only shows them).
-  get('/api/model').then((model) => {
-    const p = (model && model.parameters) || {};
-    const value = (v) => (v && typeof v === 'object' ? v.value : v);
-    const iMax = value(p.drive_current_limit_a), yMax = value(p.backup_clearance_m);
-    if (Number.isFinite(iMax)) curLimit.max = String(iMax);
-    if (Number.isFinite(yMax)) dispLimit.max = String(+(yMax * 1e6).toPrecision(6));
-    envelopeNote.textContent = `at most ${Number.isFinite(iMax) ? `${iMax} A (drive current limit)` : 'the drive current limit'}` +
-      ` and ${Number.isFinite(yMax) ? `${fmt.um(yMax, 0)} µm (backup clearance)` : 'the backup clearance'}, model #${model && model.id}`;
-  }).catch(() => { envelopeNote.textContent = 'at most the drive current limit and the backup clearance of the machine model'; });
-  const planBody = () => {
-    const body = { inputs: inputBoxes.filter(b => b.checked).map(b => b.value) };
-    if (fMin.value !== '') body.f_min_hz = Number(fMin.value);
-    if (fMax.value !== '') body.f_max_hz = Number(fMax.value);
-    if (points.value !== '') body.points = Number(points.value);
-    // µm → m by division (exact for decimal inputs, see step II).
-    if (target.value !== '') body.target_displacement_m = Number(target.value) / 1e6;
-    if (curCap.value !== '') body.current_amplitude_limit_a = Number(curCap.value);
-    if (curLimit.value !== '') body.current_limit_a = Number(curLimit.value);
-    if (dispLimit.value !== '') body.displacement_limit_m = Number(dispLimit.value) / 1e6;
-    if (extra.value.trim() !== '') body.extra_frequencies_hz = extra.value.split(/[\s,;]+/).filter(Boolean).map(Number);
-    if (refine.checked) body.refine_mode = true;
-    return body;
-  };
+  const plan = identPlanForm();
 
   // ---- state ----------------------------------------------------------------------------------------
   let runId = null;          // run shown (A)
@@ -130,7 +42,7 @@ export async function mount(main, _params, query) {
   }
 
   const start = opButton('Start identification', async () => {
-    const r = await post('/api/identifications', planBody());
+    const r = await post('/api/identifications', plan.body());
     await attach(r.run_id);
   }, { cls: 'primary', extra: () => {
     if (running()) return `identification #${runId} is running`;
@@ -287,7 +199,7 @@ export async function mount(main, _params, query) {
     el('div.grid2',
       el('div.card', el('h2', 'Step VI · Identification in levitation'),
         el('p.hint', 'Adaptive stepped sine on one input at a time, superposed on the control current; the plant G is estimated by the indirect closed-loop method (G = Y·U⁻¹ over the four radial experiments). Leaving the displacement or current envelope stops the excitation and keeps the rotor levitating. Empty fields take the server defaults; placeholders show the request example the API publishes (OpenAPI).'),
-        form, el('div.row', start, abort), bar.node),
+        plan.node, el('div.row', start, abort), bar.node),
       el('div.card', el('h2', 'Result'), el('div.row', el('label', 'run A ', runSel), el('label', 'compare with run B ', cmpSel)), results, exports)),
     el('div.card', el('h2', 'Bode plot'),
       el('div.row', el('label', 'output ', outSel), el('label', 'input ', inSel), el('label', 'quantity ', qtySel)),

@@ -9,7 +9,7 @@ import { el, opButton, guardInputs, progressBar, clear, showProblem, problemView
 import { refreshRig } from '../session.js';
 import { zPlane } from '../plots.js';
 import { runJob } from './design.js';
-import { identificationRuns, zoneCell } from './ident.js';
+import { identificationRuns, zoneCell } from '../ident_widgets.js';
 import { activationBlocked } from './common.js';
 
 const PARAM_LABELS = {

@@ -6,7 +6,7 @@ import { el, opButton, guardInputs, clear, showProblem, fmt } from '../ui.js';
 import { session, refreshRig } from '../session.js';
 import { orbitPlot } from '../plots.js';
 import { orbitRings } from '../live.js';
-import { zoneCell } from './ident.js';
+import { zoneCell } from '../ident_widgets.js';
 import { apiRequestExample } from './common.js';
 
 const SPINNABLE = new Set(['levitating', 'rotating']);

@@ -16,7 +16,7 @@ bool all_finite(const M& m) {
 /// x̂ ← Φx̂ + Γ·applied + L·innovation, returns −K x̂ (the state-feedback part of u), with the
 /// matrices viewed at compile-time size N (Eigen::Dynamic: run-time n). Coefficient-based (lazy)
 /// products throughout: at these sizes Eigen's default product dispatches to its general GEMV
-/// kernel, whose set-up costs more than the arithmetic (callgrind, issue 3 (c)).
+/// kernel, whose set-up costs more than the arithmetic (callgrind; docs/realtime.md, "Benchmarks").
 template <int N>
 RadialVector predict(const RadialGainSet& g, BoundedVector& x_hat, BoundedVector& scratch, const RadialVector& applied,
                      const RadialVector& innovation) {
@@ -36,6 +36,22 @@ RadialVector predict(const RadialGainSet& g, BoundedVector& x_hat, BoundedVector
 
 /// The rigid 4-DOF model of step II has 12 states; other sizes (flexible models) use run-time sizes.
 constexpr int kRigidStates = 12;
+
+/// Limits each end's (i_x, i_y) magnitude to `limit_a`, keeping its direction; true if it limited.
+[[gnu::always_inline]] inline bool saturate(RadialVector& u, double limit_a) {
+  bool saturated = false;
+  for (int end = 0; end < 2; ++end) {
+    const double ix = u(2 * end), iy = u(2 * end + 1);
+    const double mag = planar_magnitude(ix, iy);
+    if (mag > limit_a && mag > 0.0) {
+      const double scale = limit_a / mag;
+      u(2 * end) = ix * scale;
+      u(2 * end + 1) = iy * scale;
+      saturated = true;
+    }
+  }
+  return saturated;
+}
 }  // namespace
 
 GainCheck validate(const RadialGainSet& g) {
@@ -108,39 +124,43 @@ GainCheck RadialController::switch_gains(const RadialGainSet& gains) {
 
 const RadialVector& RadialController::update(const RadialVector& y_m, const RadialVector& r_m,
                                              const RadialVector& applied_a) {
+  return step(&y_m, r_m, applied_a);
+}
+
+const RadialVector& RadialController::predict_without_measurement(const RadialVector& applied_a) {
+  return step(nullptr, RadialVector::Zero(), applied_a);
+}
+
+// One body for both, so the estimator's products are instantiated (and inlined) once.
+const RadialVector& RadialController::step(const RadialVector* y_m, const RadialVector& r_m,
+                                           const RadialVector& applied_a) {
   if (!loaded()) {
     u_.setZero();
     return u_;
   }
-  const RadialVector innovation = y_m - gains_.c.lazyProduct(x_hat_);
-  // Directional conditional integration: while an end is saturated, integrate only if the change the
-  // integrator makes to the output, Δu = −K_I·g·(y − r), does not push that end further into its limit.
-  const RadialVector dxi = gains_.integrator_gain_s * (y_m - r_m);
-  bool hold = false;
-  if (saturated_) {
-    const RadialVector du = -(gains_.k_i * dxi);
-    for (int end = 0; end < 2; ++end) {
-      const bool end_saturated = planar_magnitude(u_(2 * end), u_(2 * end + 1)) >= current_limit_a_ * (1.0 - 1e-12);
-      if (end_saturated && du(2 * end) * u_(2 * end) + du(2 * end + 1) * u_(2 * end + 1) > 0.0) hold = true;
+  RadialVector innovation = RadialVector::Zero();
+  if (y_m != nullptr) {
+    innovation = *y_m - gains_.c.lazyProduct(x_hat_);
+    // Directional conditional integration: while an end is saturated, integrate only if the change
+    // the integrator makes to the output, Δu = −K_I·g·(y − r), does not push that end further into
+    // its limit.
+    const RadialVector dxi = gains_.integrator_gain_s * (*y_m - r_m);
+    bool hold = false;
+    if (saturated_) {
+      const RadialVector du = -(gains_.k_i * dxi);
+      for (int end = 0; end < 2; ++end) {
+        const bool end_saturated =
+            planar_magnitude(u_(2 * end), u_(2 * end + 1)) >= current_limit_a_ * (1.0 - 1e-12);
+        if (end_saturated && du(2 * end) * u_(2 * end) + du(2 * end + 1) * u_(2 * end + 1) > 0.0) hold = true;
+      }
     }
+    if (!hold) x_i_ += dxi;
   }
-  if (!hold) x_i_ += dxi;
   const RadialVector feedback = gains_.n_states == kRigidStates
                                     ? predict<kRigidStates>(gains_, x_hat_, scratch_, applied_a, innovation)
                                     : predict<Eigen::Dynamic>(gains_, x_hat_, scratch_, applied_a, innovation);
-  RadialVector u = feedback - gains_.k_i * x_i_;
-  saturated_ = false;
-  for (int end = 0; end < 2; ++end) {
-    const double ix = u(2 * end), iy = u(2 * end + 1);
-    const double mag = planar_magnitude(ix, iy);
-    if (mag > current_limit_a_ && mag > 0.0) {
-      const double scale = current_limit_a_ / mag;
-      u(2 * end) = ix * scale;
-      u(2 * end + 1) = iy * scale;
-      saturated_ = true;
-    }
-  }
-  u_ = u;
+  u_ = feedback - gains_.k_i * x_i_;
+  saturated_ = saturate(u_, current_limit_a_);
   return u_;
 }
 

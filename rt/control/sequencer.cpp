@@ -6,17 +6,23 @@
 namespace rt::control {
 
 void Sequencer::enter(RigState s) {
+  if (s != RigState::rotating) coasting_ = false;
   state_ = s;
   time_in_state_s_ = 0.0;
   in_band_s_ = 0.0;
 }
 
-const char* Sequencer::request_lift(LiftProfile profile, double ramp_time_s, const RadialVector& resting_m) {
+const char* Sequencer::lift_refusal(LiftProfile profile, double ramp_time_s, const RadialVector& resting_m) const {
   if (state_ == RigState::tripped) return "tripped: reset first";
   if (state_ != RigState::landed) return "lift-up only from landed";
   if (profile == LiftProfile::ramp && !(ramp_time_s > 0.0 && ramp_time_s <= config_.max_ramp_time_s))
     return "ramp_time_s must be in (0, max_ramp_time_s]";
   if (!resting_m.allFinite()) return "resting position not finite";
+  return nullptr;
+}
+
+const char* Sequencer::request_lift(LiftProfile profile, double ramp_time_s, const RadialVector& resting_m) {
+  if (const char* why = lift_refusal(profile, ramp_time_s, resting_m)) return why;
   profile_ = profile;
   ramp_time_s_ = profile == LiftProfile::ramp ? ramp_time_s : 0.0;
   resting_m_ = resting_m;
@@ -49,6 +55,7 @@ const char* Sequencer::request_rotate(double speed_rad_s) {
   if (state_ == RigState::rotating) {
     speed_ref_rad_s_ = speed_rad_s;
     stopping_ = false;
+    coasting_ = false;
     return nullptr;
   }
   if (state_ != RigState::levitating) {
@@ -66,7 +73,15 @@ const char* Sequencer::request_stop_rotation() {
   if (state_ != RigState::rotating) return "not rotating";
   speed_ref_rad_s_ = 0.0;
   stopping_ = true;
+  coasting_ = false;
   return nullptr;
+}
+
+void Sequencer::coast() {
+  if (state_ != RigState::rotating) return;
+  speed_ref_rad_s_ = 0.0;
+  stopping_ = true;
+  coasting_ = true;
 }
 
 const char* Sequencer::request_identify_begin() {
@@ -92,6 +107,7 @@ const char* Sequencer::request_reset() {
 void Sequencer::trip() {
   speed_ref_rad_s_ = 0.0;
   stopping_ = false;
+  coasting_ = false;
   enter(RigState::tripped);
 }
 

@@ -42,12 +42,20 @@ class Sequencer {
 
   /// landed → lifting. `resting_m`: the sensor positions now (the rotor on the backup bearings).
   const char* request_lift(LiftProfile profile, double ramp_time_s, const RadialVector& resting_m);
+  /// Why request_lift would refuse these arguments now (nullptr: it would lift); changes nothing,
+  /// so a caller can check the lift before an effect that must not happen without it.
+  const char* lift_refusal(LiftProfile profile, double ramp_time_s, const RadialVector& resting_m) const;
   /// lifting | levitating → landing.
   const char* request_land();
   /// levitating | rotating → rotating at `speed_rad_s` (> 0; a new speed while rotating is accepted).
   const char* request_rotate(double speed_rad_s);
   /// rotating: speed reference to 0; returns to levitating when the speed is below stop_speed_rad_s.
   const char* request_stop_rotation();
+  /// rotating: as stop_rotation, but without torque: the rotor coasts down (the torque drive is
+  /// unavailable). A later rotate or stop_rotation request takes the speed loop back.
+  void coast();
+  /// True while a rotation coasts down without torque.
+  bool coasting() const { return coasting_; }
   /// levitating → identifying.
   const char* request_identify_begin();
   /// identifying → levitating.
@@ -80,6 +88,7 @@ class Sequencer {
   double in_band_s_ = 0.0;
   double speed_ref_rad_s_ = 0.0;
   bool stopping_ = false;
+  bool coasting_ = false;
   RadialVector resting_m_ = RadialVector::Zero();
   RadialVector target_m_ = RadialVector::Zero();
   RadialVector reference_ = RadialVector::Zero();

@@ -12,7 +12,8 @@
 ///               controlwords; staged for the next exchange
 ///   7. publish  telemetry sample → SPSC ring (dropped and counted when full), pre-trigger recorder,
 ///               state snapshot atomics
-///   8. commands up to `commands_per_cycle` commands popped and applied at this cycle boundary
+///   8. commands a requested trip first (its own atomic, never behind a queued command), then up to
+///               `commands_per_cycle` commands popped and applied at this cycle boundary
 ///
 /// then `bus.advance_virtual_time(T_s)` (steps a simulated rig; no-op on hardware).
 /// The cycle allocates nothing, takes no lock, logs nothing and makes no syscall of its own.
@@ -39,10 +40,23 @@
 
 namespace rt::loop {
 
+/// Whether missed deadlines (overruns) may trip the rig.
+enum class OverrunPolicy : std::uint8_t {
+  /// Trip where the plant runs on its own time (rt::bus::PlantTime::continuous: hardware, where a
+  /// missed deadline is time without control); count and show them but never trip where the plant
+  /// advances one cycle per exchange (`per_exchange`: the twin, where a late cycle changes nothing
+  /// physical and a busy desktop must not end an experiment).
+  by_plant_time = 0,
+  trip = 1,        ///< always apply the supervisor's overrun rules
+  count_only = 2,  ///< never trip on overruns
+};
+const char* to_string(OverrunPolicy policy);
+
 /// Everything the loop needs besides the gain sets. Defaults follow config/machine.json and the twin.
 struct LoopConfig {
   double sample_time_s = 50e-6;
   control::SupervisorConfig supervisor{};
+  OverrunPolicy overrun_policy = OverrunPolicy::by_plant_time;
   control::SequencerConfig sequencer{};
   LevitationFrame frame{};                 ///< xy ↔ dq convention of the levitation drives
   double radial_current_limit_a = 10.0;    ///< per-end |i_dq| limit of the levitation drives
@@ -109,8 +123,13 @@ struct RuntimeSnapshot {
   std::uint64_t captures = 0;
   control::TripCause last_trip_cause = control::TripCause::none;
   std::uint64_t last_trip_cycle = 0;
+  std::uint8_t last_trip_drive = bus::kNoDrive;  ///< rt::bus::DriveIndex of a drive_fault / overcurrent / drive_lost trip
   double speed_rad_s = 0.0;
   SyncOrbit sync{};
+  /// Error code (0x603F) of each drive now in fault, 0 for the others (rt::bus::DriveIndex order).
+  std::array<std::uint16_t, bus::kDriveCount> drive_error_codes{};
+  bool coasting = false;       ///< rotating without torque (the torque drive faulted): coasting down
+  bool overruns_trip = true;   ///< the resolved OverrunPolicy: overruns can trip this rig
 };
 
 class RigLoop {
@@ -135,7 +154,25 @@ class RigLoop {
   telemetry::SpscRing<telemetry::Sample>& telemetry() { return telemetry_; }
   telemetry::PretriggerRecorder& recorder() { return recorder_; }
 
+  /// Asks for a commanded trip at the next cycle boundary (any thread, any number of callers; a
+  /// lock-free counter beside the command ring, so a trip never waits for a queued command).
+  /// Returns the request's number: the trip is applied once `trips_applied() >= number`.
+  std::uint64_t request_trip() { return trip_requests_.fetch_add(1, std::memory_order_acq_rel) + 1; }
+  std::uint64_t trips_applied() const { return trips_applied_.load(std::memory_order_acquire); }
+  /// Cycle at whose end the latest requested trip was applied.
+  std::uint64_t trip_applied_cycle() const { return trip_applied_cycle_.load(std::memory_order_acquire); }
+
+  /// The claim of a withdrawable command (Command::withdrawable): its sender offers the sequence
+  /// here before pushing it; the loop applies it only if it exchanges the offer for 0 first, the
+  /// sender withdraws it by doing the same. Exactly one of the two wins.
+  std::atomic<std::uint64_t>& command_offer() { return command_offer_; }
+
   RuntimeSnapshot snapshot() const;
+
+  /// The overrun policy resolved for this bus (true: overruns can trip).
+  bool overruns_trip() const { return overruns_trip_; }
+  /// Whose clock the rig's plant runs on (the bus's).
+  bus::PlantTime plant_time() const { return bus_.plant_time(); }
 
   // Loop-thread views (tests, step IV runner).
   control::RigState state() const { return sequencer_.state(); }
@@ -145,12 +182,30 @@ class RigLoop {
 
  private:
   void decode_inputs();
-  void trip(control::TripCause cause, std::uint64_t cycle);
+  void track_drive_faults();
+  void trip(control::TripCause cause, std::uint64_t cycle, std::uint8_t drive = bus::kNoDrive);
   void apply_command(const Command& c, std::uint64_t cycle);
-  void push_event(EventKind kind, control::RigState previous, control::TripCause cause);
+  const char* apply_reset();
+  /// Loads a command's radial (+ axial) gains; the reason when refused (nothing changed then).
+  const char* load_gains(const Command& c, control::RigState before);
+  void push_event(EventKind kind, control::RigState previous, control::TripCause cause,
+                  std::uint8_t drive = bus::kNoDrive, std::uint16_t error_code = 0);
   void update_sync(double angle_rad);
   std::uint16_t controlword_for(std::size_t drive, bool want_enabled) const;
   bool drive_enabled(std::size_t drive) const;
+  bool drive_faulted(std::size_t drive) const { return fault_code_[drive] != 0 || fault_bit_[drive]; }
+  bool any_drive_faulted() const;
+  /// A drive's statusword and error code as one word (a fault changes only with them).
+  std::uint32_t drive_words(std::size_t d) const {
+    return static_cast<std::uint32_t>(inputs_.drives[d].statusword) |
+           static_cast<std::uint32_t>(inputs_.drives[d].error_code) << 16;
+  }
+  bool drive_words_changed() const {
+    std::uint32_t changed = 0;
+    for (std::size_t d = 0; d < bus::kDriveCount; ++d) changed |= drive_words(d) ^ seen_words_[d];
+    return changed != 0;
+  }
+  bool carrying_drive_faulted() const;
 
   LoopConfig config_;
   bus::Bus& bus_;
@@ -159,10 +214,15 @@ class RigLoop {
   bool axial_loaded_ = false;
   control::Sequencer sequencer_;
   control::Supervisor supervisor_;
+  bool overruns_trip_ = true;
 
   bus::ProcessOutputs outputs_{};
   bus::ProcessInputs inputs_{};
   bus::BusStatus bus_status_ = bus::BusStatus::ok;
+  bool inputs_fresh_ = false;  // this cycle's exchange delivered new inputs (status ok)
+  std::array<std::uint16_t, bus::kDriveCount> fault_code_{};  // last known error code per drive
+  std::array<bool, bus::kDriveCount> fault_bit_{};            // last known fault state per drive
+  std::array<std::uint32_t, bus::kDriveCount> seen_words_{};  // statusword | error code fault_* were judged on
 
   // decoded inputs
   control::RadialVector y_m_ = control::RadialVector::Zero();
@@ -203,6 +263,10 @@ class RigLoop {
   telemetry::SpscRing<telemetry::Sample> telemetry_;
   telemetry::PretriggerRecorder recorder_;
   std::atomic<ExcitationHook*> excitation_{nullptr};
+  std::atomic<std::uint64_t> trip_requests_{0};
+  std::atomic<std::uint64_t> trips_applied_{0};
+  std::atomic<std::uint64_t> trip_applied_cycle_{0};
+  std::atomic<std::uint64_t> command_offer_{0};
 
   // snapshot (written by the loop thread, read anywhere)
   std::atomic<std::uint8_t> a_state_{0};
@@ -216,6 +280,9 @@ class RigLoop {
   std::atomic<std::uint64_t> a_touchdowns_{0};
   std::atomic<std::uint8_t> a_last_cause_{0};
   std::atomic<std::uint64_t> a_last_trip_cycle_{0};
+  std::atomic<std::uint8_t> a_last_trip_drive_{bus::kNoDrive};
+  std::array<std::atomic<std::uint16_t>, bus::kDriveCount> a_drive_error_codes_{};
+  std::atomic<bool> a_coasting_{false};
   std::atomic<double> a_speed_{0.0};
   std::array<std::atomic<double>, 4> a_sync_amp_{};
   std::array<std::atomic<double>, 2> a_sync_radius_{};

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -9,7 +10,6 @@
 
 namespace rt::twin {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 constexpr std::size_t kAxial = static_cast<std::size_t>(bus::DriveIndex::axial);
 constexpr std::size_t kLevD = static_cast<std::size_t>(bus::DriveIndex::levitation_d);
 constexpr std::size_t kLevNd = static_cast<std::size_t>(bus::DriveIndex::levitation_nd);
@@ -149,6 +149,8 @@ const char* first_invalid_rig_sim_field(const RigSimParameters& p) {
   if (!non_negative(s.lsb_m)) return "sensors.lsb_m";
   for (double v : {s.runout_1x_d_m, s.runout_1x_nd_m, s.runout_2x_d_m, s.runout_2x_nd_m})
     if (!non_negative(v)) return "sensors.runout_*_m";
+  for (double v : {s.zero_offset_x_d_m, s.zero_offset_y_d_m, s.zero_offset_x_nd_m, s.zero_offset_y_nd_m})
+    if (!(std::abs(v) < p.backup.radial_clearance_m)) return "sensors.zero_offset_*_m";
   for (double v : {s.runout_1x_d_phase_rad, s.runout_1x_nd_phase_rad, s.runout_2x_d_phase_rad,
                    s.runout_2x_nd_phase_rad, p.unbalance.d_phase_rad, p.unbalance.nd_phase_rad})
     if (!std::isfinite(v)) return "*_phase_rad";
@@ -249,6 +251,23 @@ bool DigitalTwin::contact_possible() const {
   return false;
 }
 
+bool DigitalTwin::contact_resting() const {
+  // Below this speed of both backup planes (and of the surface slip Ω·R) the rotor rests on the
+  // rings: 0.1 mm/s moves it 2.5 nm in a sample, against a resting penetration of ≈ 5 µm.
+  constexpr double kRestingSpeed_m_per_s = 1e-4;
+  if (std::abs(omega_) * parameters_.backup.rotor_radius_m >= kRestingSpeed_m_per_s) return false;
+  const double* s = radial_.data();
+  const double planes[2][2] = {{parameters_.rotor.backup_d_z_m, parameters_.bending.shape_backup_d},
+                               {parameters_.rotor.backup_nd_z_m, parameters_.bending.shape_backup_nd}};
+  for (const auto& plane : planes) {
+    const double z = plane[0], phi = plane[1];
+    const double vx = s[6] + z * s[9] + phi * s[10];
+    const double vy = s[7] + z * s[8] + phi * s[11];
+    if (vx * vx + vy * vy >= kRestingSpeed_m_per_s * kRestingSpeed_m_per_s) return false;
+  }
+  return true;
+}
+
 bool DigitalTwin::axial_contact_possible() const {
   return std::abs(axial_z_) + 2.0 * std::abs(axial_zdot_) * sample_time_s_ >= parameters_.axial.clearance_m - 1e-6;
 }
@@ -297,7 +316,7 @@ void DigitalTwin::current_sample() {
     if (p.motor.coulomb_friction_nm > 0.0) drag += p.motor.coulomb_friction_nm * std::tanh(omega_ / 0.1);
     omega_ += (motor_torque + contact_torque - drag) / jp * h;
     theta_ += omega_ * h;
-    if (theta_ >= 2.0 * kPi || theta_ < 0.0) theta_ -= 2.0 * kPi * std::floor(theta_ / (2.0 * kPi));
+    if (theta_ >= 2.0 * std::numbers::pi || theta_ < 0.0) theta_ -= 2.0 * std::numbers::pi * std::floor(theta_ / (2.0 * std::numbers::pi));
   };
 
   if (clamped_) {
@@ -308,26 +327,33 @@ void DigitalTwin::current_sample() {
   } else if (contact_possible()) {
     // Heun (explicit trapezoidal) on the contact force over each micro-step: the linear part is
     // still exact, the contact force is averaged between the start and a predicted end, which makes
-    // the landing trajectory converge with h² instead of h.
-    const int n = p.simulation.contact_substeps;
+    // the landing trajectory converge with h² instead of h. A rotor resting on the rings (no plane
+    // moving, no slip) takes one such step over the whole sample: its contact oscillation (≈ 460 Hz)
+    // is resolved 80 times per period even so and the rest position is the same force balance, at a
+    // tenth of the work of a landed twin's cycle.
     const auto& wd = mechanics_.backup_d();
     const auto& wnd = mechanics_.backup_nd();
+    const bool resting = contact_resting();
+    const int n = resting ? 1 : p.simulation.contact_substeps;
+    const double h = resting ? sample_time_s_ : contact_step_s_;
     for (int k = 0; k < n; ++k) {
       const RadialContact cd = radial_contact(wd * radial_.head<6>(), wd * radial_.tail<6>(), omega_, p.backup);
       const RadialContact cnd = radial_contact(wnd * radial_.head<6>(), wnd * radial_.tail<6>(), omega_, p.backup);
       // Predictor and corrector share Φ_c·s; only the Γ_c·Q part differs (same operations, in the
       // same order, as two full steps, so the result is bit-identical at half the 12 × 12 work).
-      const RotorMechanics::State free = mechanics_.contact_free_response(radial_, omega_);
+      const RotorMechanics::State free =
+          resting ? mechanics_.free_response(radial_) : mechanics_.contact_free_response(radial_, omega_);
       const RotorMechanics::Coordinates q_start = q + wd.transpose() * cd.force_n + wnd.transpose() * cnd.force_n;
-      const RotorMechanics::State predicted = mechanics_.add_contact_input(free, q_start);
+      const RotorMechanics::State predicted =
+          resting ? mechanics_.add_input(free, q_start) : mechanics_.add_contact_input(free, q_start);
       const RadialContact cd_end = radial_contact(wd * predicted.head<6>(), wd * predicted.tail<6>(), omega_, p.backup);
       const RadialContact cnd_end =
           radial_contact(wnd * predicted.head<6>(), wnd * predicted.tail<6>(), omega_, p.backup);
       const Eigen::Vector2d fd = 0.5 * (cd.force_n + cd_end.force_n);
       const Eigen::Vector2d fnd = 0.5 * (cnd.force_n + cnd_end.force_n);
       const RotorMechanics::Coordinates qc = q + wd.transpose() * fd + wnd.transpose() * fnd;
-      radial_ = mechanics_.add_contact_input(free, qc);
-      advance_spin(contact_step_s_, 0.5 * (cd.torque_nm + cd_end.torque_nm + cnd.torque_nm + cnd_end.torque_nm));
+      radial_ = resting ? mechanics_.add_input(free, qc) : mechanics_.add_contact_input(free, qc);
+      advance_spin(h, 0.5 * (cd.torque_nm + cd_end.torque_nm + cnd.torque_nm + cnd_end.torque_nm));
       forces_.backup_d_n = fd;
       forces_.backup_nd_n = fnd;
       forces_.in_contact = forces_.in_contact || cd.touching || cnd.touching || cd_end.touching || cnd_end.touching;
@@ -379,7 +405,8 @@ void DigitalTwin::latch_inputs() {
   const std::complex<double> runout_d = mul(runout_[0], rotation) + mul(runout_[2], rotation2);
   const std::complex<double> runout_nd = mul(runout_[1], rotation) + mul(runout_[3], rotation2);
   const double values[bus::kPositionChannelCount] = {
-      sd.x() + runout_d.real(), sd.y() + runout_d.imag(), snd.x() + runout_nd.real(), snd.y() + runout_nd.imag(),
+      sd.x() + runout_d.real() + p.sensors.zero_offset_x_d_m, sd.y() + runout_d.imag() + p.sensors.zero_offset_y_d_m,
+      snd.x() + runout_nd.real() + p.sensors.zero_offset_x_nd_m, snd.y() + runout_nd.imag() + p.sensors.zero_offset_y_nd_m,
       axial_z_};
   const double lsb = p.sensors.lsb_m;
   for (std::size_t c = 0; c < bus::kPositionChannelCount; ++c) {
@@ -512,7 +539,7 @@ std::vector<Eigen::Matrix4cd> DigitalTwin::linearised_plant_frf(const std::vecto
   const Eigen::MatrixXcd gamma = plant.gamma.cast<std::complex<double>>();
   const Eigen::MatrixXcd c = plant.c.cast<std::complex<double>>();
   for (double f : frequencies_hz) {
-    const std::complex<double> z = std::polar(1.0, 2.0 * kPi * f * plant.sample_time_s);
+    const std::complex<double> z = std::polar(1.0, 2.0 * std::numbers::pi * f * plant.sample_time_s);
     const Eigen::MatrixXcd m = z * Eigen::MatrixXcd::Identity(n, n) - phi;
     result.emplace_back(c * m.partialPivLu().solve(gamma));
   }
@@ -564,7 +591,7 @@ std::vector<std::complex<double>> DigitalTwin::linearised_axial_frf(const std::v
   const Eigen::MatrixXcd phi_c = phi.cast<std::complex<double>>();
   const Eigen::VectorXcd gamma_c = gamma.cast<std::complex<double>>();
   for (double f : frequencies_hz) {
-    const std::complex<double> z = std::polar(1.0, 2.0 * kPi * f * parameters_.simulation.cycle_time_s);
+    const std::complex<double> z = std::polar(1.0, 2.0 * std::numbers::pi * f * parameters_.simulation.cycle_time_s);
     const Eigen::MatrixXcd m = z * Eigen::MatrixXcd::Identity(n, n) - phi_c;
     result.push_back((c * m.partialPivLu().solve(gamma_c))(0));
   }

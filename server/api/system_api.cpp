@@ -5,6 +5,7 @@
 
 #include "db/errors.hpp"
 #include "db/store.hpp"
+#include "server/api/routes.hpp"
 #include "server/app/app_context.hpp"
 #include "server/app/rig_service.hpp"
 #include "server/auth/authenticator.hpp"
@@ -13,50 +14,7 @@
 #include "server/jobs/job_pool.hpp"
 #include "server/stream/stream_hub.hpp"
 
-namespace server::app {
-
-using nlohmann::json;
-using http::Access;
-using http::ApiError;
-using http::ApiRequest;
-using http::ApiResponse;
-
-std::int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-std::string iso_time(std::int64_t ns) {
-  const std::time_t seconds = static_cast<std::time_t>(ns / 1'000'000'000);
-  const int millis = static_cast<int>((ns / 1'000'000) % 1000);
-  std::tm tm{};
-  gmtime_r(&seconds, &tm);
-  char text[96];
-  std::snprintf(text, sizeof text, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
-                tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, millis);
-  return text;
-}
-
-RigService& running_rig(const AppContext& ctx) {
-  if (!ctx.rig) throw ApiError(503, "no rig is running (rig '" + ctx.config.rig + "' could not be started; see the server log)");
-  return *ctx.rig;
-}
-
-void AppContext::log_event(const std::string& kind, const std::string& actor, const json& details,
-                           std::optional<std::int64_t> run_id) const {
-  const auto t = now_ns();
-  try {
-    if (store) store->log_event({kind, actor, run_id, details, t});
-  } catch (const std::exception& e) {
-    std::cerr << "bc-server: could not log event '" << kind << "': " << e.what() << "\n";
-  }
-  if (hub) {
-    json event = {{"kind", kind}, {"actor", actor}, {"details", details}, {"time", iso_time(t)}};
-    if (run_id) event["run_id"] = *run_id;
-    hub->broadcast({{"op", "event"}, {"event", event}});
-  }
-}
+namespace server::api {
 
 namespace {
 
@@ -67,7 +25,7 @@ json control_json(const auth::ControlStatus& s) {
 
 json job_json(const jobs::JobInfo& j) {
   json out = {{"id", j.id},         {"kind", j.kind},         {"actor", j.actor},
-              {"status", j.status}, {"progress", j.progress}, {"created", iso_time(j.created_ns)}};
+              {"status", jobs::to_string(j.status)}, {"progress", j.progress}, {"created", iso_time(j.created_ns)}};
   if (!j.detail.empty()) out["detail"] = j.detail;
   if (j.finished_ns) out["finished"] = iso_time(j.finished_ns);
   return out;
@@ -83,7 +41,7 @@ json event_json(const db::EventRecord& e) {
 }  // namespace
 
 void register_system_routes(http::Router& router, AppContext& ctx) {
-  router.add({"GET", "/api/health", Access::public_, http::Execution::io_thread,
+  router.add({"GET", "/api/health", http::Access::public_, http::Execution::io_thread,
               [&ctx](ApiRequest&) {
                 const double uptime = std::chrono::duration<double>(std::chrono::steady_clock::now() - ctx.started).count();
                 // Background writes (recorded samples, events) fail without a caller to tell: a
@@ -107,7 +65,7 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
               {"Liveness: version, rig selector, uptime, storage write failures (status degraded after one in the last "
                "minute). No token needed.", "", {}, {}}});
 
-  router.add({"GET", "/api/whoami", Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/whoami", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 json body = {{"name", r.principal->name},
                              {"role", r.principal->role},
@@ -116,11 +74,11 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
               },
               {"The caller's token name and role, and whether it holds control.", "", {}, {}}});
 
-  router.add({"GET", "/api/control", Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/control", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest&) { return ApiResponse::json(200, control_json(ctx.auth->control_status()).dump()); },
               {"Who holds control (one operator at a time) and when the lease expires.", "", {}, {}}});
 
-  router.add({"POST", "/api/control/take", Access::operator_role, http::Execution::io_thread,
+  router.add({"POST", "/api/control/take", http::Access::operator_role, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_fields(http::parse_json_object_body(r), {});
                 const bool had = ctx.auth->holds_control(r.principal->name);
@@ -130,7 +88,7 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
               },
               {"Take (or renew) the control lease. 409 while another operator holds it.", "{}", {}, {409}}});
 
-  router.add({"POST", "/api/control/release", Access::operator_role, http::Execution::io_thread,
+  router.add({"POST", "/api/control/release", http::Access::operator_role, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_fields(http::parse_json_object_body(r), {});
                 const bool had = ctx.auth->holds_control(r.principal->name);
@@ -140,7 +98,7 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
               },
               {"Release the control lease. 409 if another operator holds it.", "{}", {}, {409}}});
 
-  router.add({"GET", "/api/events", Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/events", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_query(r, {"kind", "run_id", "page_size", "page_token"});
                 db::EventQuery q;
@@ -165,7 +123,7 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
               },
               {"Event log, newest first, cursor pagination.", "", {"kind", "run_id", "page_size", "page_token"}, {400, 422}}});
 
-  router.add({"GET", "/api/jobs", Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/jobs", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest&) {
                 json list = json::array();
                 if (ctx.jobs)
@@ -174,7 +132,7 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
               },
               {"Jobs (design, simulation, export) with status and progress, newest first.", "", {}, {}}});
 
-  router.add({"GET", "/api/jobs/{id}", Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/jobs/{id}", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 const auto id = http::parse_path_id(r, "id");
                 auto j = ctx.jobs ? ctx.jobs->get(static_cast<std::uint64_t>(id)) : std::nullopt;
@@ -184,4 +142,4 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
               {"One job.", "", {}, {404}}});
 }
 
-}  // namespace server::app
+}  // namespace server::api

@@ -15,30 +15,26 @@ endif()
 
 # A browser test against bc-server: serial (the wall-clock twin and the browser share the cores with
 # whatever else runs), skipped (exit 77) while the server binary does not exist.
-function(bc_browser_server_test name script timeout_s)
-  add_test(NAME ${name}
-    COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/${script}
-    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-  set_tests_properties(${name} PROPERTIES
-    LABELS browser
+function(bc_browser_server_test script timeout_s)
+  bc_add_script_test(${NODE_EXECUTABLE} ${script})
+  set_tests_properties(${BC_TEST_NAME} PROPERTIES
+    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
     TIMEOUT ${timeout_s}
     SKIP_RETURN_CODE 77
     ENVIRONMENT "BC_SERVER_BIN=${bc_server_bin};PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1"
     RUN_SERIAL TRUE)
 endfunction()
 
-bc_browser_server_test(browser_e2e e2e.mjs 300)
+bc_browser_server_test(test_e2e.mjs 300)
 # The rig badge never goes back to an older state while REST answers arrive 400 ms late.
-bc_browser_server_test(browser_rig_order test_rig_order.mjs 120)
+bc_browser_server_test(test_rig_order.mjs 120)
 # Lift up, Land and TRIP leave the browser within 200 ms of the click with both cores busy.
-bc_browser_server_test(browser_command_latency test_command_latency.mjs 120)
+bc_browser_server_test(test_command_latency.mjs 120)
 
 # The UI's pure functions and widgets (telemetry decoder, decimation, strip chart, ordering rules,
 # pole parser, samples adapter) in the same headless Chromium; needs no server.
-add_test(NAME browser_units
-  COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/units.mjs
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(browser_units PROPERTIES
-  LABELS browser
+bc_add_script_test(${NODE_EXECUTABLE} test_units.mjs)
+set_tests_properties(${BC_TEST_NAME} PROPERTIES
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
   TIMEOUT 120
   ENVIRONMENT "PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")

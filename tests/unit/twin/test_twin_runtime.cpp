@@ -111,6 +111,26 @@ TEST(TwinRuntime, SensorsShowRunoutQuantisedToTheLsbAndTheEncoderAngle) {
   EXPECT_NEAR(std::abs(two_x_nd), 0.7e-6, 10e-9);
 }
 
+TEST(TwinRuntime, SensorZeroOffsetShiftsTheReadingNotTheRotor) {
+  auto p = twin_test::quiet_parameters();
+  p.sensors.lsb_m = 0.0;
+  p.sensors.zero_offset_x_d_m = -3e-6;
+  p.sensors.zero_offset_y_d_m = 6e-6;
+  p.sensors.zero_offset_x_nd_m = 1e-6;
+  p.sensors.zero_offset_y_nd_m = 15e-6;
+  rt::twin::DigitalTwin twin(p);
+  twin.set_rotor_clamped(true);  // held at the magnetic centre
+  twin.step();
+  const auto& nm = twin.inputs().sensors.position_nm;
+  EXPECT_EQ(nm[0], -3000);
+  EXPECT_EQ(nm[1], 6000);
+  EXPECT_EQ(nm[2], 1000);
+  EXPECT_EQ(nm[3], 15000);
+  EXPECT_NEAR(twin.true_state().q.norm(), 0.0, 1e-15) << "the rotor stays at the centre";
+  p.sensors.zero_offset_y_nd_m = p.backup.radial_clearance_m;
+  EXPECT_THROW(rt::twin::DigitalTwin{p}, std::invalid_argument) << "an offset beyond the clearance is no sensor zero";
+}
+
 TEST(TwinRuntime, SensorNoiseHasTheConfiguredSpread) {
   auto p = twin_test::quiet_parameters();
   p.sensors.radial_noise_m = 0.5e-6;
@@ -218,4 +238,56 @@ TEST(DigitalTwin, RejectsBadParametersNamingTheField) {
   auto q = twin_test::quiet_parameters();
   q.rotor.mass_kg = -1.0;
   EXPECT_THROW(rt::twin::DigitalTwin{q}, std::invalid_argument);
+}
+
+TEST(SimBus, ShortWorkingCounterDeliversOutputsButNotInputs) {
+  SimBus bus(twin_test::quiet_parameters());
+  rt::bus::ProcessOutputs out{};
+  rt::bus::ProcessInputs in{};
+  bus.exchange(out, in);
+  rt::bus::ProcessInputs sentinel{};
+  sentinel.sensors.position_nm[0] = 123456789;
+  out.drives[1].controlword = rt::bus::controlword::shutdown;
+  bus.short_working_counter(1);
+  EXPECT_EQ(bus.exchange(out, sentinel), rt::bus::BusStatus::working_counter_low);
+  EXPECT_EQ(sentinel.sensors.position_nm[0], 123456789);
+  EXPECT_EQ(bus.exchange(out, in), rt::bus::BusStatus::ok);
+  EXPECT_EQ(in.drives[1].statusword & sw::mask_long, sw::ready_to_switch_on);  // the shutdown arrived
+}
+
+TEST(SimBus, SlaveOutOfOpGivesItsDriveTheSafeOutputs) {
+  SimBus bus(twin_test::quiet_parameters());
+  rt::bus::ProcessOutputs out{};
+  rt::bus::ProcessInputs in{};
+  for (std::uint16_t cw : {rt::bus::controlword::shutdown, rt::bus::controlword::switch_on,
+                           rt::bus::controlword::enable_operation, rt::bus::controlword::enable_operation}) {
+    out.drives[1].controlword = out.drives[2].controlword = cw;
+    bus.exchange(out, in);
+  }
+  ASSERT_EQ(in.drives[1].statusword & sw::mask_long, sw::operation_enabled);
+  bus.slave_out_of_op(DriveIndex::levitation_d, 2);
+  EXPECT_EQ(bus.exchange(out, in), rt::bus::BusStatus::slave_not_op);
+  EXPECT_EQ(bus.exchange(out, in), rt::bus::BusStatus::slave_not_op);
+  EXPECT_EQ(bus.exchange(out, in), rt::bus::BusStatus::ok);
+  EXPECT_EQ(in.drives[1].statusword & sw::mask_short, sw::switch_on_disabled);  // disable voltage reached it
+  EXPECT_EQ(in.drives[2].statusword & sw::mask_long, sw::operation_enabled);    // the others kept theirs
+}
+
+TEST(SimBus, DrivesApplyTheSafeOutputsAfterTheWatchdogWithoutFrames) {
+  SimBus bus(twin_test::quiet_parameters());
+  rt::bus::ProcessOutputs out{};
+  rt::bus::ProcessInputs in{};
+  for (std::uint16_t cw : {rt::bus::controlword::shutdown, rt::bus::controlword::switch_on,
+                           rt::bus::controlword::enable_operation, rt::bus::controlword::enable_operation}) {
+    out.drives[1].controlword = cw;
+    bus.exchange(out, in);
+  }
+  bus.set_link_down(true);
+  const int watchdog_cycles = 2000;  // 100 ms at 50 µs
+  for (int k = 0; k < watchdog_cycles; ++k) bus.exchange(out, in);
+  EXPECT_EQ(bus.twin().drive_state(DriveIndex::levitation_d), rt::twin::Cia402State::operation_enabled);
+  for (int k = 0; k < 3; ++k) bus.exchange(out, in);
+  EXPECT_EQ(bus.twin().drive_state(DriveIndex::levitation_d), rt::twin::Cia402State::switch_on_disabled);
+  EXPECT_EQ(bus.plant_time(), rt::bus::PlantTime::per_exchange);
+  EXPECT_EQ(SimBus(twin_test::quiet_parameters(), StepMode::on_advance).plant_time(), rt::bus::PlantTime::continuous);
 }

@@ -6,19 +6,21 @@
 // A measurement, not a test: run by hand; the figures go to docs/ui.md ("Performance").
 //
 //   node tests/browser/bench_live.mjs [--seconds 30] [--synthetic] [--route '#/dashboard'] [--load N]
-//                                     [--hidden] [--full-rate] [--nice N] [--fifo] [--web DIR]
+//                                     [--full-rate | --divider N] [--nice N] [--fifo] [--web DIR]
+//                                     [--profile]
 // Default source: a real bc-server (BC_SERVER_BIN, default build/release/server/bc-server) with the
 // twin levitating, the dashboard signed in as a viewer. --synthetic: no server; the live view alone on
 // a page served from disk, fed with telemetry frames built byte by byte in a worker and decoded by the
 // UI's own decoder (the renderer's cost without a server competing for the cores). --route '#/runs'
 // measures a page without the live view; --load N runs N busy processes meanwhile
-// (tests/browser/cpu_load_harness.mjs); --hidden hides the tab behind a second one; --full-rate holds
-// the redraw rate at its top (no stepping down on a busy machine); --nice N runs Chromium's processes
+// (tests/browser/cpu_load_harness.mjs); --full-rate holds the redraw rate at its top (no stepping
+// down on a busy machine), --divider N at one redraw in N frame times; --nice N runs Chromium's processes
 // at niceness N (root for N < 0: on a loaded machine the browser then gets the CPU it asks for, so
 // the CPU time read is what the view costs rather than the share the scheduler left it); --fifo runs
 // them at SCHED_FIFO priority 1 instead (root; below the realtime loop's 80, above every normal
-// task: the same purpose on a machine too loaded for niceness to be enough); --web DIR serves another checkout's
-// web/ (to measure before and after a change).
+// task: the same purpose on a machine too loaded for niceness to be enough); --web DIR serves
+// another checkout's web/ (to measure before and after a change); --profile adds the page's
+// JavaScript functions by self time (CDP Profiler) over the measured window.
 import { join } from 'node:path';
 import { readdirSync } from 'node:fs';
 import { execFileSync } from 'node:child_process';
@@ -32,13 +34,27 @@ const seconds = Number(arg('seconds', 30));
 const route = String(arg('route', '#/dashboard'));
 const loadProcs = Number(arg('load', 0));
 const web = arg('web', join(repo, 'web'));
-const hidden = process.argv.includes('--hidden');
 const synthetic = process.argv.includes('--synthetic');
-const fullRate = process.argv.includes('--full-rate');
+const divider = Number(arg('divider', 1));
+const fullRate = process.argv.includes('--full-rate') || process.argv.includes('--divider');
 const niceness = arg('nice', null);
 const fifo = process.argv.includes('--fifo');
+const profile = process.argv.includes('--profile');
 const bin = process.env.BC_SERVER_BIN || join(repo, 'build', 'release', 'server', 'bc-server');
 
+/** The page's JavaScript by self time (share of the profile's samples), top 20: where a redraw's time goes. */
+function selfTimes(prof) {
+  const byId = new Map(prof.nodes.map(n => [n.id, n]));
+  const count = new Map();
+  for (const id of prof.samples) count.set(id, (count.get(id) || 0) + 1);
+  const total = prof.samples.length, out = {};
+  for (const [id, c] of count) {
+    const f = byId.get(id).callFrame;
+    const key = `${f.functionName || '(anonymous)'} ${f.url.split('/').pop()}:${f.lineNumber + 1}`;
+    out[key] = (out[key] || 0) + c;
+  }
+  return Object.fromEntries(Object.entries(out).sort((a, b) => b[1] - a[1]).slice(0, 20).map(([k, c]) => [k, +(100 * c / total).toFixed(1)]));
+}
 const byType = (procs) => procs.reduce((m, p) => { m[p.type] = (m[p.type] || 0) + p.cpu_s; return m; }, {});
 const must = async (r, what) => { const a = await r; if (a.status >= 300) throw new Error(`${what}: ${a.status} ${a.text}`); return a.json; };
 
@@ -108,18 +124,11 @@ try {
     await go(page, route, route === '#/dashboard' ? '#orbit-d' : 'main > *');
     if (route === '#/dashboard') await page.waitForFunction(() => Number(document.querySelector('#orbit-d').dataset.points || 0) > 10);
   } else await mountSynthetic(page);
-  if (hidden) {
-    const front = await chromium.context.newPage();
-    await front.bringToFront();
-    const state = await page.evaluate(() => document.visibilityState);
-    if (state !== 'hidden') throw new Error(`the measured tab is ${state}, not hidden`);
-  }
   const cdp = await chromium.context.newCDPSession(page);
   await cdp.send('Performance.enable');
-  if (process.env.LIVE_OFF) await page.evaluate((o) => { window.__liveOff = JSON.parse(o); }, process.env.LIVE_OFF);
   if (fullRate) {
     // Hold the redraw rate at its top (every animation frame with new samples) whatever the machine.
-    await page.evaluate(async (d) => { const { RedrawRate } = await import('/js/redraw_rate.js'); RedrawRate.prototype.judge = function judge() { this.divider = d; }; }, Number(process.env.BENCH_DIVIDER || 1));
+    await page.evaluate(async (d) => { const { RedrawRate } = await import('/js/redraw_rate.js'); RedrawRate.prototype.judge = function judge() { this.divider = d; }; }, divider);
   }
   if (niceness !== null || fifo) {
     // Niceness and scheduling class are per thread on Linux: every thread of every Chromium process.
@@ -143,9 +152,11 @@ try {
     page: await page.evaluate(() => ({ ...(document.querySelector('.live')?.liveStats || {}) })),
     server: server ? processCpuSeconds(server.proc.pid) : 0, wall: performance.now(), load: loadavg()[0],
   });
+  if (profile) { await cdp.send('Profiler.enable'); await cdp.send('Profiler.setSamplingInterval', { interval: 200 }); await cdp.send('Profiler.start'); }
   const before = await sample();
   await page.waitForTimeout(seconds * 1000);
   const after = await sample();
+  const hot = profile ? selfTimes((await cdp.send('Profiler.stop')).profile) : null;
   const wall = (after.wall - before.wall) / 1000;
   const pct = (x) => +(100 * x / wall).toFixed(1);
   const b = byType(before.procs), a = byType(after.procs);
@@ -161,7 +172,7 @@ try {
   const gpu = after.procs.find(p => p.type === 'gpu-process');
   const state = server ? await rigState(server) : null;
   console.log(JSON.stringify({
-    source: synthetic ? 'synthetic' : 'bc-server', web, full_rate: fullRate, chromium_nice: niceness === null ? 0 : Number(niceness), chromium_fifo: fifo, route: synthetic ? null : route, hidden, seconds: +wall.toFixed(1),
+    source: synthetic ? 'synthetic' : 'bc-server', web, full_rate: fullRate, divider: fullRate ? divider : null, chromium_nice: niceness === null ? 0 : Number(niceness), chromium_fifo: fifo, route: synthetic ? null : route, seconds: +wall.toFixed(1),
     load_avg_1min: [before.load, after.load].map(v => +v.toFixed(2)), cores: cpus().length, busy_processes: loadProcs,
     page_renderer_cpu_pct_of_one_core: pct(renderer),
     cpu_pct_of_one_core_by_process_type: Object.fromEntries(Object.keys(a).map(k => [k, pct(a[k] - (b[k] || 0))])),
@@ -174,6 +185,7 @@ try {
     live_late_frames_per_s: Number.isFinite(after.page.late) ? +((after.page.late - before.page.late) / wall).toFixed(1) : null,
     live_redraws_per_s: Number.isFinite(after.page.redraws) ? +((after.page.redraws - before.page.redraws) / wall).toFixed(1) : null,
     server_cpu_pct: server ? pct(after.server - before.server) : null,
+    profile_self_pct: hot,
     rig: state ? { state: state.state, overruns: state.counters?.overruns, dropped_telemetry: state.counters?.dropped_telemetry } : null,
   }, null, 1));
 } finally {

@@ -33,6 +33,16 @@ try {
   page.on('pageerror', (e) => errors.push(e.message));
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
   await serveWeb(page, 'http://units.local', '<!doctype html><main id="main"></main><div id="problems"></div>');
+  // The API the step VI plan form reads: a request example that offers the excitation method, a model.
+  const API = {
+    '/api/openapi.json': { paths: { '/api/identifications': { post: { requestBody: { content: { 'application/json': {
+      example: { method: 'multisine', f_min_hz: 1, f_max_hz: 750, points: 36, current_limit_a: 8 } } } } } } } },
+    '/api/model': { id: 1, parameters: { drive_current_limit_a: 10, backup_clearance_m: 3e-4 } },
+  };
+  await page.route('http://units.local/api/**', (route) => {
+    const body = API[new URL(route.request().url()).pathname];
+    return body ? route.fulfill({ contentType: 'application/json', body: JSON.stringify(body) }) : route.fulfill({ status: 404, body: '' });
+  });
   await page.goto('http://units.local/');
   const results = await page.evaluate(async (bytes) => {
     const out = [];
@@ -116,6 +126,28 @@ try {
     check('ident: S_i magnitude from the API, phase from [re, im]', si.measured.mag_db.join() === '6.02,6.02' && si.measured.phase_deg.every(v => Math.abs(v - 90) < 1e-12) && si.model === null, JSON.stringify(si));
     const pt = progressText({ run_id: 12, status: 'running', phase: 'sweep', fraction: 0.42, elapsed_s: 30.1, time_left_s: 75, rig_time_left_s: 41.4, records_published: 60, records_planned: 144, current: { input: 'y_D', frequency_hz: 88.1 } });
     check('ident: progress text', pt.includes('42 %') && pt.includes('60/144') && pt.includes('time left 1 min 15 s') && pt.includes('y_D at 88.1 Hz') && duration(5.4) === '5 s', pt);
+    const pm = progressText({ run_id: 13, status: 'running', phase: 'sweep', fraction: 0.5, records_published: 56, records_planned: 112, current: { block: 2, blocks: 4 } });
+    check('ident: progress text of a multisine names its block', pm.includes('block 3 of 4') && !pm.includes('undefined') && !pm.includes('NaN'), pm);
+    // The plan form offers the method the API's example names; a multisine sends the four radial
+    // inputs whatever was ticked, a stepped sine the ticked ones.
+    const { identPlanForm } = await import('/js/pages/ident_plan_form.js');
+    const form = identPlanForm();
+    document.getElementById('main').append(form.node);
+    await new Promise(r => setTimeout(r, 200));   // the example and the model are read
+    const shown = (sel) => !form.node.querySelector(sel).closest('[hidden]');
+    const msBody = form.body();
+    const msView = [shown('#ident-method'), shown('#ident-inputs-fixed'), shown('#ident-in-z')];
+    const sel = form.node.querySelector('#ident-method');
+    form.node.querySelector('#ident-in-z').checked = true;
+    const msWithZ = form.body();
+    sel.value = 'stepped_sine'; sel.dispatchEvent(new Event('change'));
+    const ssBody = form.body();
+    check('ident plan form: method from the API example, multisine fixes the inputs, stepped sine sends the ticked ones',
+      msView.join() === 'true,true,false' && msBody.method === 'multisine' && msBody.inputs.join() === 'x_D,y_D,x_ND,y_ND'
+      && msWithZ.inputs.join() === 'x_D,y_D,x_ND,y_ND' && ssBody.method === 'stepped_sine' && ssBody.inputs.join() === 'x_D,y_D,x_ND,y_ND,z'
+      && shown('#ident-in-z') && !shown('#ident-inputs-fixed'),
+      JSON.stringify({ msView, msBody, msWithZ, ssBody }));
+    form.node.remove();
     // The Bode charts are created once; updates go through setData (same uPlot instances afterwards).
     const host = document.getElementById('main');
     const bp = bodePlot({ idPrefix: 'ut', slots: [{ label: 'm', color: '#fff', points: true }, { label: 'model', color: '#f00', noCoherence: true }] });

@@ -75,7 +75,10 @@ export function progressText(p) {
   if (!p) return '';
   const pct = Number.isFinite(p.fraction) ? `${(p.fraction * 100).toFixed(0)} %` : '';
   const pts = p.records_planned ? `${p.records_published ?? 0}/${p.records_planned} points` : '';
-  const cur = p.current ? `now ${p.current.input} at ${+Number(p.current.frequency_hz).toPrecision(4)} Hz` : '';
+  // A stepped sine reports the input and frequency it excites, a multisine the orthogonal block.
+  const c = p.current;
+  const cur = !c ? '' : Number.isFinite(c.block) ? `block ${c.block + 1} of ${c.blocks}`
+    : `now ${c.input} at ${+Number(c.frequency_hz).toPrecision(4)} Hz`;
   const running = p.status === 'running';
   const times = running
     ? `elapsed ${duration(p.elapsed_s)} · time left ${duration(p.time_left_s)}` + (Number.isFinite(p.rig_time_left_s) ? ` (rig time left ${duration(p.rig_time_left_s)})` : '')

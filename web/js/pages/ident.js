@@ -105,11 +105,14 @@ export async function mount(main, _params, query) {
     clear(results,
       el('dl.meta',
         el('dt', 'run'), el('dd', el('a', { href: `#/runs/${r.run_id}` }, `#${r.run_id}`), ` · ${r.status}${r.partial ? ' (partial)' : ''}`),
+        r.method ? el('dt', 'method') : null, r.method ? el('dd#ident-method-used', r.method.replace('_', ' ')) : null,
         el('dt', 'inputs'), el('dd', (r.inputs || []).join(', ') || '—'),
         el('dt', 'points'), el('dd#ident-points-done', pointsText()),
         el('dt', 'rig time / wall time'), el('dd', Number.isFinite(r.rig_time_s) ? `${r.rig_time_s.toFixed(1)} s / ${fmt.g(r.wall_time_s, 3)} s` : '—'),
         el('dt', 'first bending mode'), el('dd#ident-mode', mode ? (mode.found ? `${fmt.g(mode.frequency_hz, 5)} Hz, ζ = ${fmt.g(mode.damping_ratio, 3)}${mode.coarse_frequency_hz ? ` (coarse ${fmt.g(mode.coarse_frequency_hz, 4)} Hz)` : ''}` : `not found${mode.note ? ': ' + mode.note : ''}`) : 'estimated when the run ends')),
       isoViews(r.iso14839_3, r.iso14839_2),
+      // A multisine's check of the unexcited lines (docs/ident.md): whether G is the linear plant.
+      r.nonlinear_distortion ? el('p#ident-distortion', el('b', 'Nonlinear distortion: '), r.nonlinear_distortion.summary || '—') : null,
       r.frf ? el('p', el('a#ident-retune-link', { href: `#/retune?run=${r.run_id}` }, 'Retune from this run →')) : null);
     const has = !!r.frf;
     clear(exports,
@@ -198,7 +201,7 @@ export async function mount(main, _params, query) {
   main.append(
     el('div.grid2',
       el('div.card', el('h2', 'Step VI · Identification in levitation'),
-        el('p.hint', 'Adaptive stepped sine on one input at a time, superposed on the control current; the plant G is estimated by the indirect closed-loop method (G = Y·U⁻¹ over the four radial experiments). Leaving the displacement or current envelope stops the excitation and keeps the rotor levitating. Empty fields take the server defaults; placeholders show the request example the API publishes (OpenAPI).'),
+        el('p.hint', 'An excitation superposed on the control current (a multisine on the four radial inputs at once, or an adaptive stepped sine on one input at a time, where the server offers both); the plant G is estimated by the indirect closed-loop method (G = Y·U⁻¹ over the four radial experiments). Leaving the displacement or current envelope stops the excitation and keeps the rotor levitating. Empty fields take the server defaults; placeholders show the request example the API publishes (OpenAPI).'),
         plan.node, el('div.row', start, abort), bar.node),
       el('div.card', el('h2', 'Result'), el('div.row', el('label', 'run A ', runSel), el('label', 'compare with run B ', cmpSel)), results, exports)),
     el('div.card', el('h2', 'Bode plot'),

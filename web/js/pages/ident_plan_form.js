@@ -1,10 +1,14 @@
-// The plan form of step VI (the request of POST /api/identifications): inputs, band, points, target
-// amplitude, current cap, the abort envelope and extra frequencies. Empty fields take the server's
-// defaults; the placeholders show the request example the API publishes (OpenAPI), the envelope's
-// upper bounds are the machine model's. Operator-only (guarded inputs).
+// The plan form of step VI (the request of POST /api/identifications): the excitation method, inputs,
+// band, points, target amplitude, current cap, the abort envelope and extra frequencies. Empty fields
+// take the server's defaults; the placeholders show the request example the API publishes (OpenAPI),
+// the envelope's upper bounds are the machine model's. Operator-only (guarded inputs).
+//
+// The method selector shows only when the API's request example has a `method`: a multisine excites
+// the four radial inputs at once (the server refuses any other input set, naming `inputs`), so with
+// it the input checkboxes give way to that fixed set; a stepped sine takes any subset.
 import { get } from '../api.js';
 import { el, guardInputs, fmt } from '../ui.js';
-import { INPUTS } from '../ident_data.js';
+import { INPUTS, RADIAL } from '../ident_data.js';
 import { apiRequestExample } from './common.js';
 
 function numberInput(id, field, { step = 'any', min, max, placeholder = 'server default' } = {}) {
@@ -13,6 +17,11 @@ function numberInput(id, field, { step = 'any', min, max, placeholder = 'server 
 
 /** Returns {node, body()}: the form and the request body it describes. */
 export function identPlanForm() {
+  const method = el('select', { id: 'ident-method', dataset: { field: 'method' } },
+    el('option', { value: 'multisine' }, 'multisine (all four radial inputs at once)'),
+    el('option', { value: 'stepped_sine' }, 'stepped sine (one input, one frequency at a time)'));
+  const methodRow = el('div.row', { hidden: true }, el('label', 'method ', method));
+  const multisine = () => !methodRow.hidden && method.value === 'multisine';
   const inputBoxes = INPUTS.map(name => el('input', { type: 'checkbox', value: name, checked: name !== 'z', id: `ident-in-${name}` }));
   const fMin = numberInput('ident-fmin', 'f_min_hz');
   const fMax = numberInput('ident-fmax', 'f_max_hz');
@@ -27,14 +36,18 @@ export function identPlanForm() {
   const envelopeNote = el('span.hint#ident-envelope-max', '');
   const extra = el('input', { type: 'text', id: 'ident-extra', placeholder: 'e.g. 560, 600, 640', dataset: { field: 'extra_frequencies_hz' }, size: 18 });
   const refine = el('input', { type: 'checkbox', id: 'ident-refine', dataset: { field: 'refine_mode' } });
-  const node = el('div',
-    el('div.row', el('span', 'inputs'), INPUTS.map((n, k) => el('label', inputBoxes[k], ` ${n}`))),
+  const inputsRow = el('div.row', el('span', 'inputs'), INPUTS.map((n, k) => el('label', inputBoxes[k], ` ${n}`)));
+  const fixedInputs = el('div.row#ident-inputs-fixed', { hidden: true }, el('span', 'inputs'), el('span.mono', RADIAL.join(', ')),
+    el('span.hint', 'excited together, each with its own orthogonal sign pattern'));
+  const showMethod = () => { inputsRow.hidden = multisine(); fixedInputs.hidden = !multisine(); };
+  method.addEventListener('change', showMethod);
+  const node = el('div', methodRow, inputsRow, fixedInputs,
     el('div.row', el('label', 'band ', fMin, ' – ', fMax, ' Hz'), el('label', 'points per input ', points)),
     el('div.row', el('label', 'target |y| ', target, ' µm'), el('label', 'current amplitude cap ', curCap, ' A')),
     el('div.row', el('span', 'abort envelope'), el('label', 'current demand ', curLimit, ' A'),
       el('label', 'displacement ', dispLimit, ' µm'), envelopeNote),
     el('div.row', el('label', 'extra frequencies ', extra, ' Hz'), el('label', refine, ' refine around the mode (second pass)')));
-  guardInputs(node, [...inputBoxes, fMin, fMax, points, target, curCap, curLimit, dispLimit, extra, refine]);
+  guardInputs(node, [method, ...inputBoxes, fMin, fMax, points, target, curCap, curLimit, dispLimit, extra, refine]);
   // Defaults shown as placeholders come from the request example the API publishes (OpenAPI).
   apiRequestExample('/api/identifications').then((ex) => {
     if (!ex) return;
@@ -42,6 +55,9 @@ export function identPlanForm() {
     ph(fMin, ex.f_min_hz); ph(fMax, ex.f_max_hz); ph(points, ex.points); ph(target, ex.target_displacement_m, 1e6); ph(curCap, ex.current_amplitude_limit_a);
     ph(curLimit, ex.current_limit_a); ph(dispLimit, ex.displacement_limit_m, 1e6);
     if (Array.isArray(ex.inputs)) for (const b of inputBoxes) b.checked = ex.inputs.includes(b.value);
+    if (typeof ex.method === 'string' && [...method.options].some(o => o.value === ex.method)) {
+      method.value = ex.method; methodRow.hidden = false; showMethod();
+    }
   });
   // The envelope's upper bounds are the machine model's (the server checks them, this only shows them).
   get('/api/model').then((model) => {
@@ -54,7 +70,8 @@ export function identPlanForm() {
       ` and ${Number.isFinite(yMax) ? `${fmt.um(yMax, 0)} µm (backup clearance)` : 'the backup clearance'}, model #${model && model.id}`;
   }).catch(() => { envelopeNote.textContent = 'at most the drive current limit and the backup clearance of the machine model'; });
   const body = () => {
-    const body = { inputs: inputBoxes.filter(b => b.checked).map(b => b.value) };
+    const body = multisine() ? { method: 'multisine', inputs: [...RADIAL] }
+      : { ...(methodRow.hidden ? {} : { method: method.value }), inputs: inputBoxes.filter(b => b.checked).map(b => b.value) };
     if (fMin.value !== '') body.f_min_hz = Number(fMin.value);
     if (fMax.value !== '') body.f_max_hz = Number(fMax.value);
     if (points.value !== '') body.points = Number(points.value);

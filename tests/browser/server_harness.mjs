@@ -71,10 +71,16 @@ export async function startServer({ repo, bin, log, web = process.env.BC_WEB_DIR
   };
 }
 
-/** startServer for a test: exits 77 (CTest SKIP) when the binary does not exist yet. */
+/** startServer for a test: exits 77 (CTest SKIP) when the binary does not exist yet, or 1 under
+ *  BC_REQUIRE_ALL_TESTS=1 (.ci/run), where lost coverage is a failure. */
 export async function startServerOrSkip(options) {
   try { return await startServer(options); }
-  catch (e) { if (e.code === 'NO_SERVER') { console.log(`SKIP: ${e.message}`); process.exit(77); } throw e; }
+  catch (e) {
+    if (e.code !== 'NO_SERVER') throw e;
+    const required = process.env.BC_REQUIRE_ALL_TESTS === '1';
+    console.log(`${required ? 'FAIL (BC_REQUIRE_ALL_TESTS=1 forbids skipping)' : 'SKIP'}: ${e.message}`);
+    process.exit(required ? 1 : 77);
+  }
 }
 
 /** Calls the REST API directly (used only to check what the UI did, never to do it for the UI). */

@@ -1,8 +1,8 @@
-# End-to-end browser test (label "browser"): node drives headless Debian Chromium through
-# playwright-core (installed by `npm ci` in web/) against a real bc-server process on the twin.
+# Browser tests (label "browser"): node drives headless Debian Chromium through playwright-core
+# (installed by `npm ci` in web/). The server tests run a real bc-server process on the twin.
 find_program(NODE_EXECUTABLE node)
 if(NOT NODE_EXECUTABLE)
-  message(WARNING "node not found: browser test not registered")
+  message(WARNING "node not found: browser tests not registered")
   return()
 endif()
 if(DEFINED ENV{BC_SERVER_BIN})
@@ -12,16 +12,27 @@ elseif(TARGET bc-server)
 else()
   set(bc_server_bin "${CMAKE_SOURCE_DIR}/build/release/server/bc-server")
 endif()
-bc_add_script_test(${NODE_EXECUTABLE} test_e2e.mjs)
-set_tests_properties(${BC_TEST_NAME} PROPERTIES
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-  TIMEOUT 300
-  SKIP_RETURN_CODE 77
-  ENVIRONMENT "BC_SERVER_BIN=${bc_server_bin};PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1"
-  RUN_SERIAL TRUE)
 
-# The UI's pure functions (telemetry decoder, decimation, pole parser, samples adapter) in the same
-# headless Chromium; needs no server.
+# A browser test against bc-server: serial (the wall-clock twin and the browser share the cores with
+# whatever else runs), skipped (exit 77) while the server binary does not exist.
+function(bc_browser_server_test script timeout_s)
+  bc_add_script_test(${NODE_EXECUTABLE} ${script})
+  set_tests_properties(${BC_TEST_NAME} PROPERTIES
+    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+    TIMEOUT ${timeout_s}
+    SKIP_RETURN_CODE 77
+    ENVIRONMENT "BC_SERVER_BIN=${bc_server_bin};PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1"
+    RUN_SERIAL TRUE)
+endfunction()
+
+bc_browser_server_test(test_e2e.mjs 300)
+# The rig badge never goes back to an older state while REST answers arrive 400 ms late.
+bc_browser_server_test(test_rig_order.mjs 120)
+# Lift up, Land and TRIP leave the browser within 200 ms of the click with both cores busy.
+bc_browser_server_test(test_command_latency.mjs 120)
+
+# The UI's pure functions and widgets (telemetry decoder, decimation, strip chart, ordering rules,
+# pole parser, samples adapter) in the same headless Chromium; needs no server.
 bc_add_script_test(${NODE_EXECUTABLE} test_units.mjs)
 set_tests_properties(${BC_TEST_NAME} PROPERTIES
   WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}

@@ -9,17 +9,13 @@
 //   viewer:   sign in → every control disabled, with the reason shown.
 // Fails on any browser console error or page error. Screenshots go to tests/browser/artifacts/.
 // Exit 77 (CTest SKIP) when the server binary does not exist yet.
-import { createRequire } from 'node:module';
-import { mkdirSync, mkdtempSync, rmSync, readFileSync } from 'node:fs';
-import { tmpdir } from 'node:os';
-import { dirname, join, resolve } from 'node:path';
+import { mkdirSync, readFileSync } from 'node:fs';
+import { dirname, join } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { startServer, api } from './server_harness.mjs';
+import { startServerOrSkip, api, rigState, tripCause, waitRig as waitRigState } from './server_harness.mjs';
+import { repo, launchChromium, watchedPage, signIn, go } from './chromium_harness.mjs';
 
 const here = dirname(fileURLToPath(import.meta.url));
-const repo = resolve(here, '..', '..');
-const require = createRequire(join(repo, 'web', 'package.json'));
-const { chromium } = require('playwright-core');
 const artifacts = join(here, 'artifacts');
 mkdirSync(artifacts, { recursive: true });
 const bin = process.env.BC_SERVER_BIN || join(repo, 'build', 'release', 'server', 'bc-server');
@@ -30,26 +26,8 @@ const t0 = Date.now();
 function log(msg) { console.log(`[${((Date.now() - t0) / 1000).toFixed(1)} s] ${msg}`); }
 function check(cond, what) { if (!cond) throw new Error(`${step}: ${what}`); }
 
-async function newPage(context, label) {
-  const page = await context.newPage();
-  page.setDefaultTimeout(30000);   // generous: the test machine may be shared and loaded
-  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(`${label} console error at ${step}: ${m.text()} (${m.location().url || ''})`); });
-  page.on('pageerror', (e) => consoleErrors.push(`${label} page error at ${step}: ${e.message}`));
-  return page;
-}
+const newPage = (context, label) => watchedPage(context, consoleErrors, () => `${label} at ${step}`);
 async function shot(page, name) { await page.screenshot({ path: join(artifacts, `${name}.png`), fullPage: true, timeout: 60000 }); log(`screenshot ${name}.png`); }
-async function signIn(page, url, tok) {
-  await page.goto(url + '/');
-  await page.waitForSelector('#login:not([hidden])');
-  await page.fill('#login-token', tok);
-  await page.click('#login-submit');
-  await page.waitForSelector('#login[hidden]', { state: 'attached' });
-  await page.waitForFunction(() => !document.querySelector('#session-role').textContent.includes('not signed in'));
-}
-async function go(page, hash, readySelector) {
-  await page.evaluate((h) => { location.hash = h; }, hash);
-  if (readySelector) await page.waitForSelector(readySelector);
-}
 /** The orbit canvas's last drawn point "x,y" (µm) and point count, set by the UI on every draw. */
 async function orbitState(page, id) {
   return page.$eval(id, (c) => ({ points: Number(c.dataset.points || 0), last: c.dataset.last || '' }));
@@ -57,7 +35,7 @@ async function orbitState(page, id) {
 /** The rig state and, after a trip, its cause and the loop's timing counters (for failure messages). */
 async function tripText() {
   const st = await rigStateVia(server);
-  return `rig ${st.state}` + (st.last_trip ? `, last trip ${st.last_trip.cause} at cycle ${st.last_trip.cycle}, overruns ${st.counters?.overruns}, late wake-ups ${st.counters?.late_wakeups}` : '');
+  return `rig ${st.state}${tripCause(st)}`;
 }
 /** Waits until an operator button is enabled; on timeout the error names the reason the UI shows. */
 async function waitEnabled(page, sel, ms = 30000) {
@@ -73,33 +51,18 @@ async function identificationEnd(page) {
     return ['finished', 'completed'].includes(s) && document.querySelector('#iso3-zone') ? s : false;
   }, null, { timeout: 120000 }).then(h => h.jsonValue());
 }
-async function rigStateVia(server) { return (await api(server, 'viewer', 'GET', '/api/rig/state')).json; }
+const rigStateVia = rigState;
 async function waitRig(server, states, ms = 20000) {
-  const end = Date.now() + ms;
-  for (;;) {
-    const s = await rigStateVia(server);
-    if (states.includes(s.state)) return s;
-    if (Date.now() > end || (s.state === 'tripped' && !states.includes('tripped'))) {
-      const why = s.last_trip ? ` (trip cause ${s.last_trip.cause} at cycle ${s.last_trip.cycle}; overruns ${s.counters?.overruns})` : '';
-      throw new Error(`${step}: rig state ${s.state}, expected ${states.join('|')} within ${ms} ms${why}`);
-    }
-    await new Promise(r => setTimeout(r, 100));
-  }
+  try { return await waitRigState(server, states, ms); } catch (e) { throw new Error(`${step}: ${e.message}`); }
 }
 
 let server = null;
-let browser = null;
-const userData = mkdtempSync(join(tmpdir(), 'bc-chromium-'));
+let chromium = null, browser = null;
 try {
-  try { server = await startServer({ repo, bin, log: !!process.env.BC_E2E_SERVER_LOG }); }
-  catch (e) { if (e.code === 'NO_SERVER') { console.log(`SKIP: ${e.message}`); process.exit(77); } throw e; }
+  server = await startServerOrSkip({ repo, bin, log: !!process.env.BC_E2E_SERVER_LOG });
   log(`bc-server at ${server.url}`);
-  browser = await chromium.launchPersistentContext(userData, {
-    executablePath: '/usr/bin/chromium', headless: true, acceptDownloads: true,
-    viewport: { width: 1400, height: 1000 },
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-      '--disable-component-update', '--disable-sync', '--no-first-run'],
-  });
+  chromium = await launchChromium({ acceptDownloads: true });
+  browser = chromium.context;
 
   // ---------------- operator ----------------
   step = 'operator sign-in';
@@ -134,7 +97,7 @@ try {
   await op.click('#btn-paper-poles');
   await op.waitForFunction(() => document.querySelector('#pp-poles').value.trim() !== '', null, { timeout: 60000 });
   const paperPoles = (await op.inputValue('#pp-poles')).trim().split('\n').map(Number);
-  // Paper section 6: every pole at z = exp(−√(K_x/m)·T_s) = 0.98806 (16-fold).
+  // The paper, section 6: every pole at z = exp(−√(K_x/m)·T_s) = 0.98806 (16-fold).
   check(paperPoles.length === 16 && paperPoles.every(z => Math.abs(z - 0.98806) < 5e-5), `16 poles at 0.98806 (got ${paperPoles.join(', ')})`);
   await op.waitForFunction(() => document.querySelector('#design-result h2').textContent.includes("paper's initial choice"));
   await shot(op, '03b-step2-pole-placement');
@@ -170,7 +133,7 @@ try {
     // wall-clock loop on a loaded machine).
     const s = await rigStateVia(server);
     check(s.state === 'landed', `rig must be landed before lift-up, is ${s.state}` +
-      (s.last_trip ? ` (last trip: ${s.last_trip.cause} at cycle ${s.last_trip.cycle}; overruns ${s.counters?.overruns})` : ''));
+      tripCause(s));
   }
   await op.waitForSelector(`#liftup-gainset option[value="${gainsetId}"]`, { state: 'attached' });
   check(await op.inputValue('#liftup-gainset') === String(gainsetId), 'step V preselects the active (LQR) gain set');
@@ -213,7 +176,7 @@ try {
   {
     const s = await rigStateVia(server);
     check(s.state === 'levitating', `rig must still levitate for step VI, is ${s.state}` +
-      (s.last_trip ? ` (last trip: ${s.last_trip.cause} at cycle ${s.last_trip.cycle}; overruns ${s.counters?.overruns})` : ''));
+      tripCause(s));
   }
   await waitEnabled(op, '#btn-ident-start');
   // Short plan: the four radial inputs (G needs all four), 4 log points over 100–750 Hz plus three at
@@ -248,8 +211,17 @@ try {
   }
   check(live.f > 0 || finalFraction > live.f, `progress bar moved (live ${live.f}, final ${finalFraction})`);
   const iso3 = (await op.textContent('#iso3-zone')).trim();
-  log(`identification: ${await op.textContent('#ident-progress-text')}; mode ${await op.textContent('#ident-mode')}; ISO 14839-3 zone ${iso3}`);
-  check(/^[ABCD]$/.test(iso3), `ISO 14839-3 zone shown (got "${iso3}")`);
+  const iso2 = (await op.textContent('#iso2-zone')).trim();
+  log(`identification: ${await op.textContent('#ident-progress-text')}; mode ${await op.textContent('#ident-mode')}; ISO 14839-3 zone ${iso3}, ISO 14839-2 zone ${iso2}`);
+  // The twin under the step II LQR: peak |S| 2.59 at 195.6 Hz (docs/ui.md "Measured"), inside zone A
+  // (A/B at 3); its levitated orbit about 1 µm against the A/B ring at 90 µm.
+  check(iso3 === 'A' && iso2 === 'A', `ISO 14839-3 and 14839-2 zone A for the twin under the step II LQR (got "${iso3}", "${iso2}")`);
+  {
+    // The zone shown is the one the shown peak and limits give (the page shows the server's figures).
+    const peak = Number(await op.$eval('#iso3-table tr:last-child td.num', (n) => n.textContent));
+    const limits = (await op.textContent('#iso3')).match(/A\/B ([\d.]+) · B\/C ([\d.]+) · C\/D ([\d.]+)/);
+    check(limits && peak > 1 && peak < Number(limits[1]), `worst peak |S| ${peak} below the A/B limit ${limits && limits[1]}`);
+  }
   await shot(op, '14-step6-result');
   step = 'FRF export';
   {
@@ -279,7 +251,8 @@ try {
   const stable = (await op.textContent('#retune-stable')).trim();
   const newGainset = await op.textContent('#btn-retune-activate');
   log(`retune: ${newGainset.trim()}, stable ${stable}, predicted ISO 14839-3 zone ${zone}, residual ${await op.textContent('#retune-residual')}`);
-  check(/^[ABCD]$/.test(zone) && /#\d+/.test(newGainset), `retune shows a new gain set with its predicted zone (${newGainset}, zone "${zone}")`);
+  // Retuned on the identified twin: stable, predicted peak |S| 2.12 (docs/ui.md "Measured"), zone A.
+  check(zone === 'A' && stable === 'yes' && /#\d+/.test(newGainset), `retune shows a new stable gain set with predicted zone A (${newGainset}, stable "${stable}", zone "${zone}")`);
   await shot(op, '16-retune');
 
   step = 'activate the retuned gain set';
@@ -316,21 +289,22 @@ try {
   check(identRun2 !== identRun, `a second identification run (#${identRun2} after #${identRun})`);
   {
     // While it runs the server refuses gain-set switches (409): the activate button of another gain
-    // set waits, saying why, instead of drawing the refusal.
+    // set waits, saying why, instead of drawing the refusal. Checked while the server itself says
+    // identifying (the run measures the levitation orbit first, for up to 3 s, before the rig enters
+    // identifying), before and after the page is read.
     step = 'activate waits while identifying';
     await go(op, `#/gainsets/${gainsetId}`, '#btn-activate');
-    // (the run measures the levitation orbit first, for up to 3 s, before the rig enters identifying)
+    await waitRig(server, ['identifying'], 20000);
     const why = await op.waitForFunction(() => {
-      const w = document.querySelector('#btn-activate').parentElement.querySelector('.why').textContent;
-      return w.includes('identifying') ? w : false;
-    }, null, { timeout: 20000 }).then(h => h.jsonValue()).catch(() => null);
-    const job = (await api(server, 'viewer', 'GET', `/api/identifications/${identRun2}`)).json;
-    log(`gain set #${gainsetId} activate while run #${identRun2} runs (${job.status}): "${why}"`);
-    if (why === null) check(job.status !== 'running', `activate of gain set #${gainsetId} waits while identifying (rig ${await tripText()})`);
-    else {
-      check(await op.isDisabled('#btn-activate'), 'activate disabled while identifying');
-      await shot(op, '16c-activate-waits-identifying');
-    }
+      const b = document.querySelector('#btn-activate');
+      const w = b.parentElement.querySelector('.why').textContent;
+      return b.disabled && w.startsWith('rig is identifying') ? w : false;
+    }, null, { timeout: 5000 }).then(h => h.jsonValue()).catch(() => null);
+    const after = await rigStateVia(server);
+    log(`gain set #${gainsetId} activate while run #${identRun2} identifies (rig ${after.state}): "${why}"`);
+    check(why !== null, `activate of gain set #${gainsetId} disabled with the reason "rig is identifying" while the rig identifies (shows "${await op.$eval('#btn-activate', (b) => b.parentElement.querySelector('.why').textContent)}", disabled ${await op.isDisabled('#btn-activate')})`);
+    check(after.state === 'identifying', `the rig still identified when the page was read (${await tripText()})`);
+    await shot(op, '16c-activate-waits-identifying');
     step = 'step VI second identification (run B)';
     await go(op, '#/step/6', '#btn-ident-start');
     await op.waitForFunction((id) => document.querySelector('#ident-run').value === String(id), identRun2, { timeout: 10000 });
@@ -378,13 +352,13 @@ try {
     const head = await op.textContent('#rotation-result p');
     const table = await op.$$eval('#rotation-metrics tbody tr', (rows) => rows.map(r => [...r.children].map(c => c.textContent).join(' ')));
     log(`rotation: ${head}; ${table.join('; ')}`);
-    // A trip of the wall-clock twin under load ends the run "failed"; the UI must say so (it does, in
-    // the run's status line) — the rotation figures are then those recorded until the trip.
-    check(/rotation run #\d+ · (completed|failed)/.test(head) && table.length === 2, `rotation run result shown (${head})`);
+    check(/rotation run #\d+ · completed/.test(head) && table.length === 2, `rotation run completed (${head}; ${await tripText()})`);
     const turns = await op.$eval('#rotation-turns', (n) => ({ requested: n.dataset.requested, recorded: n.dataset.recorded, text: n.textContent }));
-    check(turns.requested === '5', `the rotate request carried 5 turns (${turns.text})`);
-    if (/completed/.test(head)) check(turns.recorded === '5', `5 turns recorded (${turns.text})`);
-    if (!/completed/.test(head)) log(`WARNING rotation run did not complete: ${head} (rig ${JSON.stringify((await rigStateVia(server)).last_trip)})`);
+    check(turns.requested === '5' && turns.recorded === '5', `5 of the 5 requested turns recorded (${turns.text})`);
+    // 300 r/min on the twin: 1× amplitude about 0.1 µm, orbit 0-peak about 1.2 µm (docs/ui.md
+    // "Measured") against the A/B ring at 90 µm.
+    const zones = await op.$$eval('#rotation-metrics tbody tr .zone', (z) => z.map(n => n.textContent));
+    check(zones.length === 2 && zones.every(z => z === 'A'), `rotation orbit in ISO 14839-2 zone A at both ends (${zones.join(', ')})`);
   }
   await shot(op, '17-step5-rotation');
 
@@ -460,8 +434,7 @@ try {
   if (server) console.error(`--- server output (tail) ---\n${server.output().slice(-4000)}`);
   process.exitCode = 1;
 } finally {
-  if (browser) await browser.close().catch(() => {});
-  rmSync(userData, { recursive: true, force: true });
+  if (chromium) await chromium.close();
   if (server) {
     const r = await server.stop().catch((e) => { console.error(e.message); process.exitCode = 1; return null; });
     if (r && r.code !== 0 && r.signal === null) { console.error(`bc-server exit code ${r.code} after SIGTERM`); process.exitCode = 1; }

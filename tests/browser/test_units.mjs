@@ -3,17 +3,11 @@
 // - the binary telemetry decoder against a frame built here byte by byte from docs/api.md's table;
 // - min/max decimation keeps a one-sample spike and the window's extremes;
 // - the pole-list parser (and its error naming the line);
-// - the run-samples adapter (raw and decimated answers of GET /api/runs/{id}/samples).
-import { createRequire } from 'node:module';
-import { readFileSync, mkdtempSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
-import { dirname, join, resolve, extname } from 'node:path';
-import { fileURLToPath } from 'node:url';
-
-const here = dirname(fileURLToPath(import.meta.url));
-const repo = resolve(here, '..', '..');
-const require = createRequire(join(repo, 'web', 'package.json'));
-const { chromium } = require('playwright-core');
+// - the run-samples adapter (raw and decimated answers of GET /api/runs/{id}/samples);
+// - the ordering of rig states and identification progress from REST and the stream;
+// - the live strip chart (a drawn spike; an incrementally drawn chart equals one drawn in one go)
+//   and the redraw rate under late animation frames.
+import { launchChromium, serveWeb } from './chromium_harness.mjs';
 
 // docs/api.md: u8 opcode 1, u8 version 1, u16 N, u32 M, u64 t0_ns, u32 period_ns, u32 seq,
 // u16×N ids padded to 4 bytes, f32 × M × N sample-major. Little-endian.
@@ -31,23 +25,23 @@ function frame({ ids, t0_ns, period_ns, seq, rows }) {
 const frameBytes = frame({ ids: [2, 3, 9], t0_ns: 1_500_000_000n, period_ns: 500_000, seq: 7,
   rows: [[-3e-4, 1e-6, 1.97], [-2.9e-4, 2e-6, 2.5], [-2.8e-4, -1e-6, 3.25]] });
 
-const types = { '.js': 'text/javascript', '.css': 'text/css' };
-const userData = mkdtempSync(join(tmpdir(), 'bc-chromium-units-'));
-const browser = await chromium.launchPersistentContext(userData, {
-  executablePath: '/usr/bin/chromium', headless: true,
-  args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run'],
-});
+const browser = await launchChromium();
 let failures = 0;
 try {
-  const page = await browser.newPage();
+  const page = await browser.context.newPage();
   const errors = [];
   page.on('pageerror', (e) => errors.push(e.message));
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
-  await page.route('http://units.local/**', (route) => {
-    const path = new URL(route.request().url()).pathname;
-    if (path === '/') return route.fulfill({ contentType: 'text/html', body: '<!doctype html><main id="main"></main><div id="problems"></div>' });
-    try { return route.fulfill({ contentType: types[extname(path)] || 'application/octet-stream', body: readFileSync(join(repo, 'web', path)) }); }
-    catch { return route.fulfill({ status: 404, body: '' }); }
+  await serveWeb(page, 'http://units.local', '<!doctype html><main id="main"></main><div id="problems"></div>');
+  // The API the step VI plan form reads: a request example that offers the excitation method, a model.
+  const API = {
+    '/api/openapi.json': { paths: { '/api/identifications': { post: { requestBody: { content: { 'application/json': {
+      example: { method: 'multisine', f_min_hz: 1, f_max_hz: 750, points: 36, current_limit_a: 8 } } } } } } } },
+    '/api/model': { id: 1, parameters: { drive_current_limit_a: 10, backup_clearance_m: 3e-4 } },
+  };
+  await page.route('http://units.local/api/**', (route) => {
+    const body = API[new URL(route.request().url()).pathname];
+    return body ? route.fulfill({ contentType: 'application/json', body: JSON.stringify(body) }) : route.fulfill({ status: 404, body: '' });
   });
   await page.goto('http://units.local/');
   const results = await page.evaluate(async (bytes) => {
@@ -132,6 +126,28 @@ try {
     check('ident: S_i magnitude from the API, phase from [re, im]', si.measured.mag_db.join() === '6.02,6.02' && si.measured.phase_deg.every(v => Math.abs(v - 90) < 1e-12) && si.model === null, JSON.stringify(si));
     const pt = progressText({ run_id: 12, status: 'running', phase: 'sweep', fraction: 0.42, elapsed_s: 30.1, time_left_s: 75, rig_time_left_s: 41.4, records_published: 60, records_planned: 144, current: { input: 'y_D', frequency_hz: 88.1 } });
     check('ident: progress text', pt.includes('42 %') && pt.includes('60/144') && pt.includes('time left 1 min 15 s') && pt.includes('y_D at 88.1 Hz') && duration(5.4) === '5 s', pt);
+    const pm = progressText({ run_id: 13, status: 'running', phase: 'sweep', fraction: 0.5, records_published: 56, records_planned: 112, current: { block: 2, blocks: 4 } });
+    check('ident: progress text of a multisine names its block', pm.includes('block 3 of 4') && !pm.includes('undefined') && !pm.includes('NaN'), pm);
+    // The plan form offers the method the API's example names; a multisine sends the four radial
+    // inputs whatever was ticked, a stepped sine the ticked ones.
+    const { identPlanForm } = await import('/js/pages/ident_plan_form.js');
+    const form = identPlanForm();
+    document.getElementById('main').append(form.node);
+    await new Promise(r => setTimeout(r, 200));   // the example and the model are read
+    const shown = (sel) => !form.node.querySelector(sel).closest('[hidden]');
+    const msBody = form.body();
+    const msView = [shown('#ident-method'), shown('#ident-inputs-fixed'), shown('#ident-in-z')];
+    const sel = form.node.querySelector('#ident-method');
+    form.node.querySelector('#ident-in-z').checked = true;
+    const msWithZ = form.body();
+    sel.value = 'stepped_sine'; sel.dispatchEvent(new Event('change'));
+    const ssBody = form.body();
+    check('ident plan form: method from the API example, multisine fixes the inputs, stepped sine sends the ticked ones',
+      msView.join() === 'true,true,false' && msBody.method === 'multisine' && msBody.inputs.join() === 'x_D,y_D,x_ND,y_ND'
+      && msWithZ.inputs.join() === 'x_D,y_D,x_ND,y_ND' && ssBody.method === 'stepped_sine' && ssBody.inputs.join() === 'x_D,y_D,x_ND,y_ND,z'
+      && shown('#ident-in-z') && !shown('#ident-inputs-fixed'),
+      JSON.stringify({ msView, msBody, msWithZ, ssBody }));
+    form.node.remove();
     // The Bode charts are created once; updates go through setData (same uPlot instances afterwards).
     const host = document.getElementById('main');
     const bp = bodePlot({ idPrefix: 'ut', slots: [{ label: 'm', color: '#fff', points: true }, { label: 'model', color: '#f00', noCoherence: true }] });
@@ -158,6 +174,92 @@ try {
     const nrows = [...nested.querySelectorAll('#metrics tbody tr')].map(r => r.children[0].textContent);
     check('metrics: a rig run\'s nested lift-up block is judged from its requirements', nrows.join('|') === 'D · overshoot_m|ND · overshoot_m|samples' && nested.querySelector('#metrics-overall').textContent === 'PASS', nrows.join('|'));
     check('metrics: figures without a requirement listed once, no limit', row('D · final_error_m').length === 1 && row('D · final_error_m')[0][2] === '—', JSON.stringify(rowsOf));
+    // ---- ordering of what arrives from REST and the stream ----
+    const { session, setRig, olderRigState, rigClockMayRestart } = await import('/js/session.js');
+    check('rig order: an older time_s is older, an equal one is not',
+      olderRigState({ time_s: 4.9 }, { time_s: 5 }) && !olderRigState({ time_s: 5 }, { time_s: 5 }) && !olderRigState({ time_s: 5.1 }, { time_s: 5 }));
+    check('rig order: cycles when time_s is missing; unstamped is older than stamped',
+      olderRigState({ counters: { cycles: 9 } }, { counters: { cycles: 10 } }) && olderRigState({ state: 'landed' }, { time_s: 1 }) && !olderRigState({ time_s: 1 }, null));
+    setRig({ state: 'levitating', time_s: 12.5 });
+    setRig({ state: 'lifting', time_s: 12.1 });   // computed before, arrived after
+    const kept = session.rig.state;
+    setRig({ state: 'landing', time_s: 13 });
+    const moved = session.rig.state;
+    rigClockMayRestart();                          // the stream closed: a restarted server may follow
+    setRig({ state: 'landed', time_s: 0.2 });
+    check('rig order: a late older state is ignored, a newer one shown, a restarted clock accepted',
+      kept === 'levitating' && moved === 'landing' && session.rig.state === 'landed', `${kept} → ${moved} → ${session.rig.state}`);
+    const { olderProgress } = await import('/js/ident_data.js');
+    const pr = (status, t) => ({ run_id: 3, status, rig_elapsed_s: t });
+    check('ident progress order: by rig time elapsed; an ended run never goes back to running',
+      olderProgress(pr('running', 4), pr('running', 5)) && !olderProgress(pr('running', 6), pr('running', 5))
+      && olderProgress(pr('running', 9), pr('completed', 8)) && !olderProgress(pr('completed', 8), pr('running', 9))
+      && !olderProgress({ ...pr('running', 1), run_id: 4 }, pr('completed', 8)));
+
+    // ---- live strip chart ----
+    const { stripChart, niceRange } = await import('/js/strip_chart.js');
+    const nr = niceRange(-1, 1), nr0 = niceRange(5, 5);
+    check('strip: y range padded onto a 1-2-5 step', nr.lo === -1.5 && nr.hi === 1.5 && nr.step === 0.5 && nr0.lo < 5 && nr0.hi > 5, JSON.stringify([nr, nr0]));
+    const sbuf = new RollingBuffer(['s'], 20000);
+    const pushSine = (t0, n, spikeAt = -1) => {
+      const col = new Float32Array(n);
+      for (let k = 0; k < n; k++) col[k] = Math.sin(2 * Math.PI * (t0 + k / 2000)) + (k === spikeAt ? 5 : 0);
+      sbuf.push({ names: ['s'], t0_s: t0, period_s: 1 / 2000, m: n, columns: [col] });
+    };
+    const opts = { title: 't', unit: 'u', buffer: sbuf, channels: [{ name: 's', label: 's', scale: 1, color: '#ff0000' }], initialWindow: 2 };
+    const live = stripChart(opts), fresh = stripChart(opts);
+    host.style.width = '700px';
+    host.append(live.node, fresh.node);
+    pushSine(0, 4000);
+    live.draw();
+    // Forty 20 ms blocks drawn one by one (each draw paints the new columns and moves the film),
+    // with a one-sample spike in the 25th; then a chart drawn in one go from the same ring.
+    for (let b = 0; b < 40; b++) { pushSine(2 + b * 0.02, 40, b === 25 ? 17 : -1); live.draw(); }
+    fresh.draw();
+    const pix = (sc) => sc.snapshot();
+    const A = pix(live), B = pix(fresh);
+    let differ = 0;
+    let where = "";
+    for (let k = 0; k < A.data.length; k += 4) if (A.data[k] !== B.data[k] || A.data[k + 1] !== B.data[k + 1] || A.data[k + 2] !== B.data[k + 2]) { differ++; if (!where) where = `first at x ${(k >> 2) % A.width}, y ${Math.floor((k >> 2) / A.width)}: ${A.data.slice(k, k + 3).join()} vs ${B.data.slice(k, k + 3).join()}`; }
+    check('strip: drawn frame by frame equals drawn in one go', A.width === B.width && differ === 0, `${differ} of ${A.width * A.height} pixels differ${where ? ", " + where : ""}`);
+    // The spike (sin + 5 at t = 2.5085 s) is the top of the drawing, at its value's row of the fitted
+    // range (the sine alone would reach only the row of 1).
+    const spike = Math.fround(Math.sin(2 * Math.PI * 2.5085) + 5), range = niceRange(-1, spike);
+    const rowOf = (v) => (range.hi - v) / (range.hi - range.lo) * A.height;
+    let top = A.height;   // the first row with a pixel of the trace's colour (#ff0000)
+    for (let k = 0; k < A.data.length && top === A.height; k += 4) if (A.data[k] > 200 && A.data[k + 1] < 60 && A.data[k + 2] < 60) top = Math.floor((k >> 2) / A.width);
+    check('strip: a one-sample spike is drawn at its value', Math.abs(top - rowOf(spike)) <= 1 && rowOf(1) - top > 50,
+      `top drawn row ${top}, spike's row ${rowOf(spike).toFixed(1)}, row of 1: ${rowOf(1).toFixed(1)}`);
+    live.destroy(); fresh.destroy(); live.node.remove(); fresh.node.remove();
+
+    const { RedrawRate, FRAME_MS } = await import('/js/redraw_rate.js');
+    const rr = new RedrawRate();
+    // Samples arrive every 20 ms (the stream's 50 frames/s); the view asks for a frame once a redraw
+    // is allowed (rr.wait), and the frame runs at the next vsync plus `late_ms`.
+    let now = 0;
+    const run = (seconds, late_ms, cost_ms) => {
+      let redrawn = 0;
+      const end = now + seconds * 1000;
+      for (let block = now; block < end;) {
+        const asked = block + rr.wait(block);
+        const at = Math.ceil(asked / FRAME_MS + 1e-9) * FRAME_MS + late_ms;
+        rr.frame(at, asked); rr.drew(cost_ms); redrawn++;
+        block = Math.ceil(at / 20) * 20;   // the next block after the redraw
+      }
+      now = end;
+      return redrawn / seconds;
+    };
+    const fast = run(3, 1, 0.5);
+    const onTime = rr.divider;
+    run(4, 2.5 * FRAME_MS, 0.5);                // every frame late: a busy machine
+    const busy = rr.divider;
+    const slow = run(2, 2.5 * FRAME_MS, 0.5);
+    run(8, 1, 0.5);
+    const backFast = rr.divider;
+    run(3, 1, 6);                               // on time, but each redraw costs over a quarter of a frame
+    check('redraw rate: every sample block on time, at most 7.5/s while frames are late or redraws costly, back after',
+      onTime === 1 && fast > 45 && busy === 8 && slow <= 7.5 && backFast === 1 && rr.divider >= 2 && rr.maxRedrawsPerSecond <= 30,
+      `${onTime} (${fast.toFixed(1)}/s) → ${busy} (${slow.toFixed(1)}/s) → ${backFast} → ${rr.divider}`);
     return out;
   }, frameBytes);
   for (const r of results) {
@@ -170,7 +272,6 @@ try {
   failures++;
 } finally {
   await browser.close();
-  rmSync(userData, { recursive: true, force: true });
 }
 console.log(failures ? `${failures} failed` : 'all passed');
 process.exit(failures ? 1 : 0);

@@ -6,6 +6,20 @@ import { dbDeg } from './bode.js';
 
 export const RADIAL = ['x_D', 'y_D', 'x_ND', 'y_ND'];
 export const INPUTS = [...RADIAL, 'z'];
+export const FINISHED = new Set(['finished', 'completed', 'aborted', 'failed']);
+
+/**
+ * Whether progress `next` of an identification run is older than the `held` one. The progress of a
+ * run comes from the stream (ident_progress) and from GET /api/identifications/{id}, which can arrive
+ * late: an ended run never goes back to running, and otherwise the rig time elapsed orders them.
+ */
+export function olderProgress(next, held) {
+  if (!held || !next || held.run_id !== next.run_id) return false;
+  const ended = (p) => FINISHED.has(p.status);
+  if (ended(held) !== ended(next)) return ended(held);
+  const t = (p) => (Number.isFinite(p.rig_elapsed_s) ? p.rig_elapsed_s : -Infinity);
+  return t(next) < t(held);
+}
 
 /**
  * Live per-experiment curve of one (output, input) pair from the finished points ("points" of
@@ -61,7 +75,10 @@ export function progressText(p) {
   if (!p) return '';
   const pct = Number.isFinite(p.fraction) ? `${(p.fraction * 100).toFixed(0)} %` : '';
   const pts = p.records_planned ? `${p.records_published ?? 0}/${p.records_planned} points` : '';
-  const cur = p.current ? `now ${p.current.input} at ${+Number(p.current.frequency_hz).toPrecision(4)} Hz` : '';
+  // A stepped sine reports the input and frequency it excites, a multisine the orthogonal block.
+  const c = p.current;
+  const cur = !c ? '' : Number.isFinite(c.block) ? `block ${c.block + 1} of ${c.blocks}`
+    : `now ${c.input} at ${+Number(c.frequency_hz).toPrecision(4)} Hz`;
   const running = p.status === 'running';
   const times = running
     ? `elapsed ${duration(p.elapsed_s)} · time left ${duration(p.time_left_s)}` + (Number.isFinite(p.rig_time_left_s) ? ` (rig time left ${duration(p.rig_time_left_s)})` : '')

@@ -52,18 +52,24 @@ function(bc_add_area_gtest)
   set(BC_TEST_TARGET ${name} PARENT_SCOPE)
 endfunction()
 
-# bc_add_script_test(<interpreter> <test_subject.ext> [ARGS ...]): one CTest test <area>_<subject>
-# running the script with the interpreter, labelled with the folder's kind. Sets BC_TEST_NAME to the
-# test's name for set_tests_properties.
+# bc_add_script_test(<interpreter> <test_subject.ext> [ARGS ...] [MISSING <what>]): one CTest test
+# <area>_<subject> running the script with the interpreter, labelled with the folder's kind. With
+# MISSING (the interpreter or another prerequisite is absent) the test is still registered and skips
+# saying so, or fails under BC_REQUIRE_ALL_TESTS=1. Sets BC_TEST_NAME for set_tests_properties.
 function(bc_add_script_test interpreter script)
-  cmake_parse_arguments(ARG "" "" "ARGS" ${ARGN})
+  cmake_parse_arguments(ARG "" "MISSING" "ARGS" ${ARGN})
   bc_test_folder(kind area)
   if(NOT script MATCHES "^test_([a-z0-9_]+)\\.[a-z]+$")
     message(FATAL_ERROR "${script}: a test script is named test_<subject> (tests/README.md)")
   endif()
   set(name ${area}_${CMAKE_MATCH_1})
-  add_test(NAME ${name} COMMAND ${interpreter} ${CMAKE_CURRENT_SOURCE_DIR}/${script} ${ARG_ARGS})
-  set_tests_properties(${name} PROPERTIES LABELS ${kind})
+  if(ARG_MISSING)
+    add_test(NAME ${name} COMMAND sh ${PROJECT_SOURCE_DIR}/tests/support/missing_prerequisite.sh "${ARG_MISSING}")
+    set_tests_properties(${name} PROPERTIES LABELS ${kind} SKIP_RETURN_CODE 77)
+  else()
+    add_test(NAME ${name} COMMAND ${interpreter} ${CMAKE_CURRENT_SOURCE_DIR}/${script} ${ARG_ARGS})
+    set_tests_properties(${name} PROPERTIES LABELS ${kind})
+  endif()
   set(BC_TEST_NAME ${name} PARENT_SCOPE)
 endfunction()
 

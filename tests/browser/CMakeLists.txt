@@ -2,7 +2,12 @@
 # playwright-core (installed by `npm ci` in web/) against a real bc-server process on the twin.
 find_program(NODE_EXECUTABLE node)
 if(NOT NODE_EXECUTABLE)
-  message(WARNING "node not found: browser test not registered")
+  # Still registered, so the lost coverage shows: each test skips (77), or fails under
+  # BC_REQUIRE_ALL_TESTS=1 (.ci/run).
+  message(WARNING "node not found: the browser tests will skip (fail under BC_REQUIRE_ALL_TESTS=1)")
+  foreach(script test_e2e.mjs test_units.mjs)
+    bc_add_script_test(node ${script} MISSING "node not found (scripts/install-deps.sh installs it)")
+  endforeach()
   return()
 endif()
 if(DEFINED ENV{BC_SERVER_BIN})

@@ -8,7 +8,7 @@
 //             rotation at 300 r/min for 5 turns → TRIP → open the stored run
 //   viewer:   sign in → every control disabled, with the reason shown.
 // Fails on any browser console error or page error. Screenshots go to tests/browser/artifacts/.
-// Exit 77 (CTest SKIP) when the server binary does not exist yet.
+// Exit 77 (CTest SKIP) when the server binary does not exist yet; 1 under BC_REQUIRE_ALL_TESTS=1.
 import { createRequire } from 'node:module';
 import { mkdirSync, mkdtempSync, rmSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
@@ -92,7 +92,14 @@ let browser = null;
 const userData = mkdtempSync(join(tmpdir(), 'bc-chromium-'));
 try {
   try { server = await startServer({ repo, bin, log: !!process.env.BC_E2E_SERVER_LOG }); }
-  catch (e) { if (e.code === 'NO_SERVER') { console.log(`SKIP: ${e.message}`); process.exit(77); } throw e; }
+  catch (e) {
+    if (e.code === 'NO_SERVER') {
+      const required = process.env.BC_REQUIRE_ALL_TESTS === '1';
+      console.log(`${required ? 'FAIL (BC_REQUIRE_ALL_TESTS=1 forbids skipping)' : 'SKIP'}: ${e.message}`);
+      process.exit(required ? 1 : 77);
+    }
+    throw e;
+  }
   log(`bc-server at ${server.url}`);
   browser = await chromium.launchPersistentContext(userData, {
     executablePath: '/usr/bin/chromium', headless: true, acceptDownloads: true,

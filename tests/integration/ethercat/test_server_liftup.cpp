@@ -43,14 +43,16 @@
 #include <thread>
 #include <vector>
 
+#include "tests/support/child_process.hpp"
 #include "tests/support/network_namespace.hpp"
+#include "tests/support/skip_or_fail.hpp"
 
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-extern char** environ;
-
 namespace {
+
+using test_support::Child;
 
 constexpr const char* kOperator = "operator-token-ecat-0123456789";
 
@@ -68,50 +70,6 @@ int free_loopback_port() {
   ::close(fd);
   return ntohs(a.sin_port);
 }
-
-/// A child process with stdout and stderr in files.
-struct Child {
-  pid_t pid = -1;
-  fs::path out, err;
-  void spawn(const std::vector<std::string>& argv, const fs::path& out_file, const fs::path& err_file) {
-    out = out_file;
-    err = err_file;
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    if (posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ) != 0) pid = -1;
-    posix_spawn_file_actions_destroy(&actions);
-  }
-  bool running() const { return pid > 0 && ::waitpid(pid, nullptr, WNOHANG) == 0; }
-  /// SIGTERM and wait (SIGKILL after `patience`); the exit status, or -1.
-  int stop(std::chrono::seconds patience = std::chrono::seconds(20)) {
-    if (pid <= 0) return -1;
-    ::kill(pid, SIGTERM);
-    const auto deadline = std::chrono::steady_clock::now() + patience;
-    int status = 0;
-    while (::waitpid(pid, &status, WNOHANG) == 0) {
-      if (std::chrono::steady_clock::now() > deadline) {
-        ::kill(pid, SIGKILL);
-        ::waitpid(pid, &status, 0);
-        pid = -1;
-        return -1;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    pid = -1;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-  ~Child() {
-    if (pid > 0) {
-      ::kill(pid, SIGKILL);
-      ::waitpid(pid, nullptr, 0);
-    }
-  }
-};
 
 struct Reply {
   int status = 0;
@@ -194,7 +152,7 @@ class EthercatServer : public ::testing::Test {
 
   void SetUp() override {
     const std::string why = test_support::enter_private_network_namespace();
-    if (!why.empty()) GTEST_SKIP() << "no private network namespace available: " << why;
+    if (!why.empty()) BC_SKIP_OR_FAIL("no private network namespace available: " + why);
     const int rc = std::system("ip link set lo up && ip link add ecm type veth peer name ecs && "
                                "ip link set ecm up && ip link set ecs up");
     ASSERT_EQ(rc, 0) << "could not make the veth pair inside the namespace";

@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "tests/support/network_namespace.hpp"
+#include "tests/support/skip_or_fail.hpp"
 
 using nlohmann::json;
 
@@ -90,13 +91,13 @@ void check(const Run& r) {
 
 TEST(EthercatVeth, BenchRigOverRealFramesWithEveryFaultAndRecovery) {
   std::string why;
-  if (!namespaces_allowed(why)) GTEST_SKIP() << "kernel refuses unprivileged user/network namespaces: " << why;
+  if (!namespaces_allowed(why)) BC_SKIP_OR_FAIL("kernel refuses unprivileged user/network namespaces: " + why);
   check(run("bench", "bench"));
 }
 
 TEST(EthercatVeth, DigitalTwinBehindTheVirtualRig) {
-  if (!ECAT_HAVE_TWIN) GTEST_SKIP() << "built without rt/bus/sim (SimBus): twin backend not available";
+  if (!ECAT_HAVE_TWIN) BC_SKIP_OR_FAIL("built without rt/bus/sim (SimBus): twin backend not available");
   std::string why;
-  if (!namespaces_allowed(why)) GTEST_SKIP() << "kernel refuses unprivileged user/network namespaces: " << why;
+  if (!namespaces_allowed(why)) BC_SKIP_OR_FAIL("kernel refuses unprivileged user/network namespaces: " + why);
   check(run("twin", "twin"));
 }

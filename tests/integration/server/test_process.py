@@ -66,6 +66,16 @@ class Server:
 PORT = 0
 
 
+def skip(reason):
+    """Exit status of a test this machine cannot run: 77 (CTest's skip, SKIP_RETURN_CODE), or 1
+    under BC_REQUIRE_ALL_TESTS=1 (.ci/run), where a skip would hide lost coverage."""
+    if os.environ.get("BC_REQUIRE_ALL_TESTS") == "1":
+        print(f"FAIL: cannot run here, and BC_REQUIRE_ALL_TESTS=1 forbids skipping: {reason}")
+        return 1
+    print(f"skipped: {reason}")
+    return 77
+
+
 def parse_server_args():
     ap = argparse.ArgumentParser()
     ap.add_argument("--server", required=True)

@@ -5,7 +5,7 @@ up; the failure must be visible: /api/health "degraded" with the storage error, 
 recorder counting failed writes; a request that needs storage is stored if a small row still fits,
 else answered 503 naming the cause ("database or disk is full", not SQLite's clean-up error; the
 unit test Writer.FullDatabaseTellsEveryTaskOfTheBatchTheCause pins that case). Landing still works. Needs root (mount);
-without it the test says so and is skipped (exit 77). Python standard library only."""
+without it the test says so and is skipped (exit 77; a failure under BC_REQUIRE_ALL_TESTS=1). Python standard library only."""
 import os
 import shutil
 import subprocess
@@ -41,9 +41,8 @@ def main():
     mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=24m", "tmpfs", tmp],
                              capture_output=True, text=True)
     if mounted.returncode != 0:
-        print(f"skipped: cannot mount a small tmpfs here ({mounted.stderr.strip()})")
         shutil.rmtree(tmp, ignore_errors=True)
-        return 77
+        return sp.skip(f"cannot mount a small tmpfs here ({mounted.stderr.strip()})")
     server = None
     try:
         server = sp.configured_server(args, tmp)

@@ -11,6 +11,7 @@ packages=(
   libslicot-dev liblapack-dev libblas-dev libmatio-dev libssl-dev
   libzstd-dev
   rt-tests wrk iproute2 curl python3 nodejs npm chromium
+  tshark tcpdump
 )
 
 missing=()

@@ -1,5 +1,6 @@
 #include "rt/bus/ethercat/frame.hpp"
 
+#include <atomic>
 #include <cstring>
 
 namespace rt::bus::ethercat {
@@ -92,6 +93,12 @@ ParseError FrameParser::parse(std::span<std::uint8_t> frame, ParsedFrame& out) {
   return ParseError::ok;
 }
 
+namespace {
+std::atomic<FrameObserver*> g_frame_observer{nullptr};
+}  // namespace
+
+void set_frame_observer(FrameObserver* observer) { g_frame_observer.store(observer, std::memory_order_release); }
+
 void FrameBuilder::begin(const std::array<std::uint8_t, 6>& destination, const std::array<std::uint8_t, 6>& source) {
   std::memcpy(buffer_.data(), destination.data(), 6);
   std::memcpy(buffer_.data() + 6, source.data(), 6);
@@ -123,6 +130,7 @@ std::uint8_t* FrameBuilder::add(Command command, std::uint8_t index, std::uint32
     std::memset(d, 0, length);
   }
   put_u16(d + length, 0);
+  requests_[count_] = {command, index, address, length};
   last_header_ = size_;
   size_ += kDatagramOverheadBytes + length;
   ++count_;
@@ -132,6 +140,8 @@ std::uint8_t* FrameBuilder::add(Command command, std::uint8_t index, std::uint32
 std::span<const std::uint8_t> FrameBuilder::finish() {
   const std::size_t list_length = size_ - kEthernetHeaderBytes - kEcatHeaderBytes;
   put_u16(buffer_.data() + kEthernetHeaderBytes, static_cast<std::uint16_t>((list_length & 0x07FFu) | 0x1000u));
+  if (FrameObserver* observer = g_frame_observer.load(std::memory_order_acquire))
+    observer->frame_finished({requests_.data(), count_});
   std::size_t total = size_;
   if (total < kMinFrameBytes) {
     std::memset(buffer_.data() + total, 0, kMinFrameBytes - total);

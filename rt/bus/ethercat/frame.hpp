@@ -88,6 +88,26 @@ class FrameParser {
   static ParseError parse(std::span<std::uint8_t> frame, ParsedFrame& out);
 };
 
+/// A datagram as the caller of `FrameBuilder::add` asked for it, kept before it is encoded.
+struct DatagramRequest {
+  Command command = Command::nop;
+  std::uint8_t index = 0;
+  std::uint32_t address = 0;  ///< ADP | ADO << 16, or the logical address
+  std::uint16_t length = 0;
+};
+
+/// Sees every frame `FrameBuilder::finish` completes, as the datagrams its caller asked for: the
+/// master's intent, which a test compares with an independent decoder's reading of the wire
+/// (tests/integration/ethercat/test_wire_format.cpp). Process-wide and off by default; an observer
+/// runs inside the realtime cycle, so it must not allocate, lock or block.
+class FrameObserver {
+ public:
+  virtual ~FrameObserver() = default;
+  virtual void frame_finished(std::span<const DatagramRequest> datagrams) = 0;
+};
+/// Installs `observer` (nullptr: none). Not for the realtime thread; the observer must outlive its use.
+void set_frame_observer(FrameObserver* observer);
+
 /// Builds a frame into its own fixed buffer.
 class FrameBuilder {
  public:
@@ -107,6 +127,7 @@ class FrameBuilder {
 
  private:
   std::array<std::uint8_t, kMaxFrameBytes> buffer_{};
+  std::array<DatagramRequest, kMaxDatagrams> requests_{};  // what `add` was asked, for a FrameObserver
   std::size_t size_ = 0;
   std::size_t count_ = 0;
   std::size_t last_header_ = 0;

@@ -9,6 +9,16 @@ if(TARGET ecat-virtual-rig AND TARGET ecat-master-probe)
     ECAT_HAVE_TWIN=$<IF:$<TARGET_EXISTS:rt_bus_sim>,1,0>)
 endif()
 
+# The wire format read by Wireshark's EtherCAT dissector (tshark), not by our codec: the master's
+# bring-up and 1 s of cycles against ecat-virtual-rig over veth, captured with tcpdump.
+if(TARGET ecat-virtual-rig AND TARGET cfg)
+  bc_add_area_gtest(VARIANT wire SOURCES test_wire_format.cpp DEPS cfg rt_bus_ethercat nlohmann_json::nlohmann_json)
+  add_dependencies(${BC_TEST_TARGET} ecat-virtual-rig)
+  target_compile_definitions(${BC_TEST_TARGET} PRIVATE
+    ECAT_RIG_BIN="$<TARGET_FILE:ecat-virtual-rig>"
+    ECAT_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ethercat.json")
+endif()
+
 # Step V through the EtherCAT master: the realtime loop lifts the twin's rotor with the twin behind
 # the emulated slaves (in-process link, virtual time), compared with the same lift-up on SimBus.
 if(TARGET rt_loop AND TARGET rt_bus_sim AND TARGET rt_design AND TARGET rt_bus_design_model)

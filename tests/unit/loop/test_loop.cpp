@@ -90,18 +90,55 @@ TEST(VirtualClock, AdvancesOnePeriodPerCycleWithoutWaiting) {
   EXPECT_EQ(t.overruns, 0u);
 }
 
-TEST(WallClock, MeasuresLatencyAndCountsOverrunsWhenWorkExceedsThePeriod) {
-  loop::WallClock c(200'000, 20'000, 1'000'000);  // 200 µs period: robust on a loaded machine
+// Every wait is checked against the test's own clock readings, so the checks hold at any load: a
+// preempted test only widens the measured intervals. For each cycle k with deadline d_k = t_0 + k·T:
+// - the schedule: k = previous k + 1 + overruns (a missed deadline is counted, never served late
+//   in a burst), and d_k lies less than one period before the call (no stale deadline served);
+// - the latency: woke − d_k, bracketed by the clock readings around start() and the wait.
+TEST(WallClock, ReportsEveryDeadlineItsLatencyAndEachMissedDeadline) {
+  constexpr std::int64_t kPeriod = 200'000, kLate = 20'000;
+  loop::WallClock c(kPeriod, 20'000, kLate);
+  const std::int64_t s0 = loop::monotonic_ns();
   c.start();
-  std::uint32_t overruns = 0;
-  for (int i = 0; i < 20; ++i) overruns += c.wait_next().overruns;
-  const std::int64_t t0 = loop::monotonic_ns();
-  while (loop::monotonic_ns() - t0 < 1'000'000) {
-  }  // 1 ms of "work": ≥ 4 deadlines missed
-  const loop::CycleTiming late = c.wait_next();
-  EXPECT_GE(late.overruns, 3u);
-  EXPECT_GE(late.wake_latency_ns, 0);
-  (void)overruns;
+  const std::int64_t s1 = loop::monotonic_ns();
+  std::uint64_t previous_cycle = 0;
+  std::uint64_t overruns = 0, waits = 0;
+  bool first = true;
+  // Busy work after a wait, then the next wait, checked.
+  auto wait_after_work = [&](std::int64_t work_ns) {
+    const std::int64_t w0 = loop::monotonic_ns();
+    while (loop::monotonic_ns() - w0 < work_ns) {
+    }
+    const std::int64_t before = loop::monotonic_ns();
+    const loop::CycleTiming t = c.wait_next();
+    const std::int64_t after = loop::monotonic_ns();
+    ++waits;
+    overruns += t.overruns;
+    const std::int64_t offset = static_cast<std::int64_t>(t.cycle) * kPeriod;  // d_k − t_0
+    EXPECT_EQ(t.cycle, first ? t.overruns : previous_cycle + 1 + t.overruns) << "wait " << waits;
+    EXPECT_DOUBLE_EQ(t.time_s, static_cast<double>(offset) * 1e-9);
+    EXPECT_GE(s1 + offset, before - kPeriod) << "wait " << waits << ": a deadline more than a period old was served";
+    EXPECT_GE(t.wake_latency_ns, 0);
+    EXPECT_GE(t.wake_latency_ns, before - s1 - offset) << "wait " << waits;
+    EXPECT_LE(t.wake_latency_ns, after - s0 - offset) << "wait " << waits;
+    EXPECT_EQ(t.late, t.wake_latency_ns > kLate);
+    previous_cycle = t.cycle;
+    first = false;
+    return t;
+  };
+  for (int i = 0; i < 20; ++i) wait_after_work(0);
+  // 1.5 periods of work: the next deadline passed half a period before the wait began (unless the
+  // test was preempted past the one after it, which the checks above then cover as an overrun).
+  const loop::CycleTiming half_late = wait_after_work(3 * kPeriod / 2);
+  if (half_late.overruns == 0) {
+    EXPECT_GE(half_late.wake_latency_ns, kPeriod / 2);
+    EXPECT_TRUE(half_late.late);
+  }
+  // 1 ms of work: at least 4 deadlines missed and counted, none of them served.
+  const loop::CycleTiming skipped = wait_after_work(5 * kPeriod);
+  EXPECT_GE(skipped.overruns, 4u);
+  // Every deadline up to the last is either served once or counted once as an overrun.
+  EXPECT_EQ(previous_cycle + 1, waits + overruns);
 }
 
 // The twin's clock: contiguous cycles, paced to the wall, one wake-up per batch of cycles, and a

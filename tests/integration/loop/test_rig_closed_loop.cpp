@@ -380,7 +380,8 @@ TEST(Rotation, At150And300RpmStaysLevitatedAndThe1xOrbitMatchesRunoutAndUnbalanc
       std::printf("%.0f r/min channel %d: 1x measured %.3f um, expected %.3f um (runout alone %.3f um)\n", rpm, i,
                   s.sync.amplitude_m[i] * 1e6, std::abs(expected(i)) * 1e6,
                   (i < 2 ? tp.sensors.runout_1x_d_m : tp.sensors.runout_1x_nd_m) * 1e6);
-      EXPECT_NEAR(s.sync.amplitude_m[i], std::abs(expected(i)), 0.1 * std::abs(expected(i)) + 0.15e-6);
+      EXPECT_NEAR(s.sync.amplitude_m[i], std::abs(expected(i)), 0.05 * std::abs(expected(i)) + 5e-9);
+      EXPECT_GT(s.sync.amplitude_m[i], 0.5 * std::abs(expected(i))) << "a reading of zero must not pass";
     }
   }
   ASSERT_TRUE(run.send(rt_test::command(loop::CommandType::stop_rotation)));
@@ -390,12 +391,15 @@ TEST(Rotation, At150And300RpmStaysLevitatedAndThe1xOrbitMatchesRunoutAndUnbalanc
 TEST(StepV, LiftUpThroughTheThreadedRuntimeComputesMetricsFromStreamedTelemetry) {
   bus::sim::SimBus bus(twin_params());
   loop::LoopConfig cfg = rt_test::loop_config(kMachine);
-  cfg.telemetry_capacity = 1 << 16;
+  // The ring holds every sample the loop can make (max_cycles < capacity), so a consumer that falls
+  // behind the virtual-fast loop on a loaded machine loses nothing; and 6 s of loop time leave the
+  // 0.8 s lift-up room however late this thread gets to send the lift.
+  cfg.telemetry_capacity = 1 << 17;
   loop::RigRuntime runtime(cfg, bus);
   ASSERT_TRUE(runtime.load_initial_gains(twin_lqr(), rt_test::axial_gains(kMachine), 3).ok);
   loop::StartOptions o;
   o.clock = loop::ClockKind::virtual_fast;
-  o.max_cycles = 40000;  // 2 s of loop time, then the thread stops by itself
+  o.max_cycles = 120000;  // 6 s of loop time, then the thread stops by itself
   ASSERT_TRUE(runtime.start(o).ok);
   loop::LiftupOptions lo;
   lo.duration_s = 0.8;
@@ -404,10 +408,9 @@ TEST(StepV, LiftUpThroughTheThreadedRuntimeComputesMetricsFromStreamedTelemetry)
   print("runtime LQR", r);
   EXPECT_TRUE(r.reached_levitation);
   for (int e = 0; e < 2; ++e) EXPECT_NEAR(r.ends[e].steady_rms_current_a, gravity_current_a(), 0.06);
-  // a virtual-fast loop outruns a consumer sometimes; when nothing was dropped the run must pass
-  if (runtime.snapshot().dropped_telemetry == 0) {
-    EXPECT_TRUE(r.pass);
-  }
+  EXPECT_GE(r.simulated_time_s, lo.duration_s) << "the loop stopped before the lift-up was over";
+  EXPECT_EQ(runtime.snapshot().dropped_telemetry, 0u);
+  EXPECT_TRUE(r.pass) << "failures printed above";
 }
 
 // Step V on the wall clock: the threaded RigRuntime at 50 µs real time on the twin,
@@ -443,9 +446,10 @@ TEST(StepV, WallClockLiftUpOnTheTwinMeetsTheRequirementsAndLands) {
   EXPECT_TRUE(r.reached_levitation);
   EXPECT_EQ(r.trip_cause, TripCause::none);
   EXPECT_GT(r.simulated_time_s, 0.5) << "metrics cover the measured run";
-  if (after_lift.dropped_telemetry == 0) {
-    EXPECT_TRUE(r.pass);
-  }
+  // 3.3 s of samples in the ring: dropping needs this thread stalled for longer than the whole
+  // lift-up, which is a failure of the machine the test must report, not a reason to pass.
+  EXPECT_EQ(after_lift.dropped_telemetry, 0u);
+  EXPECT_TRUE(r.pass) << "failures printed above";
   for (int e = 0; e < 2; ++e) {
     EXPECT_LT(r.ends[e].final_error_m, 3e-6);
     EXPECT_NEAR(r.ends[e].steady_rms_current_a, gravity_current_a(), 0.06);

@@ -290,8 +290,16 @@ def run_checks(args):
     check(request("GET", "/api/runs?page_size=0", token=VIEW)[0] == 422, "page_size 0 → 422")
     st, ev, _, _ = request("GET", "/api/events?page_size=50", token=VIEW)
     check(st == 200 and any(e["kind"] == "gain_set" and e["actor"] == "op" for e in ev["events"]), "events record actor")
-    st, _, _, _ = request("GET", "/api/rig/state", token=VIEW)
-    check(st in (200, 503), f"rig state answers 200 or an honest 503 ({st})")
+    # The server runs the twin (rig "sim"): its state is always there, landed before any lift-up,
+    # with the loop cycling (cycles grow between two reads).
+    st, rs, _, _ = request("GET", "/api/rig/state", token=VIEW)
+    time.sleep(0.2)
+    st2, rs2, _, _ = request("GET", "/api/rig/state", token=VIEW)
+    check(st == 200 and st2 == 200 and rs.get("rig") == "sim" and rs.get("state") == "landed" and
+          rs.get("rig_clock") == os.environ.get("BC_RIG_CLOCK", "virtual") and
+          rs2["counters"]["cycles"] > rs["counters"]["cycles"] > 0 and rs["counters"]["trips"] == 0,
+          f"rig state of the twin: {st}/{st2}, rig {rs.get('rig')!r}, state {rs.get('state')!r}, clock "
+          f"{rs.get('rig_clock')!r}, cycles {rs.get('counters', {}).get('cycles')} → {rs2.get('counters', {}).get('cycles')}")
     st, _, ctype, _ = request("GET", "/../../etc/passwd")
     check(st in (400, 404), "no path traversal")
     # PUT model: bad value names the key; good one makes a new version

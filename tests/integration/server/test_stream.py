@@ -175,9 +175,13 @@ def slow_socket_check(server, gainset_id, stall_s):
     for r in readers:
         r.start()
     time.sleep(0.5)
-    # baseline: the same readers for the same time without the slow client
+    # baseline: the same readers for the same time without the slow client (RSS sampled as below)
     base0 = rig_counters()
+    base_rss0 = rss_bytes(server.proc.pid)
+    base_sampler = RssSampler(server.proc.pid)
+    base_sampler.start()
     time.sleep(stall_s)
+    base_sampler.stop()
     base1 = rig_counters()
     # On a loaded machine the supervisor may have tripped the twin on overruns by now (the
     # recording then closed); lift again so that a recording runs through the stall.
@@ -195,18 +199,26 @@ def slow_socket_check(server, gainset_id, stall_s):
     time.sleep(stall_s)  # the slow client reads nothing meanwhile
     sampler.stop()
     after = rig_counters()
-    # now drain the slow client: what it kept, then the notice that it lost frames
-    # now read the slow client again for 2 s: its queued frames, the drop notice(s), then the
-    # newest frames, whose sequence numbers jump over the dropped ones
+    # now read the slow client again: its queued frames, the drop notice(s), then the newest
+    # frames, whose sequence numbers jump over the dropped ones. Notices come at most once a
+    # second and cover every drop before them, so once the client keeps up, the told total catches
+    # up with the gaps within about a second: read until it has (and a second without a new gap).
     slow.settimeout(5)
     seqs, notices = [], []
-    deadline = time.time() + 2.0
-    while time.time() < deadline:
+    missing = told = 0
+    last_gap = time.time()
+    deadline = time.time() + 20.0
+    while time.time() < deadline and not (missing > 0 and told == missing and time.time() - last_gap > 1.2):
         op, data = spt.ws_recv(slow)
         if op == 2:
-            seqs.append(parse_frame(data)[4])
+            seq = parse_frame(data)[4]
+            if seqs and seq != seqs[-1] + 1:
+                missing += seq - seqs[-1] - 1
+                last_gap = time.time()
+            seqs.append(seq)
         elif op == 1 and json.loads(data).get("op") == "dropped":
             notices.append(json.loads(data))
+            told += notices[-1]["frames"]
     slow.close()
     for r in readers:
         r.stop_flag.set()
@@ -215,12 +227,10 @@ def slow_socket_check(server, gainset_id, stall_s):
     for r in readers:
         r.sock.close()
         r.join(timeout=5)
-    missing = sum(b - a - 1 for a, b in zip(seqs, seqs[1:]) if b != a + 1)
-    told = sum(x["frames"] for x in notices)
     check(told > 0, f"slow real-socket client told it lost frames ({len(notices)} notices, {told} frames: {notices[:2]})")
-    check(missing > 0 and missing >= told,
-          f"slow client's frame sequence skips the dropped frames ({missing} missing of {len(seqs) + missing}; "
-          f"{told} reported so far)")
+    check(seqs and seqs[0] == 0 and missing > 0 and missing == told,
+          f"slow client's frame sequence skips exactly the reported frames ({missing} missing of "
+          f"{len(seqs) + missing} from sequence {seqs[0] if seqs else None}; {told} reported)")
     # Every cycle's sample reaches every client (sequence without gaps = none of its frames was
     # dropped; samples ≈ cycles / decimation over its lifetime, ± the frames in flight at the ends).
     # Frame start times are not checked for continuity: a late cycle on the wall clock is a jump
@@ -250,10 +260,18 @@ def slow_socket_check(server, gainset_id, stall_s):
           f"loop unaffected by the stalled client ({RIG_CLOCK} clock, load {os.getloadavg()[0]:.1f}): "
           f"{stall_s} s without it: {b_cycles} cycles, {b_over} overruns, {b_drop} dropped telemetry; "
           f"with it stalled: {cycles} cycles, {d_over} overruns, {d_drop} dropped telemetry")
+    # The stalled client may hold its send bound (1 MiB) plus the frame being written; an unbounded
+    # queue would hold all it was sent, 26 channels × 4 B × 20 kHz × stall_s (12.5 MB in 6 s).
+    # Compared with the same phase without it, so the recorder's and allocator's own growth cancel.
     growth = sampler.peak - rss0
-    check(growth < 16 << 20, f"server RSS bounded while the client stalled: {rss0 / 2**20:.1f} MiB → peak "
-                             f"{sampler.peak / 2**20:.1f} MiB (+{growth / 2**20:.1f} MiB; send bound "
-                             f"{WS_QUEUE_BYTES >> 20} MiB/client)")
+    base_growth = max(0, base_sampler.peak - base_rss0)
+    bound = base_growth + 3 * WS_QUEUE_BYTES
+    unbounded = 26 * 4 * 20000 * stall_s
+    check(growth < bound and bound < 0.5 * unbounded,
+          f"server RSS bounded while the client stalled: {rss0 / 2**20:.1f} MiB → peak {sampler.peak / 2**20:.1f} MiB "
+          f"(+{growth / 2**20:.1f} MiB; same phase without it +{base_growth / 2**20:.1f} MiB; bound "
+          f"{bound / 2**20:.1f} MiB = that + 3 × the {WS_QUEUE_BYTES >> 20} MiB send bound; an unbounded queue "
+          f"would add {unbounded / 2**20:.1f} MiB)")
     run = land_and_wait(run_id)
     m = run["metrics"]
     # completed, or failed by a supervisor trip (overruns on a loaded machine): either way every

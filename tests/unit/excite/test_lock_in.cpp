@@ -37,7 +37,7 @@ TEST(LockIn, RecoversAmplitudeAndPhaseAndRejectsOffsetAndHarmonics) {
   EXPECT_NEAR(r.coherence[ch_x_d], 1.0, 1e-12);
 }
 
-// Pure noise has no consistent coefficient: γ² ≈ 1/M; a sine buried in noise has γ² close to 1.
+// A sine buried in noise has γ² close to 1 (the pure-noise channel's law is the next test's).
 TEST(LockIn, CoherenceSeparatesNoiseFromResponse) {
   const std::uint32_t n_block = 400, periods = 2, blocks = 8;
   LockInBank bank;
@@ -54,8 +54,40 @@ TEST(LockIn, CoherenceSeparatesNoiseFromResponse) {
     }
   const LockInResult r = bank.result();
   EXPECT_GT(r.coherence[ch_x_d], 0.99);
-  EXPECT_LT(r.coherence[ch_y_d], 0.6);
+  EXPECT_LT(r.coherence[ch_y_d], r.coherence[ch_x_d]);
   EXPECT_NEAR(std::abs(r.mean[ch_x_d]), 1.0, 0.03);
+}
+
+// Pure white noise over M blocks of whole periods: each block's coefficient is a circular complex
+// Gaussian, so γ² = |ΣX_b|² / (M·Σ|X_b|²) follows Beta(1, M−1) exactly: mean 1/M and
+// P(γ² > x) = (1 − x)^(M−1). Checked over 4000 independent banks (fixed seed) against both; the
+// tolerances are 4.5 standard errors of the estimates (a bias of a tenth of 1/M fails).
+TEST(LockIn, PureNoiseCoherenceFollowsItsClosedFormLaw) {
+  constexpr std::uint32_t n_block = 40, periods = 3, blocks = 8, trials = 4000;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  double sum = 0.0;
+  std::uint32_t above_quarter = 0;
+  LockInBank bank;
+  for (std::uint32_t t = 0; t < trials; ++t) {
+    bank.reset(n_block);
+    for (std::uint32_t b = 0; b < blocks; ++b)
+      for (std::uint32_t n = 0; n < n_block; ++n) {
+        const double th = 2.0 * kPi * periods * n / n_block;
+        ChannelSample x{};
+        x[ch_y_d] = noise(rng);
+        bank.add(x, std::cos(th), std::sin(th));
+      }
+    const double g2 = bank.result().coherence[ch_y_d];
+    sum += g2;
+    above_quarter += g2 > 0.25 ? 1 : 0;
+  }
+  const double m = blocks;
+  const double mean = 1.0 / m;                                       // 0.125
+  const double sd = std::sqrt((m - 1.0) / (m * m * (m + 1.0)));      // Beta(1, M−1): 0.110
+  EXPECT_NEAR(sum / trials, mean, 4.5 * sd / std::sqrt(trials));     // ±0.0078
+  const double p = std::pow(1.0 - 0.25, m - 1.0);                    // 0.1335
+  EXPECT_NEAR(static_cast<double>(above_quarter) / trials, p, 4.5 * std::sqrt(p * (1 - p) / trials));  // ±0.024
 }
 
 TEST(LockIn, EmptyBankReportsZeros) {

@@ -1,10 +1,12 @@
 // Store benchmarks.
-//   Ingest: 24 float32 channels at 20 kHz, appended as chunks through the writer queue, timed to
-//   the commit (flush). realtime_x = sample rate achieved / 20 kHz, i.e. how many recordings
-//   the store could keep up with.
-//   Query: decimated and raw range reads of a 60 s, 24-channel recording.
+//   Ingest: a recording's 26 float32 channels (rt::telemetry::kChannelCount) at 20 kHz, appended as
+//   chunks through the writer queue, timed to the commit (flush) in wall time. realtime_x_wall =
+//   sample rate achieved per wall second / 20 kHz, i.e. how many recordings the store could keep
+//   up with on this disk and load.
+//   Query: decimated and raw range reads of a 60 s recording of the same 26 channels.
 // The database lives under $BC_BENCH_DIR (default: the system temp dir), on disk.
 #include "db/store.hpp"
+#include "rt/telemetry/sample.hpp"
 
 #include <benchmark/benchmark.h>
 #include <unistd.h>
@@ -18,7 +20,7 @@
 
 namespace {
 
-constexpr std::size_t kChannels = 24;
+constexpr std::size_t kChannels = rt::telemetry::kChannelCount;  // what the recorder stores
 constexpr double kRateHz = 20000.0;
 constexpr std::int64_t kPeriodNs = 50000;
 
@@ -81,7 +83,7 @@ void BM_IngestFullRate(benchmark::State& state) {
   }
   state.counters["samples_per_s"] =
       benchmark::Counter(static_cast<double>(samples), benchmark::Counter::kIsRate);
-  state.counters["realtime_x"] =
+  state.counters["realtime_x_wall"] =
       benchmark::Counter(static_cast<double>(samples) / kRateHz, benchmark::Counter::kIsRate);
   state.counters["MB_per_s"] = benchmark::Counter(
       static_cast<double>(samples) * kChannels * 4 / 1e6, benchmark::Counter::kIsRate);
@@ -136,7 +138,7 @@ void BM_IngestWhileReading(benchmark::State& state) {
     reader.join();
     samples = next;
   }
-  state.counters["realtime_x"] =
+  state.counters["realtime_x_wall"] =
       benchmark::Counter(static_cast<double>(samples) / kRateHz, benchmark::Counter::kIsRate);
   state.counters["reader_queries_per_s"] =
       benchmark::Counter(static_cast<double>(queries.load()), benchmark::Counter::kIsRate);
@@ -210,7 +212,7 @@ void BM_RangeQuery(benchmark::State& state) {
 }
 BENCHMARK(BM_RangeQuery)
     ->Args({0, 2, 2000})      // whole 60 s, 2 channels, to a 1000-bucket min/max plot
-    ->Args({0, 24, 2000})     // whole run, every channel
+    ->Args({0, static_cast<std::int64_t>(kChannels), 2000})  // whole run, every channel
     ->Args({10000, 2, 2000})  // 10 s window
     ->Args({1000, 4, 2000})   // 1 s window: buckets cut chunks
     ->Args({50, 4, 2000})     // 50 ms: raw samples

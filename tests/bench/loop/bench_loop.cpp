@@ -1,17 +1,23 @@
-// Google Benchmark: one radial controller update, one twin step, and closed-loop simulation speed
-// (as a multiple of real time) of the full loop cycle on the twin and on the design model.
+// Google Benchmark: one radial controller update (the shipped RadialController::update), one twin
+// step, and closed-loop simulation speed of the full loop cycle on the twin of config/rig-sim.json
+// (the server's sim rig) and on the design model: simulated seconds per CPU second, and with
+// /wall per wall second (what a user waits for; it depends on the machine's load).
 #include <benchmark/benchmark.h>
 
 #include "rt/bus/design_model/design_model_bus.hpp"
 #include "rt/bus/sim/sim_bus.hpp"
 #include "rt/control/radial_controller.hpp"
 #include "rt/loop/rig_loop.hpp"
+#include "config/loader/rig_sim_config.hpp"
 #include "tests/support/design_fixture.hpp"
 
 using namespace rt;
 
 namespace {
 const model::MachineParameters kMachine{};
+
+/// The twin the server's sim rig runs: config/rig-sim.json.
+twin::RigSimParameters rig_sim() { return cfg::load_rig_sim_config(BC_CONFIG_DIR "/rig-sim.json"); }
 
 loop::LoopConfig config() {
   loop::LoopConfig c;
@@ -36,14 +42,23 @@ void levitate_and_measure(benchmark::State& state, Bus& bus) {
     while (loop.telemetry().try_pop(s)) {
     }
   }
-  if (loop.state() != control::RigState::levitating) state.SkipWithError("did not levitate");
+  if (loop.state() != control::RigState::levitating) {
+    state.SkipWithError("did not levitate");
+    return;
+  }
   for (auto _ : state) {
     loop.cycle(clock.wait_next());
     while (loop.telemetry().try_pop(s)) {
     }
   }
-  // simulated seconds per wall-clock second = multiple of real time
-  state.counters["x_real_time"] =
+  // A figure for a loop that fell off during timing would time the touchdown, not levitation.
+  if (loop.state() != control::RigState::levitating) {
+    state.SkipWithError("left levitation while timed");
+    return;
+  }
+  // Simulated seconds per second of the benchmark's time base: CPU time, or wall time with
+  // UseRealTime() (the /wall variants).
+  state.counters[state.range(0) == 0 ? "sim_s_per_cpu_s" : "sim_s_per_wall_s"] =
       benchmark::Counter(static_cast<double>(state.iterations()) * kMachine.sample_time_s, benchmark::Counter::kIsRate);
 }
 }  // namespace
@@ -62,7 +77,7 @@ static void BM_RadialControllerUpdate(benchmark::State& state) {
 BENCHMARK(BM_RadialControllerUpdate);
 
 static void BM_TwinStepViaSimBus(benchmark::State& state) {
-  bus::sim::SimBus bus(twin::RigSimParameters{});
+  bus::sim::SimBus bus(rig_sim());
   bus::ProcessOutputs out{};
   bus::ProcessInputs in{};
   for (auto _ : state) {
@@ -73,15 +88,17 @@ static void BM_TwinStepViaSimBus(benchmark::State& state) {
 BENCHMARK(BM_TwinStepViaSimBus);
 
 static void BM_ClosedLoopCycleOnTwin(benchmark::State& state) {
-  bus::sim::SimBus bus(twin::RigSimParameters{});
+  bus::sim::SimBus bus(rig_sim());
   levitate_and_measure(state, bus);
 }
-BENCHMARK(BM_ClosedLoopCycleOnTwin)->MinTime(1.0);
+BENCHMARK(BM_ClosedLoopCycleOnTwin)->Arg(0)->MinTime(1.0);
+BENCHMARK(BM_ClosedLoopCycleOnTwin)->Arg(1)->MinTime(1.0)->UseRealTime()->Name("BM_ClosedLoopCycleOnTwin/wall");
 
 static void BM_ClosedLoopCycleOnDesignModel(benchmark::State& state) {
   bus::DesignModelBus bus(bus::DesignModelBusConfig{});
   levitate_and_measure(state, bus);
 }
-BENCHMARK(BM_ClosedLoopCycleOnDesignModel)->MinTime(1.0);
+BENCHMARK(BM_ClosedLoopCycleOnDesignModel)->Arg(0)->MinTime(1.0);
+BENCHMARK(BM_ClosedLoopCycleOnDesignModel)->Arg(1)->MinTime(1.0)->UseRealTime()->Name("BM_ClosedLoopCycleOnDesignModel/wall");
 
 BENCHMARK_MAIN();

@@ -43,7 +43,7 @@ namespace fs = std::filesystem;
 using namespace rt::bus;
 using namespace rt::bus::ethercat;
 using test_support::Child;
-using test_support::slurp;
+using test_support::read_text_file;
 
 namespace {
 
@@ -127,11 +127,11 @@ std::vector<WireFrame> decode(const fs::path& pcap, const fs::path& dir, std::st
   const fs::path out = dir / (pcap.stem().string() + ".tshark.txt");
   const fs::path err = dir / (pcap.stem().string() + ".tshark.err");
   if (std::system((command + " > '" + out.string() + "' 2> '" + err.string() + "'").c_str()) != 0) {
-    error = "tshark failed: " + slurp(err);
+    error = "tshark failed: " + read_text_file(err);
     return {};
   }
   std::vector<WireFrame> frames;
-  std::istringstream lines(slurp(out));
+  std::istringstream lines(read_text_file(out));
   for (std::string line; std::getline(lines, line);) {
     const auto f = split(line, ';');
     if (f.size() != kFieldCount) {
@@ -262,7 +262,7 @@ std::string kernel_drops(const std::string& tcpdump_stderr) {
 bool wait_for_text(const fs::path& file, const std::string& text, std::chrono::seconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < deadline) {
-    if (slurp(file).find(text) != std::string::npos) return true;
+    if (read_text_file(file).find(text) != std::string::npos) return true;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   return false;
@@ -291,8 +291,8 @@ TEST(EthercatWireFormat, BringUpAndOneSecondOfCyclesDecodeCleanlyAsTheMasterInte
   };
   sent_capture.spawn(capture_argv("out", dir / "sent.pcap"), dir / "sent.out", dir / "sent.err");
   reply_capture.spawn(capture_argv("in", dir / "replies.pcap"), dir / "replies.out", dir / "replies.err");
-  ASSERT_TRUE(wait_for_text(dir / "sent.err", "listening on", std::chrono::seconds(20))) << slurp(dir / "sent.err");
-  ASSERT_TRUE(wait_for_text(dir / "replies.err", "listening on", std::chrono::seconds(20))) << slurp(dir / "replies.err");
+  ASSERT_TRUE(wait_for_text(dir / "sent.err", "listening on", std::chrono::seconds(20))) << read_text_file(dir / "sent.err");
+  ASSERT_TRUE(wait_for_text(dir / "replies.err", "listening on", std::chrono::seconds(20))) << read_text_file(dir / "replies.err");
   rig.spawn({ECAT_RIG_BIN, "--interface", "ecs", "--config", ECAT_CONFIG_FILE, "--backend", "bench"}, dir / "rig.out",
             dir / "rig.err");
   ASSERT_GT(rig.pid, 0);
@@ -307,7 +307,7 @@ TEST(EthercatWireFormat, BringUpAndOneSecondOfCyclesDecodeCleanlyAsTheMasterInte
     EthercatBus bus(link, config);
     set_frame_observer(&intent);
     const BringUpResult up = bus.start();
-    ASSERT_TRUE(up.ok) << up.error << "\nrig: " << slurp(dir / "rig.err");
+    ASSERT_TRUE(up.ok) << up.error << "\nrig: " << read_text_file(dir / "rig.err");
     slaves_found = up.slaves_found;
     expected_lrw_wkc = bus.expected_lrw_wkc();
     // 1 s of the cyclic exchange on an absolute schedule; a cycle this loaded machine misses is
@@ -329,13 +329,13 @@ TEST(EthercatWireFormat, BringUpAndOneSecondOfCyclesDecodeCleanlyAsTheMasterInte
     set_frame_observer(nullptr);
     std::this_thread::sleep_for(std::chrono::milliseconds(50));  // the last reply comes back
   }
-  EXPECT_EQ(sent_capture.stop(std::chrono::seconds(20), SIGINT), 0) << slurp(dir / "sent.err");
-  EXPECT_EQ(reply_capture.stop(std::chrono::seconds(20), SIGINT), 0) << slurp(dir / "replies.err");
+  EXPECT_EQ(sent_capture.stop(std::chrono::seconds(20), SIGINT), 0) << read_text_file(dir / "sent.err");
+  EXPECT_EQ(reply_capture.stop(std::chrono::seconds(20), SIGINT), 0) << read_text_file(dir / "replies.err");
   rig.stop();
   ASSERT_FALSE(intent.overflowed());
   // A capture that lost packets cannot be compared frame for frame.
-  ASSERT_EQ(kernel_drops(slurp(dir / "sent.err")), "0") << slurp(dir / "sent.err");
-  ASSERT_EQ(kernel_drops(slurp(dir / "replies.err")), "0") << slurp(dir / "replies.err");
+  ASSERT_EQ(kernel_drops(read_text_file(dir / "sent.err")), "0") << read_text_file(dir / "sent.err");
+  ASSERT_EQ(kernel_drops(read_text_file(dir / "replies.err")), "0") << read_text_file(dir / "replies.err");
 
   std::string error;
   const std::vector<WireFrame> sent = decode(dir / "sent.pcap", dir, error);
@@ -372,7 +372,7 @@ TEST(EthercatWireFormat, BringUpAndOneSecondOfCyclesDecodeCleanlyAsTheMasterInte
   std::printf("sent as intended: %zu frames, %zu retransmissions\n", next_intended, retransmissions);
 
   // Replies: each answers an intended frame; ADP and working counters as ETG.1000.4 defines them.
-  const nlohmann::json doc = nlohmann::json::parse(slurp(ECAT_CONFIG_FILE));
+  const nlohmann::json doc = nlohmann::json::parse(read_text_file(ECAT_CONFIG_FILE));
   Segment segment;
   segment.logical_base = config.logical_base;
   for (const auto& s : doc.at("slaves")) {

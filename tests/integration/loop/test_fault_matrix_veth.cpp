@@ -30,6 +30,7 @@
 #include "tests/integration/loop/matrix_runner.hpp"
 #include "tests/support/rig_fixture.hpp"
 #include "tests/support/network_namespace.hpp"
+#include "tests/support/skip_or_fail.hpp"
 
 extern char** environ;
 
@@ -203,7 +204,7 @@ class VethRig : public ::testing::Environment {
 VethRig* g_rig = nullptr;
 
 void run_column(State s) {
-  if (!g_rig->skip_reason.empty()) GTEST_SKIP() << "no private network namespace: " << g_rig->skip_reason;
+  if (!g_rig->skip_reason.empty()) BC_SKIP_OR_FAIL("no private network namespace: " + g_rig->skip_reason);
   ASSERT_TRUE(g_rig->setup_error.empty()) << g_rig->setup_error;
   // The loop thread at SCHED_FIFO where permitted, as the server's (each lockstep cycle is one round
   // trip, and on a loaded machine a SCHED_OTHER thread waits for its time slice at every wake-up).

@@ -8,7 +8,7 @@
 //             rotation at 300 r/min for 5 turns → TRIP → open the stored run
 //   viewer:   sign in → every control disabled, with the reason shown.
 // Fails on any browser console error or page error. Screenshots go to tests/browser/artifacts/.
-// Exit 77 (CTest SKIP) when the server binary does not exist yet.
+// Exit 77 (CTest SKIP) when the server binary does not exist yet; 1 under BC_REQUIRE_ALL_TESTS=1.
 import { mkdirSync, readFileSync } from 'node:fs';
 import { dirname, join } from 'node:path';
 import { fileURLToPath } from 'node:url';

@@ -16,7 +16,7 @@ namespace {
 using fault_matrix::Fault;
 using fault_matrix::State;
 
-const rt::model::MachineParameters kMachine{};
+const rt::model::MachineParameters kMatrixMachine{};
 
 /// The twin's truth the server runs (config/rig-sim.json): its drives' own overcurrent protection
 /// (20 A) sits above the loop's 12 A threshold, as on the real drives.
@@ -32,11 +32,11 @@ class TwinHarness final : public fault_matrix::Harness {
   explicit TwinHarness(bool plant_on_own_time)
       : bus_(twin_parameters(), plant_on_own_time ? rt::bus::sim::StepMode::on_advance
                                                   : rt::bus::sim::StepMode::on_exchange),
-        loop_(rt_test::loop_config(kMachine), bus_),
+        loop_(rt_test::loop_config(kMatrixMachine), bus_),
         clock_(loop_.config().sample_time_s) {
     clock_.start();
-    const auto check = loop_.load_initial_gains(rt_test::radial_gains(kMachine, rt::design::DesignMethod::lqr),
-                                                rt_test::axial_gains(kMachine), 1);
+    const auto check = loop_.load_initial_gains(rt_test::radial_gains(kMatrixMachine, rt::design::DesignMethod::lqr),
+                                                rt_test::axial_gains(kMatrixMachine), 1);
     EXPECT_TRUE(check.ok);
   }
   rt::loop::RigLoop& loop() override { return loop_; }

@@ -20,7 +20,7 @@
 namespace {
 
 using rt::control::RigState;
-const rt::model::MachineParameters kMachine{};
+const rt::model::MachineParameters kMarginsMachine{};
 
 struct OwnTimeTwin {
   rt::bus::sim::SimBus bus;
@@ -31,8 +31,8 @@ struct OwnTimeTwin {
         loop(config(), bus),
         clock(loop.config().sample_time_s) {
     clock.start();
-    EXPECT_TRUE(loop.load_initial_gains(rt_test::radial_gains(kMachine, rt::design::DesignMethod::lqr),
-                                        rt_test::axial_gains(kMachine), 1)
+    EXPECT_TRUE(loop.load_initial_gains(rt_test::radial_gains(kMarginsMachine, rt::design::DesignMethod::lqr),
+                                        rt_test::axial_gains(kMarginsMachine), 1)
                     .ok);
   }
   static rt::twin::RigSimParameters parameters() {
@@ -41,7 +41,7 @@ struct OwnTimeTwin {
     return p;
   }
   static rt::loop::LoopConfig config() {
-    auto c = rt_test::loop_config(kMachine);
+    auto c = rt_test::loop_config(kMarginsMachine);
     c.overrun_policy = rt::loop::OverrunPolicy::count_only;  // watch the physics, not the rule
     c.supervisor.bus_errors_to_trip = 1 << 30;
     return c;
@@ -99,7 +99,7 @@ TEST(ToleranceMargins, OneStallOfTwiceTheStallLimitEndsInsideThePositionLimit) {
   const auto stall = static_cast<std::uint32_t>(2 * d.max_missed_deadlines_in_a_row);
   double worst_m = twin.cycle(stall);
   for (int k = 0; k < 200; ++k) worst_m = std::max(worst_m, twin.cycle());
-  const double limit_m = d.position_trip_fraction * kMachine.backup_clearance_m;
+  const double limit_m = d.position_trip_fraction * kMarginsMachine.backup_clearance_m;
   std::printf("stall of %u missed deadlines (%.1f ms): rotor within %.1f um, position limit %.0f um\n", stall,
               stall * 0.05, worst_m * 1e6, limit_m * 1e6);
   EXPECT_LT(worst_m, limit_m);
@@ -114,7 +114,7 @@ TEST(ToleranceMargins, ABurstOfTwiceTheBusToleranceIsRiddenThroughInsideThePosit
   twin.bus.drop_frames(2 * d.bus_errors_to_trip);
   double worst_m = 0.0;
   for (int k = 0; k < 2000; ++k) worst_m = std::max(worst_m, twin.cycle());
-  const double limit_m = d.position_trip_fraction * kMachine.backup_clearance_m;
+  const double limit_m = d.position_trip_fraction * kMarginsMachine.backup_clearance_m;
   std::printf("burst of %d lost frames (%.1f ms): rotor within %.1f um, position limit %.0f um\n", 2 * d.bus_errors_to_trip,
               2 * d.bus_errors_to_trip * 0.05, worst_m * 1e6, limit_m * 1e6);
   EXPECT_EQ(twin.loop.state(), RigState::levitating);

@@ -79,7 +79,7 @@ TEST(Problems, TheHttpLayersOwnErrorsFallThrough) {
   expect(map(std::runtime_error("something unexpected")), 500, "");
   const auto parse = []() -> Problem {
     try {
-      (void)json::parse("{\"x\":");
+      [[maybe_unused]] const json incomplete = json::parse("{\"x\":");  // throws parse_error
     } catch (...) {
       const auto r = server::api::problem_for(std::current_exception(), "/api/x");
       return {r.status, json::parse(r.body), r.content_type};

@@ -4,12 +4,13 @@
 ///
 /// - `VirtualClock`: time advances by one period per cycle, no waiting: as fast as the CPU allows
 ///   (simulation, step IV, tests). Never late, never overruns.
-/// - `WallClock`: CLOCK_MONOTONIC, absolute deadlines t_k = t_0 + k·T. Each wait sleeps with
-///   `clock_nanosleep(TIMER_ABSTIME)` until t_k − spin_ns, then spins to t_k (the sleep's wake-up jitter
-///   is absorbed by the spin). Wake-up latency = actual wake − t_k. A wake later than `late_ns` counts
+/// - `WallClock`: CLOCK_MONOTONIC, absolute deadlines t_k = t_0 + k·T, t_0 one period after
+///   `start()`. Each wait sleeps with `clock_nanosleep(TIMER_ABSTIME)` until t_k − spin_ns, then spins
+///   to t_k (the sleep's wake-up jitter is absorbed by the spin). Wake-up latency = actual wake − t_k. A wake later than `late_ns` counts
 ///   as a late wake-up; if t_k already passed by a whole period when the wait starts (the previous
 ///   cycle's work overran), the missed deadlines are skipped, counted as overruns, and the schedule
-///   moves to the next future deadline (no burst of catch-up cycles).
+///   moves to the latest deadline, served at once, less than a period late (no burst of catch-up
+///   cycles).
 ///
 /// - `PacedClock`: for a plant that advances one cycle per exchange (rt::bus::PlantTime::per_exchange,
 ///   the twin). Cycle k's deadline is t_0 + k·T, as for the wall clock, but cycles are never

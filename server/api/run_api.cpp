@@ -224,7 +224,7 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
                 json names = json::array();
                 for (const auto& c : s.channels) names.push_back({{"name", c.name}, {"unit", c.unit}});
                 json out = {{"run_id", id}, {"channels", names}, {"decimated", s.decimated},
-                            {"sample_rate_hz", s.sample_rate_hz}, {"samples_in_range", s.samples_in_range},
+                            {"sample_rate_hz", s.sample_rate_hz}, {"source", s.source}, {"samples_in_range", s.samples_in_range},
                             {"from_s", (s.from_ns - run.started_ns) * 1e-9}, {"to_s", (s.to_ns - run.started_ns) * 1e-9}};
                 json t = json::array();
                 for (auto ns : s.t_ns) t.push_back((ns - run.started_ns) * 1e-9);

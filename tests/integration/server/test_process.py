@@ -399,8 +399,11 @@ def delete_samples_checks(run_id):
           and all(k in run["metrics"] for k in before["metrics"]),
           "the run and its metrics stay; the metrics record the deletion")
     smp = request("GET", f"/api/runs/{run_id}/samples?channels=y_d_m", token=VIEW)[1]
-    st, _, _, text = request("GET", f"/api/runs/{run_id}/export?format=csv&channels=y_d_m", token=VIEW)
-    check(smp["samples_in_range"] == 0 and st == 200 and text.count(b"\n") == 1, "no samples left: CSV is the header only")
+    check(smp["source"] == "summary" and smp["decimated"] and smp["samples_in_range"] == before["sample_count"]
+          and len(smp["min"][0]) == len(smp["t_s"]) > 0,
+          f"the deleted run still plots from its permanent summary ({smp['source']}, {smp['samples_in_range']} samples)")
+    st, p, _, _ = request("GET", f"/api/runs/{run_id}/export?format=csv&channels=y_d_m", token=VIEW)
+    check(st == 409 and "summary" in p.get("detail", ""), f"CSV export of a run without samples: 409 ({st} {p})")
     st, p, _, _ = request("GET", f"/api/runs/{run_id}/export?format=mat", token=VIEW)
     check(st == 409, f".mat export of a run without samples: 409 ({st})")
 

@@ -4,9 +4,9 @@
 // cannot show there. Here Wireshark's EtherCAT dissector (Debian's tshark) reads the frames.
 //
 // This test process enters a network namespace of its own, makes a veth pair, runs
-// ecat-virtual-rig (bench backend) on one end and two tcpdumps on the master's end (what leaves
-// the master, what comes back), then runs the master in-process on that end: bring-up to OP and
-// 1 s of the cyclic exchange at the configured period. A FrameObserver records every frame the
+// ecat-virtual-rig (bench backend) on the slaves' end and two tcpdumps (what reaches the slaves'
+// end, what comes back to the master's end), then runs the master in-process on the master's end:
+// bring-up to OP and 1 s of the cyclic exchange at the configured period. A FrameObserver records every frame the
 // master finished, as the datagrams it asked the builder for. Then, from tshark's decode:
 // - zero malformed packets and zero expert infos in either direction;
 // - the master's frames on the wire are exactly the recorded ones, in order (a retransmission of
@@ -226,7 +226,9 @@ struct Segment {
 /// writes what is addressed to it, +3 for a read-write; NOP none.
 unsigned etg_working_counter(const WireDatagram& d, const Segment& segment) {
   const auto adp = static_cast<std::uint16_t>(d.address & 0xFFFF);
-  const bool position_hit = static_cast<std::uint16_t>(0 - adp) < segment.slaves;
+  // A reply carries the ADP every slave advanced; the slave hit is the one the request named.
+  const auto request_adp = static_cast<std::uint16_t>(adp - segment.slaves);
+  const bool position_hit = static_cast<std::uint16_t>(0 - request_adp) < segment.slaves;
   const bool station_hit = adp >= kFirstStationAddress && adp < kFirstStationAddress + segment.slaves;
   const bool whole_image = d.address == segment.logical_base && d.length == segment.image_bytes;
   switch (static_cast<Command>(d.command)) {
@@ -280,17 +282,16 @@ TEST(EthercatWireFormat, BringUpAndOneSecondOfCyclesDecodeCleanlyAsTheMasterInte
   const fs::path dir = fs::temp_directory_path() / ("ecat_wire_" + std::to_string(::getpid()));
   fs::create_directories(dir);
 
-  // What leaves the master and what comes back, as separate captures (-Q), EtherCAT only.
+  // What the master sent, as it arrives at the slaves' end (the master's socket bypasses the
+  // qdisc, and with it the capture taps of its own end), and what comes back to the master's end:
+  // separate captures (-Q in), EtherCAT only.
   Child sent_capture, reply_capture, rig;
-  const std::vector<std::string> tcpdump = {"tcpdump", "-i", "ecm", "-n", "-s", "2048", "-B", "32768", "-U", "-Z", "root",
-                                            "--immediate-mode"};
-  auto capture_argv = [&](const char* direction, const fs::path& file) {
-    std::vector<std::string> argv = tcpdump;
-    argv.insert(argv.end(), {"-Q", direction, "-w", file.string(), "ether proto 0x88a4"});
-    return argv;
+  auto capture_argv = [&](const char* interface, const fs::path& file) {
+    return std::vector<std::string>{"tcpdump", "-i", interface, "-n", "-s", "2048", "-B", "32768", "-U", "-Z", "root",
+                                    "--immediate-mode", "-Q", "in", "-w", file.string(), "ether proto 0x88a4"};
   };
-  sent_capture.spawn(capture_argv("out", dir / "sent.pcap"), dir / "sent.out", dir / "sent.err");
-  reply_capture.spawn(capture_argv("in", dir / "replies.pcap"), dir / "replies.out", dir / "replies.err");
+  sent_capture.spawn(capture_argv("ecs", dir / "sent.pcap"), dir / "sent.out", dir / "sent.err");
+  reply_capture.spawn(capture_argv("ecm", dir / "replies.pcap"), dir / "replies.out", dir / "replies.err");
   ASSERT_TRUE(wait_for_text(dir / "sent.err", "listening on", std::chrono::seconds(20))) << read_text_file(dir / "sent.err");
   ASSERT_TRUE(wait_for_text(dir / "replies.err", "listening on", std::chrono::seconds(20))) << read_text_file(dir / "replies.err");
   rig.spawn({ECAT_RIG_BIN, "--interface", "ecs", "--config", ECAT_CONFIG_FILE, "--backend", "bench"}, dir / "rig.out",

@@ -159,6 +159,10 @@ class RigLoop {
   /// Returns the request's number: the trip is applied once `trips_applied() >= number`.
   std::uint64_t request_trip() { return trip_requests_.fetch_add(1, std::memory_order_acq_rel) + 1; }
   std::uint64_t trips_applied() const { return trips_applied_.load(std::memory_order_acquire); }
+  /// A requested trip is not applied yet.
+  bool trip_pending() const {
+    return trip_requests_.load(std::memory_order_acquire) > trips_applied_.load(std::memory_order_acquire);
+  }
   /// Cycle at whose end the latest requested trip was applied.
   std::uint64_t trip_applied_cycle() const { return trip_applied_cycle_.load(std::memory_order_acquire); }
 

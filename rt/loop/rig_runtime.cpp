@@ -67,7 +67,13 @@ void RigRuntime::run(StartOptions options, std::atomic<int>* ready) {
   ready->store(1, std::memory_order_release);  // `ready` is dead after this point
   clock->start();
   std::uint64_t n = 0;
+  const bool backpressure = options.telemetry_backpressure && options.clock == ClockKind::virtual_fast;
+  auto& ring = loop_.telemetry();
   while (!stop_requested_.load(std::memory_order_relaxed)) {
+    // Virtual time: waiting costs nothing physical (the twin waits with the loop).
+    while (backpressure && ring.size() > ring.capacity() / 2 && !stop_requested_.load(std::memory_order_relaxed) &&
+           !loop_.trip_pending())
+      std::this_thread::sleep_for(std::chrono::microseconds(50));
     const CycleTiming t = clock->wait_next();
     loop_.cycle(t);
     if (options.max_cycles != 0 && ++n >= options.max_cycles) break;

@@ -58,6 +58,12 @@ struct StartOptions {
   std::uint32_t batch_cycles = 20; ///< batched: cycles per wake-up (1 ms at 50 µs)
   std::int64_t max_lag_ns = 100'000'000;  ///< batched: a lag beyond this is given up, not caught up
   std::uint64_t max_cycles = 0;    ///< stop after this many cycles (0 = until stop())
+  /// virtual_fast only: before each cycle, wait (50 µs sleeps) while the telemetry ring is more
+  /// than half full, so a consumer that falls behind pauses the virtual experiment instead of
+  /// losing its samples (on a busy 2-core machine the unpaced twin outruns the server's telemetry
+  /// consumer and the ring drops tens of thousands of samples). A requested trip and stop() never
+  /// wait. Off by default: a user that drains nothing would stall the loop.
+  bool telemetry_backpressure = false;
 };
 
 struct StartResult {

@@ -287,6 +287,44 @@ TEST(RigRuntime, ThreadedVirtualRunAcceptsAndRefusesCommandsWithReasons) {
   EXPECT_EQ(rt.snapshot().last_trip_cause, control::TripCause::commanded);
 }
 
+TEST(RigRuntime, VirtualRunWithTelemetryBackpressureWaitsForItsConsumerButNeverForATrip) {
+  model::MachineParameters m;
+  bus::DesignModelBus bus(bus::DesignModelBusConfig{});
+  loop::LoopConfig c = Rig::make_config(m);  // a 256-sample telemetry ring
+  loop::RigRuntime rt(c, bus);
+  loop::StartOptions o;
+  o.clock = loop::ClockKind::virtual_fast;
+  o.telemetry_backpressure = true;
+  ASSERT_TRUE(rt.start(o).ok);
+  // Nobody drains: the loop stops at half the ring instead of running on and dropping samples.
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  loop::RuntimeSnapshot snap = rt.snapshot();
+  EXPECT_EQ(snap.dropped_telemetry, 0u);
+  EXPECT_LE(snap.cycles, rt.telemetry().capacity() / 2 + 2);
+  // A consumer: the loop runs at its pace, every sample arrives, in order.
+  telemetry::Sample s;
+  std::uint64_t next = 0, gaps = 0, taken = 0;
+  const auto t_end = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
+  while (std::chrono::steady_clock::now() < t_end) {
+    while (rt.telemetry().try_pop(s)) {
+      gaps += s.cycle != next;
+      next = s.cycle + 1;
+      ++taken;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  EXPECT_GT(taken, 2 * rt.telemetry().capacity());
+  EXPECT_EQ(gaps, 0u);
+  EXPECT_EQ(rt.snapshot().dropped_telemetry, 0u);
+  // Left full again, the loop still takes a trip at once, and stop() ends it.
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const loop::SendResult trip = rt.trip(std::chrono::milliseconds(1000));
+  EXPECT_TRUE(trip.accepted) << trip.reason;
+  EXPECT_EQ(rt.snapshot().state, RigState::tripped);
+  rt.stop();
+  EXPECT_FALSE(rt.running());
+}
+
 namespace {
 /// A design-model bus whose exchange can be held (the loop thread stalls inside its cycle, as a
 /// descheduled loop on a loaded machine would), to test what senders see while the loop does not run.

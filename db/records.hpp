@@ -85,11 +85,14 @@ struct GainSetRecord {
 };
 
 /// One entry of the "active gain set" history.
+/// One row of the activation history. gain_set_id 0: the active gain set was cleared (`reason`
+/// says why); none is active until the next activation.
 struct GainSetActivation {
   std::int64_t id{};
   std::int64_t gain_set_id{};
   std::int64_t activated_ns{};
   std::string actor;
+  std::string reason;
 };
 
 /// A sample channel of a run. Names: [A-Za-z][A-Za-z0-9_.]{0,63}; unit: up to 16 printable

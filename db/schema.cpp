@@ -52,7 +52,7 @@ struct Migration {
 };
 
 // Migrations are append-only: never edit one that has shipped; add the next instead.
-constexpr std::array<Migration, 5> kMigrations = {{
+constexpr std::array<Migration, 6> kMigrations = {{
     // v1: models, gain sets, runs with channels and sample chunks, events, tokens.
     {R"sql(
 CREATE TABLE models(
@@ -227,6 +227,20 @@ CREATE INDEX sample_summaries_time ON sample_summaries(run_id, permanent, t_end_
 
 INSERT INTO machine_counters(name, value) VALUES ('sample_bytes', 0);
 )sql", backfill_sample_bytes},
+    // v6: the active gain set can be cleared with a reason (a row with no gain set: none is active
+    // from then on), e.g. when the stored one is unstable on the model the server starts with.
+    {R"sql(
+CREATE TABLE gain_set_activations_v6(
+  id           INTEGER PRIMARY KEY,
+  gain_set_id  INTEGER REFERENCES gain_sets(id),
+  activated_ns INTEGER NOT NULL,
+  actor        TEXT    NOT NULL,
+  reason       TEXT    NOT NULL DEFAULT '');
+INSERT INTO gain_set_activations_v6(id, gain_set_id, activated_ns, actor)
+  SELECT id, gain_set_id, activated_ns, actor FROM gain_set_activations;
+DROP TABLE gain_set_activations;
+ALTER TABLE gain_set_activations_v6 RENAME TO gain_set_activations;
+)sql", nullptr},
 }};
 
 }  // namespace

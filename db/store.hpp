@@ -104,6 +104,9 @@ class Store {
   std::vector<GainSetRecord> list_gain_sets(std::optional<std::int64_t> model_id = {}) const;
   /// Appends to the activation history; the latest activation is the active gain set.
   GainSetActivation activate_gain_set(std::int64_t id, const std::string& actor);
+  /// Appends "none active" to the history with the reason: no gain set is active until the next
+  /// activation (the server does this when the stored one no longer holds the current model).
+  GainSetActivation clear_active_gain_set(const std::string& actor, const std::string& reason);
   std::optional<GainSetRecord> active_gain_set() const;
   std::vector<GainSetActivation> activation_history(int limit = 100) const;
 

@@ -131,11 +131,29 @@ GainSetActivation Store::activate_gain_set(std::int64_t id, const std::string& a
   });
 }
 
+GainSetActivation Store::clear_active_gain_set(const std::string& actor, const std::string& reason) {
+  validate::text("actor", actor, 128, /*allow_empty=*/false);
+  validate::text("reason", reason, 4096, /*allow_empty=*/false);
+  return impl_->writer->call([&](sql::Connection& c) {
+    GainSetActivation a;
+    a.activated_ns = now_ns();
+    a.actor = actor;
+    a.reason = reason;
+    auto st = c.prepare("INSERT INTO gain_set_activations(gain_set_id, activated_ns, actor, reason) VALUES (NULL, ?, ?, ?)");
+    st->bind(1, a.activated_ns);
+    st->bind(2, std::string_view(actor));
+    st->bind(3, std::string_view(reason));
+    st->exec();
+    a.id = c.last_insert_rowid();
+    return a;
+  });
+}
+
 std::optional<GainSetRecord> Store::active_gain_set() const {
   auto lease = impl_->reads->acquire();
   auto st = lease->prepare(
       "SELECT gain_set_id FROM gain_set_activations ORDER BY id DESC LIMIT 1");
-  if (!st->step()) return std::nullopt;
+  if (!st->step() || st->column_is_null(0)) return std::nullopt;
   const std::int64_t id = st->column_int(0);
   return detail::load_gain_set(*lease, id);
 }
@@ -144,12 +162,12 @@ std::vector<GainSetActivation> Store::activation_history(int limit) const {
   validate::page_size("limit", limit, kMaxPageSize);
   auto lease = impl_->reads->acquire();
   auto st = lease->prepare(
-      "SELECT id, gain_set_id, activated_ns, actor FROM gain_set_activations "
+      "SELECT id, COALESCE(gain_set_id, 0), activated_ns, actor, reason FROM gain_set_activations "
       "ORDER BY id DESC LIMIT ?");
   st->bind(1, static_cast<std::int64_t>(limit));
   std::vector<GainSetActivation> out;
   while (st->step()) {
-    out.push_back({st->column_int(0), st->column_int(1), st->column_int(2), st->column_text(3)});
+    out.push_back({st->column_int(0), st->column_int(1), st->column_int(2), st->column_text(3), st->column_text(4)});
   }
   return out;
 }

@@ -202,4 +202,26 @@ TEST(GainSets, ActivationHistoryAndActiveMarker) {
   EXPECT_THROW(store.delete_gain_set(b.id), db::Conflict);  // it is in the history
 }
 
+TEST(GainSets, ClearingTheActiveGainSetLeavesNoneActiveAndRecordsWhy) {
+  db_test::TempDb tmp;
+  db::Store store(tmp.path());
+  const auto m = store.create_model("rig", {{"m_kg", 2.5}}, {});
+  const auto a = store.create_gain_set(lqr_on(m.id));
+  store.activate_gain_set(a.id, "alice");
+  const auto cleared = store.clear_active_gain_set("server", "unstable on the current model 2");
+  EXPECT_EQ(cleared.gain_set_id, 0);
+  EXPECT_FALSE(store.active_gain_set().has_value());
+  EXPECT_FALSE(store.get_gain_set(a.id).active);
+  const auto history = store.activation_history();
+  ASSERT_EQ(history.size(), 2u);
+  EXPECT_EQ(history[0].gain_set_id, 0);
+  EXPECT_EQ(history[0].actor, "server");
+  EXPECT_EQ(history[0].reason, "unstable on the current model 2");
+  EXPECT_EQ(history[1].gain_set_id, a.id);
+  EXPECT_EQ(history[1].reason, "");
+  EXPECT_THROW(store.clear_active_gain_set("server", ""), db::InvalidArgument);
+  store.activate_gain_set(a.id, "alice");
+  EXPECT_EQ(store.active_gain_set()->id, a.id);
+}
+
 }  // namespace

@@ -164,12 +164,19 @@ int main(int argc, char** argv) {
     ctx.auth = &auth;
     ctx.store = &store;
     ctx.hub = &hub;
-    server::jobs::JobPool jobs(1, 16, [&hub](const server::jobs::JobInfo& j) {
+    const server::jobs::JobPoolOptions job_options{
+        .workers = 1, .queue_limit = 16, .keep_records = true,
+        .time_limit = std::chrono::milliseconds(static_cast<std::int64_t>(config.job_time_limit_s * 1000.0)), .nice = 0};
+    server::jobs::JobPool jobs(job_options, [&hub](const server::jobs::JobInfo& j) {
       nlohmann::json job = {{"id", j.id}, {"kind", j.kind}, {"status", server::jobs::to_string(j.status)}, {"progress", j.progress}};
       if (!j.detail.empty()) job["detail"] = j.detail;
       hub.broadcast({{"op", "job"}, {"job", job}});
     });
     ctx.jobs = &jobs;
+    // Heavy reads: a few threads at nice 10, so the I/O threads (trips, rig commands) and the
+    // telemetry pump get the CPU first on a busy machine; 503 when 32 wait.
+    server::jobs::JobPool reads({.workers = config.read_threads, .queue_limit = 32, .keep_records = false, .nice = 10});
+    ctx.reads = &reads;
     server::api::StreamIdentificationAnnouncer identification_announcer(hub);
     ctx.identification_announcer = &identification_announcer;
 
@@ -210,6 +217,7 @@ int main(int argc, char** argv) {
     http.stop();
     if (rig) rig->shutdown();
     jobs.shutdown();
+    reads.shutdown();
     ctx.log_event("state_change", "server", {{"server", "stopped"}});
     ctx.rig = nullptr;
     rig.reset();

@@ -45,7 +45,8 @@ ServerConfig parse_server_config(const json& doc) {
   static const char* known[] = {"bind",          "port",           "db",
                                 "config_dir",    "web_dir",        "rig",       "rig_clock",
                                 "io_threads",    "control_lease_s", "body_limit_bytes",
-                                "ws_send_queue_bytes", "max_speed_rpm", "allowed_origins", "tokens", "_comment"};
+                                "ws_send_queue_bytes", "max_speed_rpm", "job_time_limit_s", "read_threads",
+                                "allowed_origins", "tokens", "_comment"};
   for (auto it = doc.begin(); it != doc.end(); ++it) {
     bool ok = false;
     for (const char* k : known) ok = ok || it.key() == k;
@@ -68,6 +69,8 @@ ServerConfig parse_server_config(const json& doc) {
   c.ws_send_queue_bytes = static_cast<std::size_t>(get_number(doc, "ws_send_queue_bytes", static_cast<double>(c.ws_send_queue_bytes), 64 << 10, 256 << 20));
   // Up to the nominal speed of Table 1; the rotor's first bending mode is not known before step VI.
   c.max_speed_rpm = get_number(doc, "max_speed_rpm", c.max_speed_rpm, 1, 30000);
+  c.job_time_limit_s = get_number(doc, "job_time_limit_s", c.job_time_limit_s, 0.1, 3600);
+  c.read_threads = static_cast<int>(get_number(doc, "read_threads", c.read_threads, 1, 8));
   if (auto it = doc.find("allowed_origins"); it != doc.end()) {
     if (!it->is_array()) throw ServerConfigError("allowed_origins", "allowed_origins must be an array of strings");
     for (const auto& o : *it) {

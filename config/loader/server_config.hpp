@@ -37,6 +37,13 @@ struct ServerConfig {
   /// Highest rotation speed POST /api/rig/rotate accepts during commissioning. Rotation tests run
   /// far below the machine's nominal 30 000 r/min (Table 1); the paper's are at 150 and 300 r/min.
   double max_speed_rpm = 3000.0;
+  /// A design or step IV simulation running longer than this is stopped and answered 504: bounds
+  /// how long one request can hold the single job worker (the 5 s step IV on the design model at
+  /// the lowest sample time takes ≈ 6 s on the loaded 2-core development machine).
+  double job_time_limit_s = 60.0;
+  /// Threads of the read pool (heavy reads: sample ranges, exports, long lists). Each read holds
+  /// up to ≈ 60 MB (a .mat window of 500 000 samples), so this bounds their memory too.
+  int read_threads = 2;
   std::vector<std::string> allowed_origins;
   std::vector<ServerTokenConfig> tokens;
 };

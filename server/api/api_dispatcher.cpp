@@ -58,9 +58,10 @@ void ApiDispatcher::dispatch(http::ApiRequest request, std::function<void(http::
     return done(problem_for(std::current_exception(), request.path));
   }
   auto authorize = [this](http::ApiRequest& r, http::Access a) { ctx_.auth->authorize(r, a); };
-  if (route->execution == http::Execution::io_thread || ctx_.jobs == nullptr) {
-    return done(http::run_route(*route, request, authorize, problem_for));
-  }
+  jobs::JobPool* pool = route->execution == http::Execution::job    ? ctx_.jobs
+                        : route->execution == http::Execution::read ? ctx_.reads
+                                                                     : nullptr;
+  if (pool == nullptr) return done(http::run_route(*route, request, authorize, problem_for));
   // Authorise on the I/O thread (cheap, and a refused request never occupies a worker).
   try {
     authorize(request, route->access);
@@ -71,10 +72,14 @@ void ApiDispatcher::dispatch(http::ApiRequest request, std::function<void(http::
   const std::string actor = request.principal ? request.principal->name : "";
   auto shared_request = std::make_shared<http::ApiRequest>(std::move(request));
   auto shared_done = std::make_shared<std::function<void(http::ApiResponse)>>(std::move(done));
-  const auto id = ctx_.jobs->submit(kind, actor, [route, shared_request, shared_done] {
+  const auto id = pool->submit(kind, actor, [route, shared_request, shared_done] {
     http::ApiResponse response;
     try {
+      jobs::JobPool::check_stop();  // cancelled while it was queued
       response = route->handler(*shared_request);
+    } catch (const jobs::JobStopped&) {
+      (*shared_done)(problem_for(std::current_exception(), shared_request->path));
+      throw;  // the job's record: cancelled, or failed at its time limit
     } catch (...) {
       response = problem_for(std::current_exception(), shared_request->path);
     }
@@ -84,7 +89,9 @@ void ApiDispatcher::dispatch(http::ApiRequest request, std::function<void(http::
     if (failed) throw std::runtime_error(detail);  // marks the job failed in its record
   });
   if (!id) {
-    (*shared_done)(http::problem_response(503, "job queue is full; retry later", "", shared_request->path));
+    (*shared_done)(http::problem_response(503, pool == ctx_.jobs ? "job queue is full; retry later"
+                                                                 : "the server is busy with other large reads; retry later",
+                                          "", shared_request->path));
   }
 }
 

@@ -61,7 +61,9 @@ json build_openapi(const http::Router& router) {
                          : route.access == http::Access::operator_role ? "operator"
                                                                        : "operator holding control";
     op["x-access"] = access;
-    op["x-runs-on"] = route.execution == http::Execution::job ? "job pool" : "io thread";
+    op["x-runs-on"] = route.execution == http::Execution::job    ? "job pool"
+                      : route.execution == http::Execution::read ? "read pool"
+                                                                 : "io thread";
     std::string method = route.method;
     for (auto& c : method) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     paths[route.pattern][method] = op;

@@ -7,6 +7,7 @@
 #include "rt/design/design_error.hpp"
 #include "server/app/errors.hpp"
 #include "server/http/problem.hpp"
+#include "server/jobs/job_pool.hpp"
 
 namespace server::api {
 
@@ -26,6 +27,8 @@ http::ApiResponse problem_for(std::exception_ptr error, const std::string& insta
     return problem_response(422, e.what(), e.field(), instance);
   } catch (const app::Unavailable& e) {
     return problem_response(503, e.what(), e.field(), instance);
+  } catch (const jobs::JobStopped& e) {
+    return problem_response(e.why() == jobs::JobStopped::Why::cancelled ? 409 : 504, e.what(), "", instance);
   } catch (const rt::design::DesignError& e) {
     return problem_response(422, e.what(), e.field(), instance);
   } catch (const cfg::ConfigError& e) {

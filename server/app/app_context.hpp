@@ -37,7 +37,8 @@ struct AppContext {
   auth::Authenticator* auth = nullptr;
   db::Store* store = nullptr;
   stream::StreamHub* hub = nullptr;
-  jobs::JobPool* jobs = nullptr;
+  jobs::JobPool* jobs = nullptr;   ///< designs, simulations (recorded, cancellable, time-limited)
+  jobs::JobPool* reads = nullptr;  ///< heavy reads off the I/O threads (Execution::read)
   RigService* rig = nullptr;  ///< null when no rig is running (rig endpoints answer 503)
   /// How identification jobs reach clients (the API layer's stream messages); required by a rig.
   IdentificationAnnouncer* identification_announcer = nullptr;

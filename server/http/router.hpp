@@ -24,7 +24,9 @@ enum class Access {
 /// Where the handler runs.
 enum class Execution {
   io_thread,  ///< quick: runs on the connection's I/O thread
-  job,        ///< may take long (design, simulation, export): runs on the job pool
+  job,        ///< may take long (design, simulation): runs on the job pool, recorded, cancellable
+  read,       ///< reads much stored data (sample ranges, exports, long lists): runs on the read pool,
+              ///< off the I/O threads, so a trip or a rig command never waits behind it
 };
 
 using Handler = std::function<ApiResponse(ApiRequest&)>;

@@ -11,6 +11,7 @@
 #include <boost/asio/thread_pool.hpp>
 
 #include "server/net/detail/beast_common.hpp"
+#include "server/jobs/job_pool.hpp"
 #include "server/net/detail/http_session.hpp"
 
 namespace server::net {
@@ -46,6 +47,7 @@ struct HttpServer::Impl {
   // Produces streamed response bodies (blocking storage reads) off the I/O threads. Declared after
   // ioc: tasks still queued here hold sessions, which must be destroyed while ioc exists.
   asio::thread_pool body_pool{1};
+  static constexpr int kBodyThreadNice = 10;
   std::vector<std::thread> threads;
   unsigned short bound_port = 0;
 };
@@ -69,6 +71,9 @@ void HttpServer::start() {
     throw std::runtime_error("cannot listen on " + im.options.bind_address + ":" +
                              std::to_string(im.options.port) + ": " + ec.message());
   im.bound_port = im.acceptor.local_endpoint().port();
+  // The body thread reads storage and formats text for big answers: it yields the CPU to the I/O
+  // threads, which carry trips and rig commands (the read pool's workers run at the same nice).
+  asio::post(im.body_pool, [] { jobs::set_this_thread_nice(Impl::kBodyThreadNice); });
   im.do_accept();
   const int n = im.options.io_threads < 1 ? 1 : im.options.io_threads;
   for (int i = 0; i < n; ++i) im.threads.emplace_back([&im] { im.ioc.run(); });

@@ -1,3 +1,4 @@
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -390,7 +391,7 @@ TEST(StaticFiles, ServesWithTypesAndRefusesTraversal) {
 
 // ---- job pool ---------------------------------------------------------------------------------
 TEST(JobPool, RunsOffThreadBoundedQueueAndRecordsFailures) {
-  jobs::JobPool pool(1, 2);
+  jobs::JobPool pool({.workers = 1, .queue_limit = 2});
   std::mutex m;
   std::condition_variable cv;
   bool release = false;
@@ -416,6 +417,40 @@ TEST(JobPool, RunsOffThreadBoundedQueueAndRecordsFailures) {
   ASSERT_TRUE(c);
   EXPECT_EQ(c->status, jobs::JobState::failed);
   EXPECT_EQ(c->detail, "boom");
+}
+
+TEST(JobPool, CancelsQueuedAndRunningJobsAndStopsOneAtItsTimeLimit) {
+  jobs::JobPool pool({.workers = 1, .queue_limit = 4, .time_limit = std::chrono::milliseconds(300)});
+  std::atomic<bool> started{false};
+  // A job that checks for a stop between steps, as the step IV simulation does every 1000 cycles.
+  auto steps = [&started] {
+    started = true;
+    for (int k = 0; k < 200'000; ++k) {
+      jobs::JobPool::check_stop();
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+  };
+  const auto running = pool.submit("running", "op", steps);
+  const auto queued = pool.submit("queued", "op", [] { jobs::JobPool::check_stop(); });
+  ASSERT_TRUE(running && queued);
+  while (!started) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  const auto q = pool.cancel(*queued, "alice");
+  ASSERT_TRUE(q);
+  EXPECT_EQ(q->status, jobs::JobState::cancelled);
+  const auto r = pool.cancel(*running, "alice");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, jobs::JobState::cancelling);
+  EXPECT_FALSE(pool.cancel(999, "alice"));
+  const auto limited = pool.submit("limited", "op", steps);  // 20 s of steps, limit 0.3 s
+  ASSERT_TRUE(limited);
+  pool.shutdown();
+  EXPECT_EQ(pool.get(*running)->status, jobs::JobState::cancelled);
+  EXPECT_NE(pool.get(*running)->detail.find("cancelled by 'alice'"), std::string::npos) << pool.get(*running)->detail;
+  EXPECT_EQ(pool.get(*queued)->status, jobs::JobState::cancelled);
+  EXPECT_EQ(pool.get(*limited)->status, jobs::JobState::failed);
+  EXPECT_NE(pool.get(*limited)->detail.find("time limit of 0.3"), std::string::npos) << pool.get(*limited)->detail;
+  EXPECT_FALSE(jobs::JobPool::stop_requested());  // outside a job
+  EXPECT_NO_THROW(jobs::JobPool::check_stop());
 }
 
 }  // namespace

@@ -105,6 +105,11 @@ LiftupResult run_liftup(bus::Bus& bus, const LoopConfig& config, const control::
   for (auto& p : tr.position_m) p.reserve(reserve);
   std::uint64_t idx = 0;
   for (std::uint64_t k = 0; k < n_run; ++k) {
+    if (options.stop_requested && k % LiftupOptions::kStopCheckCycles == 0 && options.stop_requested()) {
+      result.stopped = true;
+      result.failures.push_back("stopped before the end of the simulation");
+      return result;
+    }
     loop.cycle(clock.wait_next());
     if (loop.state() == control::RigState::levitating) result.reached_levitation = true;
     while (loop.telemetry().try_pop(s)) {

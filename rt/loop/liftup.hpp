@@ -16,6 +16,7 @@
 /// Pass/fail compares each with `LiftupRequirements`; every failed requirement is listed by name.
 
 #include <array>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,10 @@ struct LiftupOptions {
   double settle_before_s = 0.01;            ///< time landed before the command (drives idle)
   double steady_window_s = 0.2;             ///< final window for RMS current and final error
   int trace_decimation = 1;                 ///< keep every n-th sample in the traces
+  /// Asked every kStopCheckCycles cycles; true stops the simulation (result.stopped, no metrics):
+  /// how a job that runs it is cancelled or held to its time limit.
+  std::function<bool()> stop_requested;
+  static constexpr std::uint64_t kStopCheckCycles = 1000;
 };
 
 struct LiftupTraces {
@@ -71,6 +76,7 @@ struct LiftupResult {
   LiftupTraces traces;
   double wall_time_s = 0.0;                  ///< CPU wall time of the simulation
   double simulated_time_s = 0.0;
+  bool stopped = false;                      ///< options.stop_requested ended it early
 };
 
 /// Computes metrics and pass/fail from traces whose time axis starts at the lift command.

@@ -55,7 +55,11 @@ std::vector<ParameterIssue> validate_machine_parameters(const MachineParameters&
   const bool gap_ok = check.in_range("air_gap_m", p.air_gap_m, 1e-6, 0.1, "m");
   const bool clearance_ok = check.in_range("backup_clearance_m", p.backup_clearance_m, 1e-6, 0.1, "m");
   const bool limit_ok = check.in_range("drive_current_limit_a", p.drive_current_limit_a, 1e-3, 1e4, "A");
-  const bool ts_ok = check.in_range("sample_time_s", p.sample_time_s, 1e-7, 0.1, "s");
+  // The lower bound keeps a step IV simulation (≤ 5 s of loop time, one loop cycle per sample)
+  // at ≤ 5e5 cycles, ≈ 6 s of one core on the loaded development machine; at 1e-7 s the same
+  // simulation took 119 s of the single job worker. No fieldbus cycles a machine like this faster
+  // than 100 kHz.
+  const bool ts_ok = check.in_range("sample_time_s", p.sample_time_s, 1e-5, 0.1, "s");
   check.in_range("gravity_m_per_s2", p.gravity_m_per_s2, 0.0, 100.0, "m/s^2");
 
   check.in_range("axial.mass_kg", p.axial.mass_kg, 1e-3, 1e4, "kg");

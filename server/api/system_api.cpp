@@ -140,6 +140,21 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
                 return ApiResponse::json(200, job_json(*j).dump());
               },
               {"One job.", "", {}, {404}}});
+
+  // Cancelling changes nothing but the job it stops, so like a trip it needs the operator role,
+  // not control: whoever watches a design or simulation hog the worker may stop it.
+  router.add({"DELETE", "/api/jobs/{id}", http::Access::operator_role, http::Execution::io_thread,
+              [&ctx](ApiRequest& r) {
+                http::reject_unknown_query(r, {});
+                const auto id = http::parse_path_id(r, "id");
+                auto j = ctx.jobs ? ctx.jobs->cancel(static_cast<std::uint64_t>(id), r.principal->name) : std::nullopt;
+                if (!j) throw ApiError(404, "no job with id " + std::to_string(id), "id");
+                ctx.log_event("job", r.principal->name, {{"action", "cancel"}, {"job_id", id}, {"status", jobs::to_string(j->status)}});
+                return ApiResponse::json(200, job_json(*j).dump());
+              },
+              {"Cancel a job: a queued one never runs, a running one stops at its next step; its request is "
+               "answered 409 naming who cancelled it, and nothing is stored. A finished job is left as it is.",
+               "", {}, {404}}});
 }
 
 }  // namespace server::api

@@ -6,6 +6,7 @@
 #include "rt/design/gain_set_conversion.hpp"
 #include "server/app/gainset_service.hpp"
 #include "server/app/json_matrix.hpp"
+#include "server/jobs/job_pool.hpp"
 
 namespace server::app {
 
@@ -27,6 +28,7 @@ db::GainSetRecord create_design(AppContext& ctx, const CurrentModel& model, rt::
   const auto analysis = rt::design::analyse_closed_loop(design);
   const auto axial = rt::design::design_axial_pid(model.parameters.axial);
   const auto gains = rt::design::to_radial_gain_set(design);  // must fit the runtime's bounded matrices
+  jobs::JobPool::check_stop();  // cancelled or past its time limit during the design: store nothing
 
   db::GainSetInput input;
   input.model_id = model.record.id;

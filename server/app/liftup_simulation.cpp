@@ -56,7 +56,10 @@ LiftupSimulation simulate_liftup(AppContext& ctx, const LiftupSimulationRequest&
     if (!active) throw FieldError("gainset_id", "", "is required (no gain set is active)", FieldError::Kind::malformed);
     gs = *active;
   }
-  const rt::loop::LiftupOptions& options = request.options;
+  rt::loop::LiftupOptions options = request.options;
+  // Cancellation (DELETE /api/jobs/{id}) and the job time limit stop the simulation between cycles;
+  // check_stop then answers why, before anything is stored.
+  options.stop_requested = [] { return jobs::JobPool::stop_requested(); };
   // Step IV simulates the design model the gain set was designed on (the run records it).
   CurrentModel model{ctx.store->get_model(gs.model_id), {}};
   model.parameters = cfg::parse_machine_parameters(model.record.parameters);
@@ -69,6 +72,7 @@ LiftupSimulation simulate_liftup(AppContext& ctx, const LiftupSimulationRequest&
   if (ctx.jobs) ctx.jobs->report_progress(0.1);
   auto result =
       rt::loop::run_liftup(bus, loop_config_for(model.parameters), radial, axial, options, requirements.limits);
+  jobs::JobPool::check_stop();
   if (ctx.jobs) ctx.jobs->report_progress(0.7);
 
   json metrics = {{"ends", json::array({end_metrics_json(result.ends[0]), end_metrics_json(result.ends[1])})},

@@ -21,3 +21,5 @@ bc_add_server_process_test(test_rotation_revolutions.py TIMEOUT 120)
 # The database's disk fills up while a lift-up records: rotor stays up, health degraded, causes named.
 # Mounts a 24 MiB tmpfs (root); skipped with a message where it cannot.
 bc_add_server_process_test(test_storage_full.py TIMEOUT 120 SKIP_RETURN_CODE 77)
+# Jobs: bounded model ranges, cancellation, per-job time limit.
+bc_add_server_process_test(test_job_limits.py TIMEOUT 300)

@@ -38,6 +38,7 @@ class Server:
     def __init__(self, binary, repo, tmp, port):
         self.binary, self.repo, self.tmp, self.port = binary, repo, tmp, port
         self.proc = None
+        self.extra_args = []  # e.g. ["--rig", "ethercat:ecm"]
 
     def start(self):
         log = open(os.path.join(self.tmp, "server.log"), "a")
@@ -45,7 +46,7 @@ class Server:
             [self.binary, "--server-config", os.path.join(self.tmp, "server.json"),
              "--config", os.path.join(self.repo, "config"), "--port", str(self.port),
              "--db", os.path.join(self.tmp, "bc.sqlite"), "--web", os.path.join(self.repo, "web"),
-             "--rig-clock", os.environ.get("BC_RIG_CLOCK", "virtual")],
+             "--rig-clock", os.environ.get("BC_RIG_CLOCK", "virtual")] + self.extra_args,
             stdout=log, stderr=subprocess.STDOUT, cwd=self.repo)
         for _ in range(300):
             try:
@@ -93,6 +94,43 @@ def configured_server(args, tmp, control_lease_s=60):
                    "tokens": [{"name": "op", "role": "operator", "token": OP},
                               {"name": "viewer", "role": "viewer", "token": VIEW}]}, f)
     return Server(args.server, args.repo, tmp, PORT)
+
+
+def rig_state():
+    return request("GET", "/api/rig/state", token=VIEW)[1]
+
+
+def wait_state(want, timeout_s=60.0):
+    """Polls /api/rig/state until its state is in `want` (a set); returns the last state read."""
+    deadline = time.time() + timeout_s
+    s = None
+    while time.time() < deadline:
+        s = rig_state()
+        if s["state"] in want:
+            return s
+        time.sleep(0.05)
+    return s
+
+
+def run_server_test(args, prefix, body):
+    """Runs body(server, tmp) against a configured server (not started) in a new temporary folder,
+    kills the server if body left it running, keeps the folder when a check failed; the exit status."""
+    tmp = tempfile.mkdtemp(prefix=prefix)
+    server = configured_server(args, tmp)
+    try:
+        body(server, tmp)
+    finally:
+        if server.proc and server.proc.poll() is None:
+            server.proc.kill()
+            server.proc.wait()
+        if failures:
+            print(f"logs kept in {tmp}")
+        else:
+            shutil.rmtree(tmp, ignore_errors=True)
+    if failures:
+        print(f"{len(failures)} failures")
+        return 1
+    return 0
 
 
 def request(method, path, body=None, token=None, headers=None, port=None, raw=None):

@@ -36,6 +36,18 @@ TEST(MachineParameters, EveryBadFieldIsNamedWithItsValue) {
   EXPECT_NE(text.find("axial.current_stiffness_n_per_a = -3"), std::string::npos) << text;
 }
 
+TEST(MachineParameters, SampleTimeIsBoundedSoAStepIvSimulationStaysBounded) {
+  // 5 s of step IV at the lower bound is 5e5 loop cycles; below it the same request would run for
+  // minutes on the one job worker (1e-7 s: 5e7 cycles).
+  MachineParameters p;
+  p.sample_time_s = 1e-5;
+  EXPECT_FALSE(has_issue(rt::model::validate_machine_parameters(p), "sample_time_s"));
+  p.sample_time_s = 9.9e-6;
+  EXPECT_TRUE(has_issue(rt::model::validate_machine_parameters(p), "sample_time_s"));
+  p.sample_time_s = 1e-7;
+  EXPECT_TRUE(has_issue(rt::model::validate_machine_parameters(p), "sample_time_s"));
+}
+
 TEST(MachineParameters, UnitMistakesAndInconsistenciesAreCaught) {
   MachineParameters p;
   p.position_stiffness_n_per_m = 672e9;  // N/mm typed as N/µm

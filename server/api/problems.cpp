@@ -29,6 +29,8 @@ http::ApiResponse problem_for(std::exception_ptr error, const std::string& insta
     return problem_response(503, e.what(), e.field(), instance);
   } catch (const jobs::JobStopped& e) {
     return problem_response(e.why() == jobs::JobStopped::Why::cancelled ? 409 : 504, e.what(), "", instance);
+  } catch (const app::NotTaken& e) {
+    return problem_response(504, e.what(), e.field(), instance, {{"state", e.rig_state()}});
   } catch (const rt::design::DesignError& e) {
     return problem_response(422, e.what(), e.field(), instance);
   } catch (const cfg::ConfigError& e) {

@@ -12,6 +12,8 @@
 ///   Rejected    the request as a whole cannot be done (a fit or redesign failed, matrices that do
 ///               not fit); the message says why
 ///   Unavailable what the request needs is not running (no rig, shutting down, no model yet)
+///   NotTaken    the realtime loop did not take a command in time (a stalled loop thread): nothing
+///               was applied; carries the rig state at that moment
 ///
 /// Every message is a full sentence an operator can act on; FieldError's also names the field.
 
@@ -54,6 +56,16 @@ class Rejected : public DomainError {
 class Unavailable : public DomainError {
  public:
   using DomainError::DomainError;
+};
+
+class NotTaken : public DomainError {
+ public:
+  NotTaken(const std::string& message, std::string rig_state) : DomainError(message), rig_state_(std::move(rig_state)) {}
+  /// The rig's state when the wait ended ("levitating").
+  const std::string& rig_state() const noexcept { return rig_state_; }
+
+ private:
+  std::string rig_state_;
 };
 
 class FieldError : public DomainError {

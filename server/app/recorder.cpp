@@ -4,11 +4,9 @@
 #include <cmath>
 #include <iostream>
 
-#include "db/errors.hpp"
 #include "config/loader/machine_config.hpp"
 #include "db/store.hpp"
 #include "server/app/app_context.hpp"
-#include "server/app/errors.hpp"
 
 namespace server::app {
 
@@ -16,7 +14,7 @@ using nlohmann::json;
 
 namespace {
 constexpr double kSampleRateHz = 20000.0;
-const rt::loop::LiftupOptions kMetricOptions{};
+constexpr std::int64_t kCloseRetryNs = 1'000'000'000;
 }  // namespace
 
 std::vector<db::ChannelSpec> telemetry_channel_specs() {
@@ -27,126 +25,143 @@ std::vector<db::ChannelSpec> telemetry_channel_specs() {
 
 Recorder::Recorder(AppContext& ctx) : ctx_(ctx) {}
 
-std::int64_t Recorder::begin(db::RunStart start) {
+Recorder::~Recorder() = default;
+
+void Recorder::arm(std::uint64_t from_cycle) {
   std::lock_guard lock(mutex_);
-  if (run_id_) throw Busy("run " + std::to_string(*run_id_) + " is still recording");
+  armed_.emplace();
+  armed_->from_cycle = from_cycle;
+  armed_->samples.reserve(4096);
+}
+
+void Recorder::disarm() {
+  std::lock_guard lock(mutex_);
+  armed_.reset();
+}
+
+std::int64_t Recorder::begin(db::RunStart start, std::uint64_t command_cycle) {
   start.channels = telemetry_channel_specs();
   start.sample_rate_hz = kSampleRateHz;
   start.started_ns = now_ns();
   // The drive limit the lift-up is judged against is the run's model's (machine.json lineage).
   SourcedRequirements requirements;
-  if (start.model_id) {
-    requirements = liftup_requirements_for(
-        cfg::parse_machine_parameters(ctx_.store->get_model(*start.model_id).parameters), start.model_id);
-  } else {
-    requirements = liftup_requirements_for(rt::model::MachineParameters{}, std::nullopt);
-    requirements.peak_current_source = "rt::model::MachineParameters default drive_current_limit_a (run has no model)";
+  try {
+    if (start.model_id) {
+      requirements = liftup_requirements_for(
+          cfg::parse_machine_parameters(ctx_.store->get_model(*start.model_id).parameters), start.model_id);
+    } else {
+      requirements = liftup_requirements_for(rt::model::MachineParameters{}, std::nullopt);
+      requirements.peak_current_source = "rt::model::MachineParameters default drive_current_limit_a (run has no model)";
+    }
+    const auto run = ctx_.store->begin_run(start);
+    std::lock_guard lock(mutex_);
+    const std::uint64_t first_cycle = command_cycle + 1;
+    open_.push_back(std::make_unique<RunRecording>(ctx_, run.id, run.started_ns, command_cycle, first_cycle,
+                                                   std::move(requirements)));
+    // What the pump handed over meanwhile, in its order: the new run's part from its first cycle
+    // (older runs had their share as it came).
+    RunRecording& recording = *open_.back();
+    std::optional<Armed> held = std::move(armed_);
+    armed_.reset();
+    if (held) {
+      armed_overflow_ = held->overflow;
+      std::size_t e = 0;
+      for (const auto& sample : held->samples) {
+        for (; e < held->events.size() && held->events[e].cycle < sample.cycle; ++e) apply_event(recording, held->events[e]);
+        if (recording.contains(sample.cycle)) recording.add(sample);
+      }
+      for (; e < held->events.size(); ++e) apply_event(recording, held->events[e]);
+    }
+    close_complete_locked();
+    return run.id;
+  } catch (...) {
+    disarm();
+    throw;
   }
-  const auto run = ctx_.store->begin_run(start);
-  requirements_ = std::move(requirements);
-  run_id_ = run.id;
-  started_ns_ = run.started_ns;
-  first_time_s_ = -1.0;
-  next_sample_ = 0;
-  chunk_.assign(rt::telemetry::kChannelCount * kChunkSamples, 0.f);
-  chunk_count_ = 0;
-  chunks_written_ = chunks_dropped_ = 0;
-  traces_ = {};
-  levitating_at_s_.reset();
-  return run.id;
 }
 
 void Recorder::add(const rt::telemetry::Sample* samples, std::size_t n) {
   std::lock_guard lock(mutex_);
-  if (!run_id_) return;
-  const std::size_t channels = rt::telemetry::kChannelCount;
-  for (std::size_t s = 0; s < n; ++s) {
-    const auto& sample = samples[s];
-    if (first_time_s_ < 0) first_time_s_ = sample.time_s;
-    if (chunk_count_ == 0) {
-      chunk_first_ = next_sample_;
-      chunk_t0_ns_ = started_ns_ + static_cast<std::int64_t>(std::llround((sample.time_s - first_time_s_) * 1e9));
+  for (std::size_t k = 0; k < n; ++k) add_locked(samples[k]);
+  close_complete_locked();
+}
+
+void Recorder::add_locked(const rt::telemetry::Sample& sample) {
+  if (armed_ && sample.cycle >= armed_->from_cycle) {
+    if (armed_->samples.size() < kArmedSamples) armed_->samples.push_back(sample);
+    else ++armed_->overflow;
+  }
+  RunRecording* owner = nullptr;
+  for (auto it = open_.rbegin(); it != open_.rend(); ++it) {
+    if (!(*it)->contains(sample.cycle)) {
+      // Past its end cycle: its own samples are all in, even if the ring dropped the last ones.
+      if ((*it)->ended() && sample.cycle > (*it)->first_cycle()) (*it)->end_now({}, {});
+      continue;
     }
-    for (std::size_t c = 0; c < channels; ++c)
-      chunk_[c * kChunkSamples + chunk_count_] = static_cast<float>(rt::telemetry::channel_value(sample, c));
-    ++chunk_count_;
-    ++next_sample_;
-    if (chunk_count_ == kChunkSamples) flush_chunk_locked();
-    const double t = sample.time_s - first_time_s_;
-    if (t <= kMetricOptions.duration_s) {
-      traces_.time_s.push_back(t);
-      for (int i = 0; i < 4; ++i) traces_.position_m[i].push_back(sample.position_m[i]);
-      for (int e = 0; e < 2; ++e)
-        for (int k = 0; k < 2; ++k) {
-          traces_.current_dq_a[e][k].push_back(sample.current_meas_dq_a[e][k]);
-          traces_.current_ref_dq_a[e][k].push_back(sample.current_ref_dq_a[e][k]);
-        }
-      traces_.state.push_back(sample.state);
+    if (!owner) {
+      owner = it->get();
+    } else if (!(*it)->ended()) {
+      // A newer run owns this cycle, so the older one ended before it began; its end event would
+      // have been handed over before this sample: it was lost.
+      (*it)->end_now("aborted", "the loop's event that ended this run was not received");
     }
   }
+  if (owner) owner->add(sample);
 }
 
-void Recorder::flush_chunk_locked() {
-  if (!run_id_ || chunk_count_ == 0) return;
-  db::ChunkInput chunk;
-  chunk.first_sample = chunk_first_;
-  chunk.t0_ns = chunk_t0_ns_;
-  chunk.count = static_cast<std::int64_t>(chunk_count_);
-  const std::size_t channels = rt::telemetry::kChannelCount;
-  chunk.data.resize(channels * chunk_count_);
-  for (std::size_t c = 0; c < channels; ++c)
-    std::copy_n(chunk_.begin() + static_cast<std::ptrdiff_t>(c * kChunkSamples), chunk_count_,
-                chunk.data.begin() + static_cast<std::ptrdiff_t>(c * chunk_count_));
-  chunk_count_ = 0;
-  try {
-    if (ctx_.store->try_append_chunk(*run_id_, std::move(chunk))) ++chunks_written_;
-    else ++chunks_dropped_;
-  } catch (const std::exception& e) {
-    ++chunks_dropped_;
-    std::cerr << "bc-server: chunk for run " << *run_id_ << " not stored: " << e.what() << "\n";
-  }
-}
-
-void Recorder::mark_levitating(double loop_time_s) {
+void Recorder::on_event(const rt::loop::Event& event) {
   std::lock_guard lock(mutex_);
-  if (run_id_ && first_time_s_ >= 0) levitating_at_s_ = loop_time_s - first_time_s_;
+  on_event_locked(event);
+  close_complete_locked();
 }
 
-json Recorder::metrics_locked() {
-  json m = {{"samples", next_sample_}, {"chunks_written", chunks_written_}, {"chunks_dropped", chunks_dropped_}};
-  if (levitating_at_s_) m["levitating_after_s"] = *levitating_at_s_;
-  if (traces_.time_s.size() > 100) {
-    rt::loop::LiftupResult result;
-    result.reached_levitation = levitating_at_s_.has_value();
-    rt::loop::compute_liftup_metrics(traces_, kMetricOptions, requirements_.limits, result);
-    json ends = json::array();
-    for (const auto& e : result.ends)
-      ends.push_back({{"overshoot_m", e.overshoot_m},
-                      {"settling_time_s", e.settling_time_s},
-                      {"peak_current_a", e.peak_current_a},
-                      {"steady_rms_current_a", e.steady_rms_current_a},
-                      {"final_error_m", e.final_error_m}});
-    m["liftup"] = {{"ends", ends}, {"pass", result.pass}, {"failures", result.failures},
-                   {"requirements", requirements_json(requirements_, result)},
-                   {"window_s", traces_.time_s.back()}};
+void Recorder::on_event_locked(const rt::loop::Event& e) {
+  if (armed_ && e.cycle >= armed_->from_cycle) armed_->events.push_back(e);
+  for (auto it = open_.rbegin(); it != open_.rend(); ++it) {
+    if ((*it)->contains(e.cycle)) {
+      apply_event(**it, e);
+      return;
+    }
   }
-  return m;
 }
 
-void Recorder::finish(const std::string& status, const std::string& detail) {
+void Recorder::apply_event(RunRecording& run, const rt::loop::Event& e) {
+  using rt::control::RigState;
+  if (!run.contains(e.cycle)) return;
+  if (e.kind == rt::loop::EventKind::trip) {
+    run.end_at(e.cycle, "failed", std::string("trip: ") + rt::control::to_string(e.cause));
+  } else if (e.kind == rt::loop::EventKind::state_changed && e.state == RigState::landed) {
+    run.end_at(e.cycle, "completed", "");
+  } else if (e.kind == rt::loop::EventKind::state_changed && e.state == RigState::levitating &&
+             e.previous == RigState::lifting) {
+    run.mark_levitating(e.time_s);
+  }
+}
+
+void Recorder::close_complete_locked() {
+  for (auto it = open_.begin(); it != open_.end();) {
+    if (!(*it)->complete()) {
+      ++it;
+      continue;
+    }
+    last_stats_ = (*it)->stats_json();
+    last_stats_["recording"] = false;
+    if (!(*it)->close()) closing_.push_back(std::move(*it));
+    it = open_.erase(it);
+  }
+  if (closing_.empty()) return;
+  const std::int64_t now = now_ns();
+  if (now < next_close_retry_ns_) return;
+  next_close_retry_ns_ = now + kCloseRetryNs;
+  std::erase_if(closing_, [](const std::unique_ptr<RunRecording>& run) { return run->close(); });
+}
+
+void Recorder::finish_all(const std::string& status, const std::string& detail) {
   std::lock_guard lock(mutex_);
-  if (!run_id_) return;
-  flush_chunk_locked();
-  const auto id = *run_id_;
-  try {
-    ctx_.store->finish_run(id, status, metrics_locked(), detail);
-  } catch (const std::exception& e) {
-    std::cerr << "bc-server: could not close run " << id << ": " << e.what() << "\n";
-  }
-  run_id_.reset();
-  chunk_.clear();
-  chunk_.shrink_to_fit();
-  traces_ = {};
+  armed_.reset();
+  for (auto& run : open_) run->end_now(status, detail);
+  next_close_retry_ns_ = 0;
+  close_complete_locked();
 }
 
 void Recorder::store_capture(const std::vector<rt::telemetry::Sample>& samples, const rt::telemetry::CaptureInfo& info,
@@ -165,7 +180,9 @@ void Recorder::store_capture(const std::vector<rt::telemetry::Sample>& samples, 
   c.actor = "loop";
   {
     std::lock_guard lock(mutex_);
-    c.parent_run_id = run_id_;
+    for (const auto& run : open_)
+      if (run->contains(info.trigger_cycle)) c.parent_run_id = run->run_id();
+    if (!c.parent_run_id && !open_.empty()) c.parent_run_id = open_.back()->run_id();
   }
   if (snapshot.gain_set_id) c.gain_set_id = snapshot.gain_set_id;
   c.software_version = kSoftwareVersion;
@@ -190,13 +207,23 @@ void Recorder::store_capture(const std::vector<rt::telemetry::Sample>& samples, 
 
 std::optional<std::int64_t> Recorder::recording_run_id() const {
   std::lock_guard lock(mutex_);
-  return run_id_;
+  if (open_.empty()) return std::nullopt;
+  return open_.back()->run_id();
+}
+
+std::optional<std::int64_t> Recorder::run_at(std::uint64_t cycle) const {
+  std::lock_guard lock(mutex_);
+  for (auto it = open_.rbegin(); it != open_.rend(); ++it)
+    if ((*it)->contains(cycle)) return (*it)->run_id();
+  if (open_.empty()) return std::nullopt;
+  return open_.back()->run_id();
 }
 
 json Recorder::stats_json() const {
   std::lock_guard lock(mutex_);
-  return {{"recording", run_id_.has_value()}, {"samples", next_sample_},
-          {"chunks_written", chunks_written_}, {"chunks_dropped", chunks_dropped_}};
+  json out = open_.empty() ? last_stats_ : open_.back()->stats_json();
+  out["armed_overflow"] = armed_overflow_;
+  return out;
 }
 
 }  // namespace server::app

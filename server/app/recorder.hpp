@@ -1,13 +1,24 @@
 #pragma once
 /// @file
-/// Records full-rate loop telemetry of a rig run into the store: every channel of
-/// rt::telemetry::Sample as float32, in chunks of 100 ms (2000 samples at 20 kHz), queued with
-/// Store::try_append_chunk so the telemetry pump never blocks (a chunk the writer cannot take is
-/// counted as dropped and reported in the run's metrics). Lift-up metrics (rt::loop) are computed
-/// from the first 0.8 s after the lift command. Trip/touchdown captures become their own runs.
-/// Thread-safe: begin/finish on I/O threads, add/store_capture on the pump thread.
+/// Records the rig's lift-up runs from the loop's telemetry, each exactly over its own cycles.
+///
+/// A lift-up is recorded in three steps, so that a refused lift stores nothing and an accepted one
+/// starts at its command, however far behind the telemetry pump is:
+///   1. `arm(cycle)` before the lift is sent: samples and events from `cycle` on are held in memory
+///      (bounded: kArmedSamples; more are counted, not held);
+///   2. the loop answers; `begin(start, command_cycle)` if it accepted: the run is stored and takes
+///      the held samples from command_cycle + 1 (the first cycle the rotor lifts) on;
+///      `disarm()` if it refused: what was held is dropped, nothing was stored.
+///   3. the run ends with the loop's trip (`failed`, cause) or landing (`completed`) event of a
+///      cycle inside it, once every sample up to that cycle has been added.
+/// The pump hands samples and events in cycle order (telemetry_pump.hpp), so a run never takes a
+/// sample after its end nor misses its own end event. An older run whose end is still in the
+/// pump's backlog when the next lift begins stays open beside the new one until then.
+/// Trip/touchdown captures become their own runs. Thread-safe: arm/begin/disarm on I/O threads,
+/// add/on_event/store_capture on the pump thread, finish_all at shutdown.
 
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -16,52 +27,68 @@
 #include <nlohmann/json.hpp>
 
 #include "db/records.hpp"
-#include "rt/loop/liftup.hpp"
-#include "server/app/liftup_requirements.hpp"
+#include "rt/loop/commands.hpp"
+#include "rt/loop/rig_loop.hpp"
 #include "rt/telemetry/pretrigger_recorder.hpp"
 #include "rt/telemetry/sample.hpp"
+#include "server/app/run_recording.hpp"
 
 namespace server::app {
 
 struct AppContext;
-
-inline constexpr std::size_t kChunkSamples = 2000;
 
 /// Channel specs of a recorded run: every telemetry channel.
 std::vector<db::ChannelSpec> telemetry_channel_specs();
 
 class Recorder {
  public:
+  /// Samples held between arm and begin: 2 s at 20 kHz, far above the loop's answer time (one cycle
+  /// once it runs) plus the store's begin_run. Beyond it the newest are counted in `armed_overflow`.
+  static constexpr std::size_t kArmedSamples = 40'000;
+
   explicit Recorder(AppContext& ctx);
-  /// Begins a run (channels and rate filled in); throws Busy if one is recording.
-  std::int64_t begin(db::RunStart start);
+  ~Recorder();
+
+  void arm(std::uint64_t from_cycle);
+  void disarm();
+  /// Stores the run (channels and rate filled in) and starts it at command_cycle + 1 with what arm()
+  /// held. Throws db errors from begin_run (then nothing is recording).
+  std::int64_t begin(db::RunStart start, std::uint64_t command_cycle);
   void add(const rt::telemetry::Sample* samples, std::size_t n);
-  void mark_levitating(double loop_time_s);
-  /// Writes the partial chunk and closes the run (no-op when none is open).
-  void finish(const std::string& status, const std::string& detail);
+  /// A loop event, after every sample of cycles up to its own: ends or marks the run it falls in.
+  void on_event(const rt::loop::Event& event);
+  /// Closes every open run now with this status (shutdown); retries closes the store refused.
+  void finish_all(const std::string& status, const std::string& detail);
   void store_capture(const std::vector<rt::telemetry::Sample>& samples, const rt::telemetry::CaptureInfo& info,
                      const rt::loop::RuntimeSnapshot& snapshot);
+  /// The newest open run.
   std::optional<std::int64_t> recording_run_id() const;
+  /// The open run whose cycles include `cycle` (an event's run), else the newest.
+  std::optional<std::int64_t> run_at(std::uint64_t cycle) const;
   nlohmann::json stats_json() const;
 
  private:
-  void flush_chunk_locked();
-  nlohmann::json metrics_locked();
+  struct Armed {
+    std::uint64_t from_cycle = 0;
+    std::vector<rt::telemetry::Sample> samples;
+    std::vector<rt::loop::Event> events;
+    std::uint64_t overflow = 0;
+  };
+  void add_locked(const rt::telemetry::Sample& sample);
+  void on_event_locked(const rt::loop::Event& event);
+  /// What a loop event means for one run: its end (trip, landing) or its levitation mark.
+  static void apply_event(RunRecording& run, const rt::loop::Event& event);
+  /// Closes the complete runs (and retries refused closes, at most once a second).
+  void close_complete_locked();
 
   AppContext& ctx_;
   mutable std::mutex mutex_;
-  std::optional<std::int64_t> run_id_;
-  std::int64_t started_ns_ = 0;
-  double first_time_s_ = -1.0;
-  std::int64_t next_sample_ = 0;
-  std::vector<float> chunk_;  // planar, channels × kChunkSamples
-  std::size_t chunk_count_ = 0;
-  std::int64_t chunk_first_ = 0;
-  std::int64_t chunk_t0_ns_ = 0;
-  std::uint64_t chunks_written_ = 0, chunks_dropped_ = 0;
-  rt::loop::LiftupTraces traces_;
-  SourcedRequirements requirements_;  ///< limits of the run's model (drive limit) + defaults
-  std::optional<double> levitating_at_s_;
+  std::optional<Armed> armed_;
+  std::vector<std::unique_ptr<RunRecording>> open_;     ///< oldest first
+  std::vector<std::unique_ptr<RunRecording>> closing_;  ///< ended; the store refused the final write
+  std::int64_t next_close_retry_ns_ = 0;
+  nlohmann::json last_stats_ = {{"recording", false}, {"samples", 0}, {"chunks_written", 0}, {"chunks_dropped", 0}};
+  std::uint64_t armed_overflow_ = 0;
 };
 
 }  // namespace server::app

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <numbers>
 #include <stdexcept>
 #include <thread>
@@ -69,7 +70,8 @@ RuntimeRigService::RuntimeRigService(AppContext& ctx, const rt::model::MachinePa
       pump_(runtime_, *ctx.hub, recorder_, taps_, [this](const rt::loop::Event& e) { handle_event(e); }),
       rotations_(ctx, taps_, machine.sample_time_s, machine.backup_clearance_m, runtime_.config().frame) {
   const bool wall = ctx.config.rig_clock == "wall";
-  auto started = runtime_.start({.clock = wall ? rt::loop::ClockKind::wall : rt::loop::ClockKind::virtual_fast});
+  auto started = runtime_.start({.clock = wall ? rt::loop::ClockKind::wall : rt::loop::ClockKind::virtual_fast,
+                                 .telemetry_backpressure = true});
   if (!started.ok) throw std::runtime_error("realtime loop did not start: " + started.error);
   if (!started.warnings.empty()) std::cerr << "bc-server: realtime settings refused:\n" << started.warnings;
   pump_.start();
@@ -105,38 +107,62 @@ json RuntimeRigService::liftup(const LiftRequest& request, const std::string& ac
   const auto snap = runtime_.snapshot();
   if (snap.state != rt::control::RigState::landed)
     throw WrongState(std::string("lift-up only from landed (rig is ") + rt::control::to_string(snap.state) + ")");
-  std::int64_t gain_set_id = snap.gain_set_id;
-  if (request.gain_set_id && *request.gain_set_id != snap.gain_set_id) {
-    const auto gs = ctx_.store->get_gain_set(*request.gain_set_id);
-    const auto verdict = check_gain_set_on_model(gs, current_model(ctx_).parameters);
-    if (!verdict.stable)
-      throw FieldError("gainset_id", std::to_string(gs.id), "names a gain set that is not stable on the current model");
-    load_gains_locked(gs);
-    ctx_.store->activate_gain_set(gs.id, actor);
-    gain_set_id = gs.id;
-  }
-  if (gain_set_id == 0) throw WrongState("no gain set loaded: activate one or pass gainset_id");
-  db::RunStart start;
-  start.kind = "liftup";
-  start.gain_set_id = gain_set_id;
-  start.model_id = ctx_.store->get_gain_set(gain_set_id).model_id;  // the gain set's design model
-  start.config = {{"rig", ctx_.config.rig}, {"profile", request.profile}, {"ramp_s", request.ramp_s}, {"actor", actor}};
-  start.software_version = kSoftwareVersion;
-  // Events the pump has not handled yet (the landing of a reset, say) happened before this cycle
-  // and must not close the recording begun here.
-  recording_since_cycle_ = snap.cycles;
-  const auto run_id = recorder_.begin(start);
   rt::loop::Command c;
   c.type = rt::loop::CommandType::lift;
   c.profile = request.profile == "ramp" ? rt::control::LiftProfile::ramp : rt::control::LiftProfile::step;
   c.ramp_time_s = request.ramp_s;
+  std::int64_t gain_set_id = snap.gain_set_id;
+  std::optional<std::int64_t> model_id;
+  const bool switching = request.gain_set_id && *request.gain_set_id != snap.gain_set_id;
+  if (switching) {
+    const auto gs = ctx_.store->get_gain_set(*request.gain_set_id);
+    const auto verdict = check_gain_set_on_model(gs, current_model(ctx_).parameters);
+    if (!gs.stable || !verdict.stable)
+      throw FieldError("gainset_id", std::to_string(gs.id), "names a gain set that is not stable on the current model");
+    // The loop loads it only if it lifts: a refused lift-up leaves the loaded gains as they were.
+    c.with_gains = true;
+    c.radial = radial_gain_set_from_record(gs);
+    c.axial = axial_gains_from_record(gs);
+    c.has_axial = true;
+    c.gain_set_id = static_cast<std::uint32_t>(gs.id);
+    gain_set_id = gs.id;
+    model_id = gs.model_id;
+  }
+  if (gain_set_id == 0) throw WrongState("no gain set loaded: activate one or pass gainset_id");
+  if (!model_id) model_id = ctx_.store->get_gain_set(gain_set_id).model_id;  // the gain set's design model
+  db::RunStart start;
+  start.kind = "liftup";
+  start.gain_set_id = gain_set_id;
+  start.model_id = model_id;
+  start.config = {{"rig", ctx_.config.rig}, {"profile", request.profile}, {"ramp_s", request.ramp_s}, {"actor", actor}};
+  start.software_version = kSoftwareVersion;
+  // The recorder holds what the pump drains from here on, so the run can start at the command's
+  // cycle whenever the answer comes; the loop's answer comes before anything is stored.
+  recorder_.arm(snap.cycles);
   const auto r = runtime_.send(c);
   if (!r.accepted) {
-    recorder_.finish("failed", "lift refused: " + r.reason);
-    throw WrongState("lift-up refused: " + r.reason);
+    recorder_.disarm();
+    throw_not_accepted(r, "lift-up");
+  }
+  json out = {{"accepted", true}, {"cycle", r.cycle}, {"gainset_id", gain_set_id}, {"run_id", nullptr}};
+  // The rotor is lifting: what follows records it and cannot undo it, so a storage failure is
+  // reported in the answer, not as a refusal.
+  if (switching) {
+    try {
+      ctx_.store->activate_gain_set(gain_set_id, actor);
+    } catch (const std::exception& e) {
+      out["storage_error"] = std::string("gain set ") + std::to_string(gain_set_id) + " is loaded but its activation is not stored: " + e.what();
+    }
+  }
+  std::optional<std::int64_t> run_id;
+  try {
+    run_id = recorder_.begin(start, r.cycle);
+    out["run_id"] = *run_id;
+  } catch (const std::exception& e) {
+    out["recording_error"] = std::string("the lift-up is not recorded: ") + e.what();
   }
   ctx_.log_event("command", actor, {{"command", "lift"}, {"gain_set_id", gain_set_id}, {"cycle", r.cycle}}, run_id);
-  return {{"accepted", true}, {"run_id", run_id}, {"cycle", r.cycle}, {"gainset_id", gain_set_id}};
+  return out;
 }
 
 json RuntimeRigService::land(const std::string& actor) { return simple(rt::loop::CommandType::land, actor, {}); }
@@ -144,12 +170,11 @@ json RuntimeRigService::land(const std::string& actor) { return simple(rt::loop:
 json RuntimeRigService::reset(const std::string& actor) { return simple(rt::loop::CommandType::reset, actor, {}); }
 
 json RuntimeRigService::trip(const std::string& reason, const std::string& actor) {
-  rt::loop::Command c;
-  c.type = rt::loop::CommandType::trip;
-  const auto r = runtime_.send(c);
-  ctx_.log_event("trip", actor, {{"cause", "commanded"}, {"reason", reason}, {"accepted", r.accepted}});
-  if (!r.accepted) throw Unavailable("trip did not reach the loop: " + r.reason);
-  return {{"accepted", true}, {"cycle", r.cycle}};
+  // Not under command_mutex_ and not through the command ring: a trip waits for nothing.
+  const auto r = runtime_.trip(kTripConfirmTimeout);
+  ctx_.log_event("trip", actor, {{"cause", "commanded"}, {"reason", reason}, {"accepted", r.accepted}, {"cycle", r.cycle}});
+  if (!r.accepted) throw_not_accepted(r, "trip");
+  return {{"accepted", true}, {"cycle", r.cycle}, {"acknowledged_monotonic_ns", r.answered_monotonic_ns}};
 }
 
 json RuntimeRigService::rotate(const RotationRequest& request, const std::string& actor) {
@@ -218,19 +243,15 @@ void RuntimeRigService::shutdown() {
     c.type = rt::loop::CommandType::land;
     runtime_.send(c);
     if (!wait_for({RigState::landed}, std::chrono::seconds(5))) {
-      rt::loop::Command t;
-      t.type = rt::loop::CommandType::trip;
-      runtime_.send(t);
+      runtime_.trip();
       std::cerr << "bc-server: landing did not finish at shutdown; tripped\n";
     }
   } else if (state != RigState::landed && state != RigState::tripped) {
-    rt::loop::Command t;
-    t.type = rt::loop::CommandType::trip;
-    runtime_.send(t);
+    runtime_.trip();
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(50));  // let the pump take the last samples
   pump_.stop();
-  recorder_.finish(runtime_.snapshot().state == RigState::landed ? "completed" : "aborted", "server shutdown");
+  recorder_.finish_all(runtime_.snapshot().state == RigState::landed ? "completed" : "aborted", "server shutdown");
   runtime_.stop();
 }
 
@@ -244,7 +265,7 @@ json RuntimeRigService::simple(rt::loop::CommandType type, const std::string& ac
 json RuntimeRigService::send_logged(rt::loop::Command c, const std::string& actor, const json& details) {
   std::lock_guard lock(command_mutex_);
   const auto r = runtime_.send(c);
-  if (!r.accepted) throw WrongState(std::string(rt::loop::to_string(c.type)) + " refused: " + r.reason);
+  if (!r.accepted) throw_not_accepted(r, rt::loop::to_string(c.type));
   json d = details;
   d["cycle"] = r.cycle;
   ctx_.log_event("command", actor, d, recorder_.recording_run_id());
@@ -259,7 +280,7 @@ void RuntimeRigService::load_gains_locked(const db::GainSetRecord& gs) {
   c.has_axial = true;
   c.gain_set_id = static_cast<std::uint32_t>(gs.id);
   const auto r = runtime_.send(c);
-  if (!r.accepted) throw WrongState("loading gain set " + std::to_string(gs.id) + " refused: " + r.reason);
+  if (!r.accepted) throw_not_accepted(r, "loading gain set " + std::to_string(gs.id));
 }
 
 bool RuntimeRigService::wait_for(std::initializer_list<rt::control::RigState> states, std::chrono::milliseconds timeout) {
@@ -291,22 +312,28 @@ void RuntimeRigService::handle_event(const rt::loop::Event& e) {
   } else if (e.kind == rt::loop::EventKind::capture_frozen) {
     return;  // stored with the capture
   }
-  ctx_.log_event(kind, "loop", details, recorder_.recording_run_id());
+  ctx_.log_event(kind, "loop", details, recorder_.run_at(e.cycle));
   if (e.kind == rt::loop::EventKind::state_changed || e.kind == rt::loop::EventKind::trip) {
     json state = state_json();
     state["op"] = "state";
     ctx_.hub->broadcast(state);
   }
-  // Close the recording when the rotor is down again (after the lift-up that began it).
-  if (e.cycle <= recording_since_cycle_) return;
-  if (e.kind == rt::loop::EventKind::trip) {
-    recorder_.finish("failed", std::string("trip: ") + rt::control::to_string(e.cause));
-  } else if (e.kind == rt::loop::EventKind::state_changed && e.state == rt::control::RigState::landed) {
-    recorder_.finish("completed", "");
-  } else if (e.kind == rt::loop::EventKind::state_changed && e.state == rt::control::RigState::levitating &&
-             e.previous == rt::control::RigState::lifting) {
-    recorder_.mark_levitating(e.time_s);
+  recorder_.on_event(e);  // ends or marks the lift-up run the event falls in
+}
+
+void RuntimeRigService::throw_not_accepted(const rt::loop::SendResult& r, const std::string& command) const {
+  using rt::loop::SendOutcome;
+  const std::string state = rt::control::to_string(runtime_.snapshot().state);
+  switch (r.outcome) {
+    case SendOutcome::refused: throw WrongState(command + " refused: " + r.reason);
+    case SendOutcome::not_taken:
+      // A trip is never withdrawn (RigRuntime::trip): it is pending, not lost.
+      throw NotTaken(command + (command == "trip" ? " not confirmed: " : " not applied: ") + r.reason + " (rig " + state + ")",
+                     state);
+    case SendOutcome::accepted:
+    case SendOutcome::not_running: break;
   }
+  throw Unavailable(command + " not applied: " + r.reason + " (rig " + state + ")");
 }
 
 std::unique_ptr<RigService> RigService::create(AppContext& ctx) {

@@ -6,8 +6,10 @@
 /// (identification_service.hpp); shutdown() takes them down in reverse, landing the rotor first.
 ///
 /// Step V commands go to the loop as rt::loop::Command under one mutex, so a lift-up and a gain
-/// switch cannot interleave; a command the loop refuses, or one given in the wrong rig state,
-/// throws WrongState with the state or the loop's reason, and changes nothing.
+/// switch cannot interleave; the loop's answer comes before anything is stored. A command the loop
+/// refuses, or one given in the wrong rig state, throws WrongState with the state or the loop's
+/// reason; one the loop does not take in time throws NotTaken (never applied); either way nothing
+/// changes. A trip bypasses the mutex and the command ring (RigRuntime::trip).
 
 #include <atomic>
 #include <chrono>
@@ -50,8 +52,15 @@ class RuntimeRigService final : public RigService {
   nlohmann::json send_logged(rt::loop::Command c, const std::string& actor, const nlohmann::json& details);
   void load_gains_locked(const db::GainSetRecord& gain_set);
   bool wait_for(std::initializer_list<rt::control::RigState> states, std::chrono::milliseconds timeout);
-  /// Pump thread: stores and broadcasts a loop event, closes the lift-up recording when the rotor is down.
+  /// Pump thread: stores and broadcasts a loop event and hands it to the recorder.
   void handle_event(const rt::loop::Event& e);
+  /// What a command the loop did not accept means: WrongState (the loop refused it, its reason),
+  /// NotTaken (the loop did not take it in time: nothing applied; 504 with the state) or
+  /// Unavailable (no loop running).
+  [[noreturn]] void throw_not_accepted(const rt::loop::SendResult& r, const std::string& command) const;
+
+  /// How long a trip waits for the loop's confirmation; unconfirmed, it stays requested.
+  static constexpr std::chrono::milliseconds kTripConfirmTimeout{1000};
 
   AppContext& ctx_;
   rt::model::MachineParameters machine_;
@@ -60,7 +69,6 @@ class RuntimeRigService final : public RigService {
   Recorder recorder_;
   std::mutex command_mutex_;
   std::atomic<bool> shut_down_{false};
-  std::atomic<std::uint64_t> recording_since_cycle_{0};  ///< loop cycle when the current recording began
   SampleTaps taps_;
   TelemetryPump pump_;
   RotationRuns rotations_;

@@ -2,8 +2,10 @@
 /// @file
 /// The realtime loop's one telemetry consumer, on its own thread. Per pass it
 ///   1. drains up to kBatchSamples samples from RigRuntime::telemetry() (the loop's SPSC ring) and
-///      hands them to the stream hub, the recorder and the sample taps, in that order;
-///   2. hands every loop event (state change, trip, touchdown, gain switch) to `on_event`;
+///      hands them to the stream hub and the sample taps;
+///   2. hands the samples to the recorder and every loop event (state change, trip, touchdown, gain
+///      switch) to `on_event` in cycle order: each event after the samples of the cycles up to its
+///      own (an event of a cycle whose sample has not been drained waits for the next pass);
 ///   3. stores every frozen pre-trigger capture (trip, touchdown) through the recorder;
 /// and sleeps kIdleSleep when the ring held less than a quarter batch. Nothing here blocks the loop:
 /// the loop only sees its ring, which this thread drains whether or not anyone listens.

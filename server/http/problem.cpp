@@ -28,6 +28,7 @@ const char* status_title(int status) {
     case 431: return "Request Header Fields Too Large";
     case 500: return "Internal Server Error";
     case 503: return "Service Unavailable";
+    case 504: return "Gateway Timeout";
     default: return "Error";
   }
 }
@@ -42,12 +43,13 @@ std::string bounded(const std::string& text) {
 }  // namespace
 
 ApiResponse problem_response(int status, const std::string& detail, const std::string& field,
-                             const std::string& instance) {
-  nlohmann::json body = {{"type", "about:blank"},
-                         {"status", status},
-                         {"title", status_title(status)},
-                         {"detail", bounded(detail)},
-                         {"instance", bounded(instance)}};
+                             const std::string& instance, const nlohmann::json& members) {
+  nlohmann::json body = members.is_object() ? members : nlohmann::json::object();
+  body.update(nlohmann::json{{"type", "about:blank"},
+                             {"status", status},
+                             {"title", status_title(status)},
+                             {"detail", bounded(detail)},
+                             {"instance", bounded(instance)}});
   if (!field.empty()) body["field"] = bounded(field);
   ApiResponse r;
   r.status = status;

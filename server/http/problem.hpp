@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "server/http/api_types.hpp"
 
 namespace server::http {
@@ -29,9 +31,10 @@ class ApiError : public std::runtime_error {
 /// Standard reason phrase for a status code ("Unprocessable Content" for 422, ...).
 const char* status_title(int status);
 
-/// Builds the problem+json response. `instance` is the request path.
+/// Builds the problem+json response. `instance` is the request path; `members` are RFC 9457
+/// extension members added to the body (an object; the standard members cannot be replaced).
 ApiResponse problem_response(int status, const std::string& detail, const std::string& field,
-                             const std::string& instance);
+                             const std::string& instance, const nlohmann::json& members = nlohmann::json::object());
 
 /// Maps an exception (ApiError, nlohmann parse/type errors, std::invalid_argument, anything else)
 /// to a problem response.

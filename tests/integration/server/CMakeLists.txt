@@ -23,3 +23,15 @@ bc_add_server_process_test(test_rotation_revolutions.py TIMEOUT 120)
 bc_add_server_process_test(test_storage_full.py TIMEOUT 120 SKIP_RETURN_CODE 77)
 # Jobs: bounded model ranges, cancellation, per-job time limit.
 bc_add_server_process_test(test_job_limits.py TIMEOUT 300)
+# Each lift-up run records exactly its own window: lift → trip → reset → lift → land → lift on the twin.
+bc_add_server_process_test(test_run_windows.py TIMEOUT 300)
+# Refused lift-ups change nothing (also racing a trip); a slow loop answers for real, or 504, never 409.
+bc_add_server_process_test(test_command_answers.py TIMEOUT 300)
+# The run-window sequence over EtherCAT: bc-server --rig ethercat against ecat-virtual-rig on a veth
+# pair in the test's own network namespace (lockstep).
+if(TARGET ecat-virtual-rig)
+  add_test(NAME server_run_windows_ethercat
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_run_windows.py
+            --server $<TARGET_FILE:bc-server> --repo ${PROJECT_SOURCE_DIR} --ecat-rig $<TARGET_FILE:ecat-virtual-rig>)
+  set_tests_properties(server_run_windows_ethercat PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77)
+endif()

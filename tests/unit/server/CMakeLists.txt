@@ -34,3 +34,8 @@ endif()
 if(TARGET bc_server_app)
   bc_add_area_gtest(VARIANT rotation SOURCES test_rotation_run.cpp DEPS bc_server_app)
 endif()
+# The lift-up recorder (recorder.*, run_recording.*): runs cut at their command's and end event's
+# cycles against a real store, with the pump's backlog before and after. Needs the server library.
+if(TARGET bc_server_app)
+  bc_add_area_gtest(VARIANT recorder SOURCES test_recorder.cpp DEPS bc_server_app)
+endif()

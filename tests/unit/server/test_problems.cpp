@@ -13,6 +13,7 @@
 #include "server/api/problems.hpp"
 #include "server/app/errors.hpp"
 #include "server/http/problem.hpp"
+#include "server/jobs/job_pool.hpp"
 
 namespace {
 
@@ -87,4 +88,22 @@ TEST(Problems, TheHttpLayersOwnErrorsFallThrough) {
     return {0, {}, ""};
   }();
   expect(parse, 400, "");
+}
+
+TEST(Problems, ACommandTheLoopDidNotTakeIs504WithTheRigStateAndAStoppedJobSaysWhy) {
+  const auto not_taken = map(server::app::NotTaken("land not applied: the loop did not take the command", "levitating"));
+  expect(not_taken, 504, "");
+  EXPECT_EQ(not_taken.body["title"], "Gateway Timeout");
+  EXPECT_EQ(not_taken.body["state"], "levitating");
+  using server::jobs::JobStopped;
+  const auto cancelled = map(JobStopped(JobStopped::Why::cancelled, "job 3 was cancelled by 'alice'"));
+  expect(cancelled, 409, "");
+  EXPECT_EQ(cancelled.body["detail"], "job 3 was cancelled by 'alice'");
+  expect(map(JobStopped(JobStopped::Why::time_limit, "job 4 ran past its time limit of 60 s")), 504, "");
+  // Extension members never replace the standard ones.
+  const auto r = server::http::problem_response(504, "d", "", "/api/x", {{"status", 200}, {"type", "x"}, {"state", "landed"}});
+  const auto body = json::parse(r.body);
+  EXPECT_EQ(body["status"], 504);
+  EXPECT_EQ(body["type"], "about:blank");
+  EXPECT_EQ(body["state"], "landed");
 }

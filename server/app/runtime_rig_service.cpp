@@ -69,6 +69,7 @@ RuntimeRigService::RuntimeRigService(AppContext& ctx, const rt::model::MachinePa
       recorder_(ctx),
       pump_(runtime_, *ctx.hub, recorder_, taps_, [this](const rt::loop::Event& e) { handle_event(e); }),
       rotations_(ctx, taps_, machine.sample_time_s, machine.backup_clearance_m, runtime_.config().frame) {
+  load_stored_gain_set();
   const bool wall = ctx.config.rig_clock == "wall";
   auto started = runtime_.start({.clock = wall ? rt::loop::ClockKind::wall : rt::loop::ClockKind::virtual_fast,
                                  .telemetry_backpressure = true});
@@ -85,6 +86,54 @@ RuntimeRigService::RuntimeRigService(AppContext& ctx, const rt::model::MachinePa
 }
 
 RuntimeRigService::~RuntimeRigService() { shutdown(); }
+
+void RuntimeRigService::load_stored_gain_set() {
+  std::optional<db::GainSetRecord> gs;
+  try {
+    gs = ctx_.store->active_gain_set();
+  } catch (const std::exception& e) {
+    std::cerr << "bc-server: the active gain set could not be read: " << e.what() << "\n";
+    return;
+  }
+  if (!gs) return;
+  // The model may have changed since the set was activated (PUT /api/model): the set must still
+  // hold the rotor on the model the rig runs now, as POST /api/gainsets/{id}/activate requires.
+  std::string why;
+  std::optional<std::int64_t> model_id;
+  try {
+    const auto model = current_model(ctx_);
+    model_id = model.record.id;
+    const auto verdict = check_gain_set_on_model(*gs, model.parameters);
+    if (!gs->stable) {
+      why = "its stored stability verdict is unstable";
+    } else if (!verdict.stable) {
+      why = "unstable on the current model " + std::to_string(model.record.id) + " (closed-loop spectral radius " +
+            figure(verdict.spectral_radius) + ")";
+    } else {
+      const auto check = runtime_.load_initial_gains(radial_gain_set_from_record(*gs), axial_gains_from_record(*gs),
+                                                     static_cast<std::uint32_t>(gs->id));
+      if (!check.ok) why = std::string("the loop refused it: ") + check.reason;
+    }
+  } catch (const std::exception& e) {
+    why = e.what();
+  }
+  json details = {{"gain_set_id", gs->id}, {"model_id", model_id ? json(*model_id) : json(nullptr)}};
+  if (why.empty()) {
+    details["action"] = "loaded_at_start";
+    ctx_.log_event("gain_set", "server", details);
+    return;
+  }
+  details["action"] = "not_loaded_at_start";
+  details["reason"] = "gain set " + std::to_string(gs->id) + " was active but is not loaded: " + why +
+                      "; its active flag is cleared";
+  try {
+    ctx_.store->clear_active_gain_set("server", details["reason"].get<std::string>());
+  } catch (const std::exception& e) {
+    details["reason"] = details["reason"].get<std::string>() + " (clearing it failed: " + e.what() + ")";
+  }
+  std::cerr << "bc-server: " << details["reason"].get<std::string>() << "\n";
+  ctx_.log_event("gain_set", "server", details);
+}
 
 json RuntimeRigService::state_json() const {
   json out = snapshot_json(runtime_.snapshot());

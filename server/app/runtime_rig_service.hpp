@@ -48,6 +48,9 @@ class RuntimeRigService final : public RigService {
   void shutdown() override;
 
  private:
+  /// Before the loop starts: loads the stored active gain set if it is stable on the current model;
+  /// otherwise clears the stored flag and logs a gain_set event saying which set, model and why.
+  void load_stored_gain_set();
   nlohmann::json simple(rt::loop::CommandType type, const std::string& actor, nlohmann::json details);
   nlohmann::json send_logged(rt::loop::Command c, const std::string& actor, const nlohmann::json& details);
   void load_gains_locked(const db::GainSetRecord& gain_set);

@@ -27,6 +27,8 @@ bc_add_server_process_test(test_job_limits.py TIMEOUT 300)
 bc_add_server_process_test(test_run_windows.py TIMEOUT 300)
 # Refused lift-ups change nothing (also racing a trip); a slow loop answers for real, or 504, never 409.
 bc_add_server_process_test(test_command_answers.py TIMEOUT 300)
+# SIGTERM / kill -9 and restart: the active gain set is loaded (or cleared with a reason); runs aborted with cause.
+bc_add_server_process_test(test_restart_recovery.py TIMEOUT 300)
 # The run-window sequence over EtherCAT: bc-server --rig ethercat against ecat-virtual-rig on a veth
 # pair in the test's own network namespace (lockstep).
 if(TARGET ecat-virtual-rig)

@@ -32,12 +32,19 @@ bool in_list(const std::string& v, const auto& list) {
   return false;
 }
 
+/// The `channels` query parameter of /samples and both exports: names separated by commas, each at
+/// most once (a column twice in a CSV or a .mat variable twice is a request error, refused before
+/// any byte of the body is sent).
 std::vector<std::string> split_channels(const std::string& text) {
   std::vector<std::string> out;
   std::stringstream ss(text);
   std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) out.push_back(item);
+  while (std::getline(ss, item, ',')) {
+    if (item.empty()) continue;
+    if (std::find(out.begin(), out.end(), item) != out.end())
+      throw ApiError(400, "query parameter 'channels' names '" + item + "' more than once", "channels");
+    out.push_back(item);
+  }
   return out;
 }
 
@@ -65,18 +72,38 @@ void parse_sample_range(const ApiRequest& r, const db::RunRecord& run, db::Sampl
   if (q.from_ns && q.to_ns && *q.to_ns < *q.from_ns) throw ApiError(422, "query parameter 'to' must not be before 'from'", "to");
 }
 
-/// A .mat export of a sample range: read and written to a private temporary file on the first
-/// piece (off the I/O threads), then sent 1 MiB at a time; the file is removed at the end.
+/// A .mat export of a sample range: read and written to a private temporary file when it is made
+/// (on the read pool, before the answer's first byte, so a failure is a problem response), then
+/// sent 1 MiB at a time; the file is removed with the body.
 class MatSamplesBody final : public http::BodySource {
  public:
-  MatSamplesBody(const db::Store& store, db::RunRecord run, db::SampleQuery query)
-      : store_(store), run_(std::move(run)), query_(std::move(query)) {}
+  MatSamplesBody(const db::Store& store, const db::RunRecord& run, db::SampleQuery query) {
+    query.max_points = static_cast<int>(kMaxMatSamples);
+    db::SampleSeries s = store.read_samples(run.id, query);
+    if (s.decimated) throw ApiError(422, "range holds more than " + std::to_string(kMaxMatSamples) + " samples", "to");
+    rt::ident::SampleColumns cols;
+    cols.sample_rate_hz = s.sample_rate_hz;
+    cols.t_s.reserve(s.t_ns.size());
+    for (auto ns : s.t_ns) cols.t_s.push_back(static_cast<double>(ns - run.started_ns) * 1e-9);
+    for (const auto& c : s.channels) cols.names.push_back(c.name);
+    cols.values = std::move(s.values);  // the largest part: not copied (up to ~56 MB)
+    std::random_device rd;
+    path_ = std::filesystem::temp_directory_path() / ("bc-run-" + std::to_string(run.id) + "-" + std::to_string(rd()) + ".mat");
+    try {
+      rt::ident::write_samples_mat(path_.string(), cols);
+      in_.open(path_, std::ios::binary);
+      if (!in_) throw std::runtime_error("it cannot be read back");
+    } catch (const std::exception& e) {
+      std::error_code ec;
+      std::filesystem::remove(path_, ec);  // the destructor does not run for a body never made
+      throw ApiError(503, std::string("the .mat file could not be written: ") + e.what());
+    }
+  }
   ~MatSamplesBody() override {
     std::error_code ec;
     if (!path_.empty()) std::filesystem::remove(path_, ec);
   }
   bool next(std::string& out) override {
-    if (path_.empty()) write_file();
     out.resize(1 << 20);
     in_.read(out.data(), static_cast<std::streamsize>(out.size()));
     out.resize(static_cast<std::size_t>(in_.gcount()));
@@ -84,26 +111,6 @@ class MatSamplesBody final : public http::BodySource {
   }
 
  private:
-  void write_file() {
-    query_.max_points = static_cast<int>(kMaxMatSamples);
-    db::SampleSeries s = store_.read_samples(run_.id, query_);
-    if (s.decimated) throw std::runtime_error("range holds more than " + std::to_string(kMaxMatSamples) + " samples");
-    rt::ident::SampleColumns cols;
-    cols.sample_rate_hz = s.sample_rate_hz;
-    cols.t_s.reserve(s.t_ns.size());
-    for (auto ns : s.t_ns) cols.t_s.push_back(static_cast<double>(ns - run_.started_ns) * 1e-9);
-    for (const auto& c : s.channels) cols.names.push_back(c.name);
-    cols.values = std::move(s.values);  // the largest part: not copied (up to ~56 MB)
-    std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() / ("bc-run-" + std::to_string(run_.id) + "-" + std::to_string(rd()) + ".mat");
-    rt::ident::write_samples_mat(path_.string(), cols);
-    in_.open(path_, std::ios::binary);
-    if (!in_) throw std::runtime_error(path_.string() + ": cannot read back");
-  }
-
-  const db::Store& store_;
-  db::RunRecord run_;
-  db::SampleQuery query_;
   std::filesystem::path path_;
   std::ifstream in_;
 };
@@ -145,7 +152,7 @@ ApiResponse samples_mat_response(AppContext& ctx, const ApiRequest& r, std::int6
   ApiResponse res;
   res.status = 200;
   res.content_type = "application/x-matlab-data";
-  res.stream = std::make_shared<MatSamplesBody>(*ctx.store, std::move(run), std::move(q));
+  res.stream = std::make_shared<MatSamplesBody>(*ctx.store, run, std::move(q));
   res.headers.emplace_back("Content-Disposition", "attachment; filename=\"run-" + std::to_string(id) + ".mat\"");
   return res;
 }

@@ -18,6 +18,7 @@
 #include <boost/asio/write.hpp>
 
 #include "server/http/problem.hpp"
+#include "server/http/websocket_handshake.hpp"
 #include "server/net/detail/beast_common.hpp"
 #include "server/net/detail/ws_session.hpp"
 #include "server/net/http_server.hpp"
@@ -88,6 +89,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     std::string subprotocol;
     try {
       api = to_api_request(req);
+      // Malformed handshakes are refused here, as problem+json, not by Beast in plain text.
+      if (auto problem = http::websocket_handshake_problem(api, req.version()))
+        return enqueue(to_outgoing(*problem, req.version(), false, false));
       who = dispatcher_.authorize_stream(api, subprotocol);
     } catch (...) {
       return enqueue(to_outgoing(http::problem_from_exception(std::current_exception(), api.path), req.version(), false, false));

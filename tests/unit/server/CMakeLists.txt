@@ -7,7 +7,8 @@ else()
   bc_add_library(bc_server_unit_core SOURCES
     ${PROJECT_SOURCE_DIR}/server/http/api_types.cpp ${PROJECT_SOURCE_DIR}/server/http/problem.cpp
     ${PROJECT_SOURCE_DIR}/server/http/router.cpp ${PROJECT_SOURCE_DIR}/server/http/json_body.cpp
-    ${PROJECT_SOURCE_DIR}/server/http/static_files.cpp ${PROJECT_SOURCE_DIR}/server/auth/token_hash.cpp
+    ${PROJECT_SOURCE_DIR}/server/http/static_files.cpp ${PROJECT_SOURCE_DIR}/server/http/websocket_handshake.cpp
+    ${PROJECT_SOURCE_DIR}/server/auth/token_hash.cpp
     ${PROJECT_SOURCE_DIR}/server/auth/authenticator.cpp ${PROJECT_SOURCE_DIR}/server/stream/frame_codec.cpp
     ${PROJECT_SOURCE_DIR}/server/stream/stream_hub.cpp ${PROJECT_SOURCE_DIR}/server/jobs/job_pool.cpp
     ${PROJECT_SOURCE_DIR}/server/app/liftup_requirements.cpp

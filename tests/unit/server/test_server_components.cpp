@@ -13,6 +13,7 @@
 #include "server/http/json_body.hpp"
 #include "server/http/problem.hpp"
 #include "server/http/router.hpp"
+#include "server/http/websocket_handshake.hpp"
 #include "server/http/static_files.hpp"
 #include "server/jobs/job_pool.hpp"
 #include "server/stream/frame_codec.hpp"
@@ -387,6 +388,45 @@ TEST(StaticFiles, ServesWithTypesAndRefusesTraversal) {
   EXPECT_THROW(http::url_decode("%zz", false), http::ApiError);
   EXPECT_THROW(http::url_decode("a%00b", false), http::ApiError);
   std::filesystem::remove_all(root);
+}
+
+// ---- WebSocket handshake ------------------------------------------------------------------
+TEST(WebsocketHandshake, MalformedHandshakesAreProblemsNamingTheHeader) {
+  http::ApiRequest up;
+  up.method = "GET";
+  up.path = "/api/stream";
+  up.headers = {{"host", "127.0.0.1:8080"}, {"sec-websocket-version", "13"},
+                {"sec-websocket-key", "dGhlIHNhbXBsZSBub25jZQ=="}};  // RFC 6455's example key
+  EXPECT_FALSE(http::websocket_handshake_problem(up, 11));
+  auto problem_of = [&](const http::ApiRequest& r, unsigned version = 11) {
+    const auto p = http::websocket_handshake_problem(r, version);
+    EXPECT_TRUE(p);
+    return p ? *p : http::ApiResponse{};
+  };
+  EXPECT_EQ(problem_of(up, 10).status, 400);
+  auto no_key = up;
+  no_key.headers.erase("sec-websocket-key");
+  auto p = problem_of(no_key);
+  EXPECT_EQ(p.status, 400);
+  EXPECT_EQ(p.content_type, "application/problem+json");
+  EXPECT_EQ(nlohmann::json::parse(p.body)["field"], "Sec-WebSocket-Key");
+  auto v8 = up;
+  v8.headers["sec-websocket-version"] = "8";
+  p = problem_of(v8);
+  EXPECT_EQ(p.status, 426);
+  ASSERT_EQ(p.headers.size(), 1u);
+  EXPECT_EQ(p.headers[0].first, "Sec-WebSocket-Version");
+  EXPECT_EQ(p.headers[0].second, "13");
+  for (const char* key : {"AAAA", "dGhlIHNhbXBsZSBub25jZQ=", "dGhlIHNhbXBsZSBub25jZR==", "dGhlIHNhbXBsZSBub25j*Q=="}) {
+    auto bad = up;
+    bad.headers["sec-websocket-key"] = key;
+    EXPECT_EQ(problem_of(bad).status, 400) << key;
+  }
+  auto long_key = up;
+  long_key.headers["sec-websocket-key"] = std::string(300, 'A');
+  p = problem_of(long_key);
+  EXPECT_EQ(p.status, 400);
+  EXPECT_LT(p.body.size(), 600u);  // the key is not echoed
 }
 
 // ---- job pool ---------------------------------------------------------------------------------

@@ -132,7 +132,7 @@ void register_identification_routes(http::Router& router, AppContext& ctx) {
               {"Clean abort: the excitation ramps to zero, the rotor stays levitating, finished points are kept and evaluated.",
                "{}", {}, {404, 409, 503}}});
 
-  router.add({"GET", "/api/runs/{id}/frf", http::Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/runs/{id}/frf", http::Access::viewer, http::Execution::read,
               [&ctx](ApiRequest& r) { return get_frf(ctx, r); },
               {"FRF of an identification run: live points while running; after it ends the indirect closed-loop G, S_i, "
                "coherence, model overlay, first mode, ISO 14839-3/-2. format=csv|mat exports the radial estimate.",

@@ -13,6 +13,7 @@
 #include "rt/ident/export/mat_export.hpp"
 #include "server/api/routes.hpp"
 #include "server/app/app_context.hpp"
+#include "server/api/samples_json_body.hpp"
 #include "server/http/json_body.hpp"
 #include "server/http/problem.hpp"
 
@@ -184,7 +185,7 @@ json run_json(const db::RunRecord& r) {
 }
 
 void register_run_routes(http::Router& router, AppContext& ctx) {
-  router.add({"GET", "/api/runs", http::Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/runs", http::Access::viewer, http::Execution::read,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_query(r, {"kind", "status", "page_size", "page_token"});
                 db::RunQuery q;
@@ -219,7 +220,7 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
               [&ctx](ApiRequest& r) { return ApiResponse::json(200, run_json(ctx.store->get_run(http::parse_path_id(r, "id"))).dump()); },
               {"Run metadata, config snapshot and metrics.", "", {}, {404}}});
 
-  router.add({"GET", "/api/runs/{id}/samples", http::Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/runs/{id}/samples", http::Access::viewer, http::Execution::read,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_query(r, {"channels", "from", "to", "max_points"});
                 const auto id = http::parse_path_id(r, "id");
@@ -227,24 +228,16 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
                 db::SampleQuery q;
                 parse_sample_range(r, run, q);
                 if (auto m = r.query_param("max_points")) q.max_points = static_cast<int>(http::parse_query_int("max_points", *m, 2, 100000));
-                const auto s = ctx.store->read_samples(id, q);
+                auto s = ctx.store->read_samples(id, q);
                 json names = json::array();
                 for (const auto& c : s.channels) names.push_back({{"name", c.name}, {"unit", c.unit}});
-                json out = {{"run_id", id}, {"channels", names}, {"decimated", s.decimated},
-                            {"sample_rate_hz", s.sample_rate_hz}, {"samples_in_range", s.samples_in_range},
-                            {"from_s", (s.from_ns - run.started_ns) * 1e-9}, {"to_s", (s.to_ns - run.started_ns) * 1e-9}};
-                json t = json::array();
-                for (auto ns : s.t_ns) t.push_back((ns - run.started_ns) * 1e-9);
-                out["t_s"] = t;
-                if (s.decimated) {
-                  out["bucket_s"] = s.bucket_ns * 1e-9;
-                  out["min"] = s.min;
-                  out["max"] = s.max;
-                  out["bucket_count"] = s.bucket_count;
-                } else {
-                  out["values"] = s.values;
-                }
-                return ApiResponse::json(200, out.dump());
+                json head = {{"run_id", id}, {"channels", names}, {"decimated", s.decimated},
+                             {"sample_rate_hz", s.sample_rate_hz}, {"samples_in_range", s.samples_in_range},
+                             {"from_s", (s.from_ns - run.started_ns) * 1e-9}, {"to_s", (s.to_ns - run.started_ns) * 1e-9}};
+                ApiResponse res;
+                res.status = 200;
+                res.stream = std::make_shared<SamplesJsonBody>(std::move(head), std::move(s), run.started_ns);
+                return res;
               },
               {"Samples of chosen channels in [from, to] (s since run start); min/max decimated to max_points per channel.",
                "", {"channels", "from", "to", "max_points"}, {400, 404, 422}}});
@@ -272,9 +265,10 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
                "deletion under samples_deleted), FRF points and events stay. 409 while it records.",
                "", {}, {404, 409}}});
 
-  // Runs on the I/O thread: it only checks the run and channels (404/422 before any byte is sent);
-  // the rows are read chunk by chunk off the I/O threads as the client takes them (chunked body).
-  router.add({"GET", "/api/runs/{id}/export", http::Access::viewer, http::Execution::io_thread,
+  // Runs on the read pool: it checks the run and channels (400/404/422 before any byte is sent) and,
+  // for .mat, reads and writes the file; CSV rows are read chunk by chunk on the body thread as the
+  // client takes them (chunked body).
+  router.add({"GET", "/api/runs/{id}/export", http::Access::viewer, http::Execution::read,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_query(r, {"format", "channels", "from", "to"});
                 const auto id = http::parse_path_id(r, "id");

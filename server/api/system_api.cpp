@@ -98,7 +98,7 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
               },
               {"Release the control lease. 409 if another operator holds it.", "{}", {}, {409}}});
 
-  router.add({"GET", "/api/events", http::Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/events", http::Access::viewer, http::Execution::read,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_query(r, {"kind", "run_id", "page_size", "page_token"});
                 db::EventQuery q;

@@ -21,14 +21,16 @@ bc_add_server_process_test(test_rotation_revolutions.py TIMEOUT 120)
 # The database's disk fills up while a lift-up records: rotor stays up, health degraded, causes named.
 # Mounts a 24 MiB tmpfs (root); skipped with a message where it cannot.
 bc_add_server_process_test(test_storage_full.py TIMEOUT 120 SKIP_RETURN_CODE 77)
-# Jobs: bounded model ranges, cancellation, per-job time limit.
-bc_add_server_process_test(test_job_limits.py TIMEOUT 300)
 # Each lift-up run records exactly its own window: lift → trip → reset → lift → land → lift on the twin.
 bc_add_server_process_test(test_run_windows.py TIMEOUT 300)
 # Refused lift-ups change nothing (also racing a trip); a slow loop answers for real, or 504, never 409.
 bc_add_server_process_test(test_command_answers.py TIMEOUT 300)
 # SIGTERM / kill -9 and restart: the active gain set is loaded (or cleared with a reason); runs aborted with cause.
 bc_add_server_process_test(test_restart_recovery.py TIMEOUT 300)
+# Repeated channels and bad WebSocket handshakes are problem+json; trips reach the loop under 8 heavy readers.
+bc_add_server_process_test(test_heavy_reads.py TIMEOUT 600 RUN_SERIAL TRUE)
+# Jobs: bounded model ranges, cancellation, per-job time limit.
+bc_add_server_process_test(test_job_limits.py TIMEOUT 300)
 # The run-window sequence over EtherCAT: bc-server --rig ethercat against ecat-virtual-rig on a veth
 # pair in the test's own network namespace (lockstep).
 if(TARGET ecat-virtual-rig)

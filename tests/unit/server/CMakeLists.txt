@@ -40,3 +40,7 @@ endif()
 if(TARGET bc_server_app)
   bc_add_area_gtest(VARIANT recorder SOURCES test_recorder.cpp DEPS bc_server_app)
 endif()
+# /samples written piece by piece (samples_json_body.*): parses to the series, raw and decimated.
+if(TARGET bc_server_api)
+  bc_add_area_gtest(VARIANT samples_body SOURCES test_samples_json_body.cpp DEPS bc_server_api)
+endif()

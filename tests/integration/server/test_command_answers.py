@@ -8,7 +8,7 @@ bc-server on the twin, virtual rig clock).
    naming the rig state after the server's bound and is never applied, not even when the loop runs
    again; a trip says it is not confirmed, and applies once the loop runs. With the loop thread
    throttled to 1 ms of CPU per second (cgroup-v1 cpu quota), a land is taken late and answered with
-   the loop's real verdict (the old fixed 200 ms wait answered such commands 409).
+   the loop's real verdict.
 Python standard library only."""
 import os
 import sys

@@ -2,6 +2,11 @@
 // sessions live in net/detail/, included here only.
 #include "server/net/http_server.hpp"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <iostream>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -11,7 +16,6 @@
 #include <boost/asio/thread_pool.hpp>
 
 #include "server/net/detail/beast_common.hpp"
-#include "server/jobs/job_pool.hpp"
 #include "server/net/detail/http_session.hpp"
 
 namespace server::net {
@@ -73,7 +77,11 @@ void HttpServer::start() {
   im.bound_port = im.acceptor.local_endpoint().port();
   // The body thread reads storage and formats text for big answers: it yields the CPU to the I/O
   // threads, which carry trips and rig commands (the read pool's workers run at the same nice).
-  asio::post(im.body_pool, [] { jobs::set_this_thread_nice(Impl::kBodyThreadNice); });
+  asio::post(im.body_pool, [] {
+    // Linux: the nice value of this one thread (the read pool's workers set theirs in jobs/).
+    if (::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), Impl::kBodyThreadNice) != 0)
+      std::cerr << "bc-server: could not lower the body thread's priority\n";
+  });
   im.do_accept();
   const int n = im.options.io_threads < 1 ? 1 : im.options.io_threads;
   for (int i = 0; i < n; ++i) im.threads.emplace_back([&im] { im.ioc.run(); });

@@ -46,21 +46,21 @@ void register_rig_routes(http::Router& router, AppContext& ctx) {
                 return ApiResponse::json(202, rig(ctx).liftup(req, r.principal->name).dump());
               },
               {"Step V: lift the rotor from the backup bearings with the given (or active) gain set; records a liftup run.",
-               R"({"gainset_id":1,"profile":"ramp","ramp_s":0.2})", {}, {404, 422, 503}}});
+               R"({"gainset_id":1,"profile":"ramp","ramp_s":0.2})", {}, {404, 409, 422, 503, 504}}});
 
   router.add({"POST", "/api/rig/land", http::Access::operator_control, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_fields(http::parse_json_object_body(r), {});
                 return ApiResponse::json(202, rig(ctx).land(r.principal->name).dump());
               },
-              {"Land the rotor on the backup bearings.", "{}", {}, {503}}});
+              {"Land the rotor on the backup bearings.", "{}", {}, {409, 503, 504}}});
 
   router.add({"POST", "/api/rig/reset", http::Access::operator_control, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_fields(http::parse_json_object_body(r), {});
                 return ApiResponse::json(200, rig(ctx).reset(r.principal->name).dump());
               },
-              {"After a trip: tripped → landed (also resets faulted drives). 409 unless tripped.", "{}", {}, {503}}});
+              {"After a trip: tripped → landed (also resets faulted drives). 409 unless tripped.", "{}", {}, {409, 503, 504}}});
 
   router.add({"POST", "/api/rig/trip", http::Access::operator_role, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
@@ -69,7 +69,7 @@ void register_rig_routes(http::Router& router, AppContext& ctx) {
                 const auto reason = http::optional_string(body, "reason").value_or("operator trip");
                 return ApiResponse::json(200, rig(ctx).trip(reason, r.principal->name).dump());
               },
-              {"Trip: currents off at once. Any operator may trip, with or without control.", R"({"reason":"test"})", {}, {503}}});
+              {"Trip: currents off at once. Any operator may trip, with or without control.", R"({"reason":"test"})", {}, {503, 504}}});
 
   router.add({"POST", "/api/rig/rotate", http::Access::operator_control, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
@@ -83,7 +83,7 @@ void register_rig_routes(http::Router& router, AppContext& ctx) {
               },
               {"Rotate at speed_rpm (0 stops rotation) while levitating; the rotation run records `revolutions` whole turns "
                "(default 20, 1-1000, at most 120 s of recording at that speed) once the speed has settled.",
-               R"({"speed_rpm":300,"revolutions":20})", {}, {422, 503}}});
+               R"({"speed_rpm":300,"revolutions":20})", {}, {409, 422, 503, 504}}});
 }
 
 }  // namespace server::api

@@ -112,6 +112,18 @@ def wait_state(want, timeout_s=60.0):
     return s
 
 
+def wait_run(run_id, timeout_s=60.0):
+    """Polls the run until it is no longer running; returns the last record read."""
+    deadline = time.time() + timeout_s
+    run = None
+    while time.time() < deadline:
+        run = request("GET", f"/api/runs/{run_id}", token=VIEW)[1]
+        if run["status"] != "running":
+            return run
+        time.sleep(0.1)
+    return run
+
+
 def run_server_test(args, prefix, body):
     """Runs body(server, tmp) against a configured server (not started) in a new temporary folder,
     kills the server if body left it running, keeps the folder when a check failed; the exit status."""

@@ -20,15 +20,7 @@ OP, VIEW = sp.OP, sp.VIEW
 check = sp.check
 
 
-def wait_run(run_id, timeout_s=60.0):
-    deadline = time.time() + timeout_s
-    run = None
-    while time.time() < deadline:
-        run = req("GET", f"/api/runs/{run_id}", token=VIEW)[1]
-        if run["status"] != "running":
-            return run
-        time.sleep(0.1)
-    return run
+wait_run = sp.wait_run
 
 
 def what_must_not_change():

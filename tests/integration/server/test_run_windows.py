@@ -8,10 +8,8 @@ and cause; its lift-up metrics come from that window (levitating within the wind
 inside the window, not the previous run's trip or landing). Python standard library only."""
 import argparse
 import os
-import shutil
 import subprocess
 import sys
-import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -30,15 +28,7 @@ state = sp.rig_state
 wait_state = sp.wait_state
 
 
-def wait_run_closed(run_id, timeout_s=60.0):
-    deadline = time.time() + timeout_s
-    run = None
-    while time.time() < deadline:
-        run = req("GET", f"/api/runs/{run_id}", token=VIEW)[1]
-        if run["status"] != "running":
-            return run
-        time.sleep(0.1)
-    return run
+wait_run_closed = sp.wait_run
 
 
 def wait_loop_time(seconds, timeout_s=120.0):
@@ -141,10 +131,20 @@ def sequence(gs_id):
             check_run_window(*args)
 
 
-def run(args, tmp, extra_server_args):
-    server = sp.configured_server(args, tmp)
-    server.extra_args = extra_server_args
+def checks(server, tmp, args):
+    """The sequence against `server`; over EtherCAT with ecat-virtual-rig on a veth pair first."""
+    rig = None
     try:
+        if args.ecat_rig:
+            subprocess.run("ip link set lo up && ip link add ecm type veth peer name ecs && "
+                           "ip link set ecm up && ip link set ecs up", shell=True, check=True)
+            config = os.path.join(args.repo, "config")
+            rig = subprocess.Popen([args.ecat_rig, "--interface", "ecs", "--config", os.path.join(config, "ethercat.json"),
+                                    "--backend", "twin", "--rig-sim", os.path.join(config, "rig-sim.json"), "--fifo", "70"],
+                                   stdout=open(os.path.join(tmp, "rig.json"), "w"),
+                                   stderr=open(os.path.join(tmp, "rig.err"), "w"))
+            time.sleep(0.3)  # the rig's socket is open
+            server.extra_args = ["--rig", "ethercat:ecm"]
         server.start()
         req("POST", "/api/control/take", {})
         st, gs, _, _ = req("POST", "/api/designs", {"method": "lqr", "m_n": 25e-6, "u_max_a": 2.0,
@@ -154,9 +154,9 @@ def run(args, tmp, extra_server_args):
             sequence(gs["id"])
         check(server.stop() == 0, "SIGTERM: clean exit")
     finally:
-        if server.proc and server.proc.poll() is None:
-            server.proc.kill()
-            server.proc.wait()
+        if rig:
+            rig.terminate()
+            rig.wait(timeout=20)
 
 
 def main():
@@ -173,33 +173,7 @@ def main():
         if probe.returncode != 0:
             return sp.skip(f"no network namespace here ({probe.stderr.strip()})")
         return subprocess.call(unshare + [sys.executable] + sys.argv + ["--in-namespace"])
-    tmp = tempfile.mkdtemp(prefix="bc-run-windows-")
-    rig = None
-    try:
-        extra = []
-        if args.ecat_rig:
-            subprocess.run("ip link set lo up && ip link add ecm type veth peer name ecs && "
-                           "ip link set ecm up && ip link set ecs up", shell=True, check=True)
-            config = os.path.join(args.repo, "config")
-            rig = subprocess.Popen([args.ecat_rig, "--interface", "ecs", "--config", os.path.join(config, "ethercat.json"),
-                                    "--backend", "twin", "--rig-sim", os.path.join(config, "rig-sim.json"), "--fifo", "70"],
-                                   stdout=open(os.path.join(tmp, "rig.json"), "w"),
-                                   stderr=open(os.path.join(tmp, "rig.err"), "w"))
-            time.sleep(0.3)  # the rig's socket is open
-            extra = ["--rig", "ethercat:ecm"]
-        run(args, tmp, extra)
-    finally:
-        if rig:
-            rig.terminate()
-            rig.wait(timeout=20)
-        if sp.failures:
-            print(f"logs kept in {tmp}")
-        else:
-            shutil.rmtree(tmp, ignore_errors=True)
-    if sp.failures:
-        print(f"{len(sp.failures)} failures")
-        return 1
-    return 0
+    return sp.run_server_test(args, "bc-run-windows-", lambda server, tmp: checks(server, tmp, args))
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@
 #include "rt/ident/export/mat_export.hpp"
 #include "server/api/routes.hpp"
 #include "server/app/app_context.hpp"
+#include "server/api/samples_json_body.hpp"
 #include "server/http/json_body.hpp"
 #include "server/http/problem.hpp"
 
@@ -32,12 +33,19 @@ bool in_list(const std::string& v, const auto& list) {
   return false;
 }
 
+/// The `channels` query parameter of /samples and both exports: names separated by commas, each at
+/// most once (a column twice in a CSV or a .mat variable twice is a request error, refused before
+/// any byte of the body is sent).
 std::vector<std::string> split_channels(const std::string& text) {
   std::vector<std::string> out;
   std::stringstream ss(text);
   std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) out.push_back(item);
+  while (std::getline(ss, item, ',')) {
+    if (item.empty()) continue;
+    if (std::find(out.begin(), out.end(), item) != out.end())
+      throw ApiError(400, "query parameter 'channels' names '" + item + "' more than once", "channels");
+    out.push_back(item);
+  }
   return out;
 }
 
@@ -65,18 +73,38 @@ void parse_sample_range(const ApiRequest& r, const db::RunRecord& run, db::Sampl
   if (q.from_ns && q.to_ns && *q.to_ns < *q.from_ns) throw ApiError(422, "query parameter 'to' must not be before 'from'", "to");
 }
 
-/// A .mat export of a sample range: read and written to a private temporary file on the first
-/// piece (off the I/O threads), then sent 1 MiB at a time; the file is removed at the end.
+/// A .mat export of a sample range: read and written to a private temporary file when it is made
+/// (on the read pool, before the answer's first byte, so a failure is a problem response), then
+/// sent 1 MiB at a time; the file is removed with the body.
 class MatSamplesBody final : public http::BodySource {
  public:
-  MatSamplesBody(const db::Store& store, db::RunRecord run, db::SampleQuery query)
-      : store_(store), run_(std::move(run)), query_(std::move(query)) {}
+  MatSamplesBody(const db::Store& store, const db::RunRecord& run, db::SampleQuery query) {
+    query.max_points = static_cast<int>(kMaxMatSamples);
+    db::SampleSeries s = store.read_samples(run.id, query);
+    if (s.decimated) throw ApiError(422, "range holds more than " + std::to_string(kMaxMatSamples) + " samples", "to");
+    rt::ident::SampleColumns cols;
+    cols.sample_rate_hz = s.sample_rate_hz;
+    cols.t_s.reserve(s.t_ns.size());
+    for (auto ns : s.t_ns) cols.t_s.push_back(static_cast<double>(ns - run.started_ns) * 1e-9);
+    for (const auto& c : s.channels) cols.names.push_back(c.name);
+    cols.values = std::move(s.values);  // the largest part: not copied (up to ~56 MB)
+    std::random_device rd;
+    path_ = std::filesystem::temp_directory_path() / ("bc-run-" + std::to_string(run.id) + "-" + std::to_string(rd()) + ".mat");
+    try {
+      rt::ident::write_samples_mat(path_.string(), cols);
+      in_.open(path_, std::ios::binary);
+      if (!in_) throw std::runtime_error("it cannot be read back");
+    } catch (const std::exception& e) {
+      std::error_code ec;
+      std::filesystem::remove(path_, ec);  // the destructor does not run for a body never made
+      throw ApiError(503, std::string("the .mat file could not be written: ") + e.what());
+    }
+  }
   ~MatSamplesBody() override {
     std::error_code ec;
     if (!path_.empty()) std::filesystem::remove(path_, ec);
   }
   bool next(std::string& out) override {
-    if (path_.empty()) write_file();
     out.resize(1 << 20);
     in_.read(out.data(), static_cast<std::streamsize>(out.size()));
     out.resize(static_cast<std::size_t>(in_.gcount()));
@@ -84,26 +112,6 @@ class MatSamplesBody final : public http::BodySource {
   }
 
  private:
-  void write_file() {
-    query_.max_points = static_cast<int>(kMaxMatSamples);
-    db::SampleSeries s = store_.read_samples(run_.id, query_);
-    if (s.decimated) throw std::runtime_error("range holds more than " + std::to_string(kMaxMatSamples) + " samples");
-    rt::ident::SampleColumns cols;
-    cols.sample_rate_hz = s.sample_rate_hz;
-    cols.t_s.reserve(s.t_ns.size());
-    for (auto ns : s.t_ns) cols.t_s.push_back(static_cast<double>(ns - run_.started_ns) * 1e-9);
-    for (const auto& c : s.channels) cols.names.push_back(c.name);
-    cols.values = std::move(s.values);  // the largest part: not copied (up to ~56 MB)
-    std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() / ("bc-run-" + std::to_string(run_.id) + "-" + std::to_string(rd()) + ".mat");
-    rt::ident::write_samples_mat(path_.string(), cols);
-    in_.open(path_, std::ios::binary);
-    if (!in_) throw std::runtime_error(path_.string() + ": cannot read back");
-  }
-
-  const db::Store& store_;
-  db::RunRecord run_;
-  db::SampleQuery query_;
   std::filesystem::path path_;
   std::ifstream in_;
 };
@@ -145,7 +153,7 @@ ApiResponse samples_mat_response(AppContext& ctx, const ApiRequest& r, std::int6
   ApiResponse res;
   res.status = 200;
   res.content_type = "application/x-matlab-data";
-  res.stream = std::make_shared<MatSamplesBody>(*ctx.store, std::move(run), std::move(q));
+  res.stream = std::make_shared<MatSamplesBody>(*ctx.store, run, std::move(q));
   res.headers.emplace_back("Content-Disposition", "attachment; filename=\"run-" + std::to_string(id) + ".mat\"");
   return res;
 }
@@ -177,7 +185,7 @@ json run_json(const db::RunRecord& r) {
 }
 
 void register_run_routes(http::Router& router, AppContext& ctx) {
-  router.add({"GET", "/api/runs", http::Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/runs", http::Access::viewer, http::Execution::read,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_query(r, {"kind", "status", "page_size", "page_token"});
                 db::RunQuery q;
@@ -212,7 +220,7 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
               [&ctx](ApiRequest& r) { return ApiResponse::json(200, run_json(ctx.store->get_run(http::parse_path_id(r, "id"))).dump()); },
               {"Run metadata, config snapshot and metrics.", "", {}, {404}}});
 
-  router.add({"GET", "/api/runs/{id}/samples", http::Access::viewer, http::Execution::io_thread,
+  router.add({"GET", "/api/runs/{id}/samples", http::Access::viewer, http::Execution::read,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_query(r, {"channels", "from", "to", "max_points"});
                 const auto id = http::parse_path_id(r, "id");
@@ -220,24 +228,16 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
                 db::SampleQuery q;
                 parse_sample_range(r, run, q);
                 if (auto m = r.query_param("max_points")) q.max_points = static_cast<int>(http::parse_query_int("max_points", *m, 2, 100000));
-                const auto s = ctx.store->read_samples(id, q);
+                auto s = ctx.store->read_samples(id, q);
                 json names = json::array();
                 for (const auto& c : s.channels) names.push_back({{"name", c.name}, {"unit", c.unit}});
-                json out = {{"run_id", id}, {"channels", names}, {"decimated", s.decimated},
-                            {"sample_rate_hz", s.sample_rate_hz}, {"source", s.source}, {"samples_in_range", s.samples_in_range},
-                            {"from_s", (s.from_ns - run.started_ns) * 1e-9}, {"to_s", (s.to_ns - run.started_ns) * 1e-9}};
-                json t = json::array();
-                for (auto ns : s.t_ns) t.push_back((ns - run.started_ns) * 1e-9);
-                out["t_s"] = t;
-                if (s.decimated) {
-                  out["bucket_s"] = s.bucket_ns * 1e-9;
-                  out["min"] = s.min;
-                  out["max"] = s.max;
-                  out["bucket_count"] = s.bucket_count;
-                } else {
-                  out["values"] = s.values;
-                }
-                return ApiResponse::json(200, out.dump());
+                json head = {{"run_id", id}, {"channels", names}, {"decimated", s.decimated},
+                             {"sample_rate_hz", s.sample_rate_hz}, {"source", s.source}, {"samples_in_range", s.samples_in_range},
+                             {"from_s", (s.from_ns - run.started_ns) * 1e-9}, {"to_s", (s.to_ns - run.started_ns) * 1e-9}};
+                ApiResponse res;
+                res.status = 200;
+                res.stream = std::make_shared<SamplesJsonBody>(std::move(head), std::move(s), run.started_ns);
+                return res;
               },
               {"Samples of chosen channels in [from, to] (s since run start); min/max decimated to max_points per channel.",
                "", {"channels", "from", "to", "max_points"}, {400, 404, 422}}});
@@ -265,9 +265,10 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
                "deletion under samples_deleted), FRF points and events stay. 409 while it records.",
                "", {}, {404, 409}}});
 
-  // Runs on the I/O thread: it only checks the run and channels (404/422 before any byte is sent);
-  // the rows are read chunk by chunk off the I/O threads as the client takes them (chunked body).
-  router.add({"GET", "/api/runs/{id}/export", http::Access::viewer, http::Execution::io_thread,
+  // Runs on the read pool: it checks the run and channels (400/404/422 before any byte is sent) and,
+  // for .mat, reads and writes the file; CSV rows are read chunk by chunk on the body thread as the
+  // client takes them (chunked body).
+  router.add({"GET", "/api/runs/{id}/export", http::Access::viewer, http::Execution::read,
               [&ctx](ApiRequest& r) {
                 http::reject_unknown_query(r, {"format", "channels", "from", "to"});
                 const auto id = http::parse_path_id(r, "id");

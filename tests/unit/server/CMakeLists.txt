@@ -7,7 +7,8 @@ else()
   bc_add_library(bc_server_unit_core SOURCES
     ${PROJECT_SOURCE_DIR}/server/http/api_types.cpp ${PROJECT_SOURCE_DIR}/server/http/problem.cpp
     ${PROJECT_SOURCE_DIR}/server/http/router.cpp ${PROJECT_SOURCE_DIR}/server/http/json_body.cpp
-    ${PROJECT_SOURCE_DIR}/server/http/static_files.cpp ${PROJECT_SOURCE_DIR}/server/auth/token_hash.cpp
+    ${PROJECT_SOURCE_DIR}/server/http/static_files.cpp ${PROJECT_SOURCE_DIR}/server/http/websocket_handshake.cpp
+    ${PROJECT_SOURCE_DIR}/server/auth/token_hash.cpp
     ${PROJECT_SOURCE_DIR}/server/auth/authenticator.cpp ${PROJECT_SOURCE_DIR}/server/stream/frame_codec.cpp
     ${PROJECT_SOURCE_DIR}/server/stream/stream_hub.cpp ${PROJECT_SOURCE_DIR}/server/jobs/job_pool.cpp
     ${PROJECT_SOURCE_DIR}/server/app/liftup_requirements.cpp
@@ -33,4 +34,13 @@ endif()
 # dropped samples, the recording timeout. Needs the server library (not in the sanitizer build).
 if(TARGET bc_server_app)
   bc_add_area_gtest(VARIANT rotation SOURCES test_rotation_run.cpp DEPS bc_server_app)
+endif()
+# The lift-up recorder (recorder.*, run_recording.*): runs cut at their command's and end event's
+# cycles against a real store, with the pump's backlog before and after. Needs the server library.
+if(TARGET bc_server_app)
+  bc_add_area_gtest(VARIANT recorder SOURCES test_recorder.cpp DEPS bc_server_app)
+endif()
+# /samples written piece by piece (samples_json_body.*): parses to the series, raw and decimated.
+if(TARGET bc_server_api)
+  bc_add_area_gtest(VARIANT samples_body SOURCES test_samples_json_body.cpp DEPS bc_server_api)
 endif()

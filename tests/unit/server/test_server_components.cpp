@@ -1,3 +1,4 @@
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -12,6 +13,7 @@
 #include "server/http/json_body.hpp"
 #include "server/http/problem.hpp"
 #include "server/http/router.hpp"
+#include "server/http/websocket_handshake.hpp"
 #include "server/http/static_files.hpp"
 #include "server/jobs/job_pool.hpp"
 #include "server/stream/frame_codec.hpp"
@@ -388,9 +390,48 @@ TEST(StaticFiles, ServesWithTypesAndRefusesTraversal) {
   std::filesystem::remove_all(root);
 }
 
+// ---- WebSocket handshake ------------------------------------------------------------------
+TEST(WebsocketHandshake, MalformedHandshakesAreProblemsNamingTheHeader) {
+  http::ApiRequest up;
+  up.method = "GET";
+  up.path = "/api/stream";
+  up.headers = {{"host", "127.0.0.1:8080"}, {"sec-websocket-version", "13"},
+                {"sec-websocket-key", "dGhlIHNhbXBsZSBub25jZQ=="}};  // RFC 6455's example key
+  EXPECT_FALSE(http::websocket_handshake_problem(up, 11));
+  auto problem_of = [&](const http::ApiRequest& r, unsigned version = 11) {
+    const auto p = http::websocket_handshake_problem(r, version);
+    EXPECT_TRUE(p);
+    return p ? *p : http::ApiResponse{};
+  };
+  EXPECT_EQ(problem_of(up, 10).status, 400);
+  auto no_key = up;
+  no_key.headers.erase("sec-websocket-key");
+  auto p = problem_of(no_key);
+  EXPECT_EQ(p.status, 400);
+  EXPECT_EQ(p.content_type, "application/problem+json");
+  EXPECT_EQ(nlohmann::json::parse(p.body)["field"], "Sec-WebSocket-Key");
+  auto v8 = up;
+  v8.headers["sec-websocket-version"] = "8";
+  p = problem_of(v8);
+  EXPECT_EQ(p.status, 426);
+  ASSERT_EQ(p.headers.size(), 1u);
+  EXPECT_EQ(p.headers[0].first, "Sec-WebSocket-Version");
+  EXPECT_EQ(p.headers[0].second, "13");
+  for (const char* key : {"AAAA", "dGhlIHNhbXBsZSBub25jZQ=", "dGhlIHNhbXBsZSBub25jZR==", "dGhlIHNhbXBsZSBub25j*Q=="}) {
+    auto bad = up;
+    bad.headers["sec-websocket-key"] = key;
+    EXPECT_EQ(problem_of(bad).status, 400) << key;
+  }
+  auto long_key = up;
+  long_key.headers["sec-websocket-key"] = std::string(300, 'A');
+  p = problem_of(long_key);
+  EXPECT_EQ(p.status, 400);
+  EXPECT_LT(p.body.size(), 600u);  // the key is not echoed
+}
+
 // ---- job pool ---------------------------------------------------------------------------------
 TEST(JobPool, RunsOffThreadBoundedQueueAndRecordsFailures) {
-  jobs::JobPool pool(1, 2);
+  jobs::JobPool pool({.workers = 1, .queue_limit = 2});
   std::mutex m;
   std::condition_variable cv;
   bool release = false;
@@ -416,6 +457,40 @@ TEST(JobPool, RunsOffThreadBoundedQueueAndRecordsFailures) {
   ASSERT_TRUE(c);
   EXPECT_EQ(c->status, jobs::JobState::failed);
   EXPECT_EQ(c->detail, "boom");
+}
+
+TEST(JobPool, CancelsQueuedAndRunningJobsAndStopsOneAtItsTimeLimit) {
+  jobs::JobPool pool({.workers = 1, .queue_limit = 4, .time_limit = std::chrono::milliseconds(300)});
+  std::atomic<bool> started{false};
+  // A job that checks for a stop between steps, as the step IV simulation does every 1000 cycles.
+  auto steps = [&started] {
+    started = true;
+    for (int k = 0; k < 200'000; ++k) {
+      jobs::JobPool::check_stop();
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+  };
+  const auto running = pool.submit("running", "op", steps);
+  const auto queued = pool.submit("queued", "op", [] { jobs::JobPool::check_stop(); });
+  ASSERT_TRUE(running && queued);
+  while (!started) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  const auto q = pool.cancel(*queued, "alice");
+  ASSERT_TRUE(q);
+  EXPECT_EQ(q->status, jobs::JobState::cancelled);
+  const auto r = pool.cancel(*running, "alice");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, jobs::JobState::cancelling);
+  EXPECT_FALSE(pool.cancel(999, "alice"));
+  const auto limited = pool.submit("limited", "op", steps);  // 20 s of steps, limit 0.3 s
+  ASSERT_TRUE(limited);
+  pool.shutdown();
+  EXPECT_EQ(pool.get(*running)->status, jobs::JobState::cancelled);
+  EXPECT_NE(pool.get(*running)->detail.find("cancelled by 'alice'"), std::string::npos) << pool.get(*running)->detail;
+  EXPECT_EQ(pool.get(*queued)->status, jobs::JobState::cancelled);
+  EXPECT_EQ(pool.get(*limited)->status, jobs::JobState::failed);
+  EXPECT_NE(pool.get(*limited)->detail.find("time limit of 0.3"), std::string::npos) << pool.get(*limited)->detail;
+  EXPECT_FALSE(jobs::JobPool::stop_requested());  // outside a job
+  EXPECT_NO_THROW(jobs::JobPool::check_stop());
 }
 
 }  // namespace

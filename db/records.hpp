@@ -84,6 +84,18 @@ struct GainSetRecord {
   bool active{};   ///< the gain set of the most recent activation
 };
 
+/// Filter and page request for listing gain sets (newest first, keyset pagination on id).
+struct GainSetQuery {
+  std::optional<std::int64_t> model_id;    ///< only those designed on this model
+  int page_size{50};                       ///< 1..kMaxPageSize
+  std::string page_token;                  ///< empty: first page; else a next_page_token
+};
+
+struct GainSetPage {
+  std::vector<GainSetRecord> gain_sets;    ///< newest first
+  std::string next_page_token;             ///< empty when this is the last page
+};
+
 /// One entry of the "active gain set" history.
 struct GainSetActivation {
   std::int64_t id{};

@@ -100,8 +100,8 @@ class Store {
   /// Throws db::Conflict once a run refers to the gain set.
   void delete_gain_set(std::int64_t id);
   GainSetRecord get_gain_set(std::int64_t id) const;
-  /// Newest first; optionally only those designed on `model_id`.
-  std::vector<GainSetRecord> list_gain_sets(std::optional<std::int64_t> model_id = {}) const;
+  /// Newest first, a page at a time; optionally only those designed on `query.model_id`.
+  GainSetPage list_gain_sets(const GainSetQuery& query = {}) const;
   /// Appends to the activation history; the latest activation is the active gain set.
   GainSetActivation activate_gain_set(std::int64_t id, const std::string& actor);
   std::optional<GainSetRecord> active_gain_set() const;

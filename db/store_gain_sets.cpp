@@ -98,14 +98,23 @@ GainSetRecord Store::get_gain_set(std::int64_t id) const {
   return detail::load_gain_set(*lease, id);
 }
 
-std::vector<GainSetRecord> Store::list_gain_sets(std::optional<std::int64_t> model_id) const {
+GainSetPage Store::list_gain_sets(const GainSetQuery& q) const {
+  validate::page_size("page_size", q.page_size, kMaxPageSize);
+  const std::int64_t before_id =
+      q.page_token.empty() ? INT64_MAX : detail::parse_page_token("g", q.page_token);
   auto lease = impl_->reads->acquire();
   auto st = lease->prepare(std::string(kGainSetColumns) +
-                           "WHERE (?1 IS NULL OR g.model_id = ?1) ORDER BY g.id DESC");
-  st->bind(1, model_id);
-  std::vector<GainSetRecord> out;
-  while (st->step()) out.push_back(read_gain_set(*st));
-  return out;
+                           "WHERE (?1 IS NULL OR g.model_id = ?1) AND g.id < ?2 ORDER BY g.id DESC LIMIT ?3");
+  st->bind(1, q.model_id);
+  st->bind(2, before_id);
+  st->bind(3, static_cast<std::int64_t>(q.page_size) + 1);  // one extra: is there more?
+  GainSetPage page;
+  while (st->step()) page.gain_sets.push_back(read_gain_set(*st));
+  if (page.gain_sets.size() > static_cast<std::size_t>(q.page_size)) {
+    page.gain_sets.pop_back();
+    page.next_page_token = detail::make_page_token("g", page.gain_sets.back().id);
+  }
+  return page;
 }
 
 GainSetActivation Store::activate_gain_set(std::int64_t id, const std::string& actor) {

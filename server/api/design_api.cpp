@@ -1,5 +1,6 @@
 // Steps II-III: POST /api/designs (job pool); gain sets: list, get, activate.
 #include "config/loader/machine_config.hpp"
+#include "db/errors.hpp"
 #include "db/store.hpp"
 #include "rt/design/radial_design.hpp"
 #include "server/api/routes.hpp"
@@ -122,13 +123,23 @@ void register_design_routes(http::Router& router, AppContext& ctx) {
 
   router.add({"GET", "/api/gainsets", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {
-                std::optional<std::int64_t> model_id;
-                if (auto m = r.query_param("model_id")) model_id = http::parse_query_int("model_id", *m, 1, INT64_MAX);
+                http::reject_unknown_query(r, {"model_id", "page_size", "page_token"});
+                db::GainSetQuery q;
+                if (auto m = r.query_param("model_id")) q.model_id = http::parse_query_int("model_id", *m, 1, INT64_MAX);
+                if (auto ps = r.query_param("page_size")) q.page_size = static_cast<int>(http::parse_query_int("page_size", *ps, 1, db::kMaxPageSize));
+                if (auto pt = r.query_param("page_token")) q.page_token = *pt;
+                db::GainSetPage page;
+                try {
+                  page = ctx.store->list_gain_sets(q);
+                } catch (const db::InvalidArgument& e) {
+                  throw ApiError(400, e.what(), "page_token");
+                }
                 json list = json::array();
-                for (const auto& g : ctx.store->list_gain_sets(model_id)) list.push_back(gain_set_json(g, false));
-                return ApiResponse::json(200, json{{"gainsets", list}}.dump());
+                for (const auto& g : page.gain_sets) list.push_back(gain_set_json(g, false));
+                return ApiResponse::json(200, json{{"gainsets", list}, {"next_page_token", page.next_page_token}}.dump());
               },
-              {"Stored gain sets, newest first (without matrices).", "", {"model_id"}, {400}}});
+              {"Stored gain sets, newest first (without matrices); filter by model_id; cursor pagination (page_size ≤ 1000, page_token).", "",
+               {"model_id", "page_size", "page_token"}, {400, 422}}});
 
   router.add({"GET", "/api/gainsets/{id}", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {

@@ -281,6 +281,25 @@ def run_checks(args):
     if st == 201:
         st, g, _, _ = request("GET", f"/api/gainsets/{gs['id']}", token=VIEW)
         check(st == 200 and g["K_I"] and g["L"], "GET gain set with matrices")
+    # Cursor paging, as /api/runs: pages of one walk every gain set once, newest first; unknown
+    # parameters and foreign tokens are refused, not ignored.
+    everything = request("GET", "/api/gainsets?page_size=1000", token=VIEW)[1]["gainsets"]
+    walked, token, pages = [], "", 0
+    while pages <= len(everything):
+        st, page, _, _ = request("GET", "/api/gainsets?page_size=1" + (f"&page_token={token}" if token else ""), token=VIEW)
+        if st != 200:
+            break
+        walked += [g["id"] for g in page["gainsets"]]
+        pages += 1
+        token = page["next_page_token"]
+        if not token:
+            break
+    ids = [g["id"] for g in everything]
+    check(len(ids) >= 2 and walked == ids and ids == sorted(ids, reverse=True) and pages == len(ids),
+          f"gain sets page by cursor ({pages} pages of 1: {walked} vs {ids})")
+    check(request("GET", "/api/gainsets?pagesize=1", token=VIEW)[0] == 400, "gain sets: unknown query parameter → 400")
+    check(request("GET", "/api/gainsets?page_token=garbage", token=VIEW)[0] == 400, "gain sets: foreign page_token → 400")
+    check(request("GET", "/api/gainsets?page_size=0", token=VIEW)[0] == 422, "gain sets: page_size 0 → 422")
     check(request("GET", "/api/gainsets/99999", token=VIEW)[0] == 404, "unknown gain set → 404")
     check(request("GET", "/api/gainsets/abc", token=VIEW)[0] == 404, "non-numeric id → 404")
     check(request("DELETE", "/api/model", token=OP)[0] == 405, "wrong method → 405")

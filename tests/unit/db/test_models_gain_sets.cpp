@@ -5,6 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <climits>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
 namespace {
 
 using nlohmann::json;
@@ -21,6 +27,14 @@ std::string expect_throw_message(F&& f) {
   }
   ADD_FAILURE() << "no exception";
   return {};
+}
+
+db::GainSetQuery gain_set_query(std::optional<std::int64_t> model_id, int page_size = 50, std::string token = {}) {
+  db::GainSetQuery q;
+  q.model_id = model_id;
+  q.page_size = page_size;
+  q.page_token = std::move(token);
+  return q;
 }
 
 db::GainSetInput lqr_on(std::int64_t model_id, bool stable = true) {
@@ -126,9 +140,56 @@ TEST(GainSets, StoredWithPolesVerdictAndVersions) {
   EXPECT_DOUBLE_EQ(g.matrices["K"][0][1].get<double>(), -2.0);
   EXPECT_DOUBLE_EQ(g.closed_loop_poles[0]["im"].get<double>(), 35.0);
   EXPECT_DOUBLE_EQ(g.verdict["spectral_radius"].get<double>(), 0.93);
-  ASSERT_EQ(store.list_gain_sets().size(), 2u);
-  EXPECT_EQ(store.list_gain_sets().front().id, g2.id);  // newest first
-  EXPECT_EQ(store.list_gain_sets(m.id + 100).size(), 0u);
+  ASSERT_EQ(store.list_gain_sets().gain_sets.size(), 2u);
+  EXPECT_EQ(store.list_gain_sets().gain_sets.front().id, g2.id);  // newest first
+  EXPECT_EQ(store.list_gain_sets(gain_set_query(m.id + 100)).gain_sets.size(), 0u);
+}
+
+// Keyset pages: every gain set once, newest first, pages of the asked size; the model filter
+// pages too; a token this store did not issue and an out-of-range page size are refused.
+TEST(GainSets, ListPagesThroughEveryGainSetOnceNewestFirst) {
+  db_test::TempDb tmp;
+  db::Store store(tmp.path());
+  const auto m1 = store.create_model("rig", {{"m_kg", 2.5}}, {});
+  const auto m2 = store.create_model("rig", {{"m_kg", 2.6}}, {});
+  std::vector<std::int64_t> on_m2;
+  for (int i = 0; i < 25; ++i) {
+    const auto g = store.create_gain_set(lqr_on(i % 3 == 0 ? m2.id : m1.id));
+    if (i % 3 == 0) on_m2.push_back(g.id);
+  }
+  std::set<std::int64_t> seen;
+  std::vector<std::size_t> page_sizes;
+  std::int64_t last = INT64_MAX;
+  std::string token;
+  do {
+    const auto page = store.list_gain_sets(gain_set_query({}, 10, token));
+    page_sizes.push_back(page.gain_sets.size());
+    for (const auto& g : page.gain_sets) {
+      EXPECT_LT(g.id, last);
+      last = g.id;
+      EXPECT_TRUE(seen.insert(g.id).second);
+    }
+    token = page.next_page_token;
+  } while (!token.empty());
+  EXPECT_EQ(page_sizes, (std::vector<std::size_t>{10, 10, 5}));
+  EXPECT_EQ(seen.size(), 25u);
+
+  std::vector<std::int64_t> filtered;
+  token.clear();
+  do {
+    const auto page = store.list_gain_sets(gain_set_query(m2.id, 4, token));
+    for (const auto& g : page.gain_sets) {
+      EXPECT_EQ(g.model_id, m2.id);
+      filtered.insert(filtered.begin(), g.id);
+    }
+    token = page.next_page_token;
+  } while (!token.empty());
+  EXPECT_EQ(filtered, on_m2);  // i = 0, 3, ..., 24: 9 gain sets in 3 pages
+
+  EXPECT_THROW(store.list_gain_sets(gain_set_query({}, 50, "garbage")), db::InvalidArgument);
+  EXPECT_THROW(store.list_gain_sets(gain_set_query({}, 50, "r5")), db::InvalidArgument);  // a runs token
+  EXPECT_THROW(store.list_gain_sets(gain_set_query({}, 0)), db::InvalidArgument);
+  EXPECT_THROW(store.list_gain_sets(gain_set_query({}, db::kMaxPageSize + 1)), db::InvalidArgument);
 }
 
 TEST(GainSets, BadInputWritesNothing) {
@@ -146,7 +207,7 @@ TEST(GainSets, BadInputWritesNothing) {
   g.closed_loop_poles = {{"re", 1}};
   msg = expect_throw_message<db::InvalidArgument>([&] { store.create_gain_set(g); });
   EXPECT_NE(msg.find("closed_loop_poles"), std::string::npos) << msg;
-  EXPECT_TRUE(store.list_gain_sets().empty());
+  EXPECT_TRUE(store.list_gain_sets().gain_sets.empty());
   EXPECT_FALSE(store.get_model(m.id).in_use);
 }
 

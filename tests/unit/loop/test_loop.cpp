@@ -91,7 +91,8 @@ TEST(VirtualClock, AdvancesOnePeriodPerCycleWithoutWaiting) {
 }
 
 // Every wait is checked against the test's own clock readings, so the checks hold at any load: a
-// preempted test only widens the measured intervals. For each cycle k with deadline d_k = t_0 + k·T:
+// preempted test only widens the measured intervals. start() puts cycle 0's deadline one period
+// ahead, so cycle k's deadline is d_k = t_start + (k + 1)·T, and the checks for each cycle are:
 // - the schedule: k = previous k + 1 + overruns (a missed deadline is counted, never served late
 //   in a burst), and d_k lies less than one period before the call (no stale deadline served);
 // - the latency: woke − d_k, bracketed by the clock readings around start() and the wait.
@@ -114,9 +115,9 @@ TEST(WallClock, ReportsEveryDeadlineItsLatencyAndEachMissedDeadline) {
     const std::int64_t after = loop::monotonic_ns();
     ++waits;
     overruns += t.overruns;
-    const std::int64_t offset = static_cast<std::int64_t>(t.cycle) * kPeriod;  // d_k − t_0
+    const std::int64_t offset = static_cast<std::int64_t>(t.cycle + 1) * kPeriod;  // d_k − t_start
     EXPECT_EQ(t.cycle, first ? t.overruns : previous_cycle + 1 + t.overruns) << "wait " << waits;
-    EXPECT_DOUBLE_EQ(t.time_s, static_cast<double>(offset) * 1e-9);
+    EXPECT_DOUBLE_EQ(t.time_s, static_cast<double>(t.cycle) * kPeriod * 1e-9);
     EXPECT_GE(s1 + offset, before - kPeriod) << "wait " << waits << ": a deadline more than a period old was served";
     EXPECT_GE(t.wake_latency_ns, 0);
     EXPECT_GE(t.wake_latency_ns, before - s1 - offset) << "wait " << waits;

@@ -23,6 +23,8 @@ constexpr int kMaxOrder = 2;
 // zstd level 1: on these residuals higher levels gain < 1 % and cost 2-3x the time (measured
 // with bench_db_codec on the twin's recordings).
 constexpr int kZstdLevel = 1;
+// A byte plane is stored compressed only if that saves more than this many bytes.
+constexpr std::size_t kMinPlaneGain = 16;
 // A scale is tried on the whole channel only if these leading samples fit it.
 constexpr std::size_t kScaleProbe = 16;
 
@@ -45,10 +47,12 @@ float scaled_value(std::int64_t n, double scale) {
   return static_cast<float>(static_cast<double>(n) * scale);
 }
 
-// n with scaled_value(n, scale) bit-identical to v, if there is one.
+// n with scaled_value(n, scale) bit-identical to v, if there is one. Only where the grid is
+// coarser than the float's own resolution (|n| < 2^23, so ulp(v) < scale): on a finer grid every
+// float has such an n, and a continuous signal would pass as "integers" far larger than its bits.
 bool to_scaled_integer(float v, double scale, std::int64_t& n) {
   const double q = static_cast<double>(v) / scale;
-  if (!(std::fabs(q) < 9.0e15)) return false;  // beyond exact double integers
+  if (!(std::fabs(q) < 8388608.0)) return false;
   n = std::llround(q);
   return float_bits(scaled_value(n, scale)) == float_bits(v);
 }
@@ -82,59 +86,88 @@ class Reader {
   std::size_t pos_ = 0;
 };
 
-// Residuals of predicting x[k] from the previous `order` values (fewer at the start):
-// order 0: x[k] - x[0]; 1: x[k] - x[k-1]; 2: x[k] - 2 x[k-1] + x[k-2]. r[0] is unused.
-// Wrapping arithmetic: residuals are exact modulo 2^64 and so is the inverse.
-void residuals(const std::vector<std::int64_t>& x, int order, std::vector<std::int64_t>& r) {
+// Prediction of x[k] and what the header keeps to undo it (wrapping arithmetic: exact mod 2^64):
+//   order 0: r[k] = x[k] - min(x) for every k (>= 0, so not zig-zagged); head0 = min
+//   order 1: r[k] = x[k] - x[k-1] for k >= 1; head0 = x[0]
+//   order 2: r[k] = x[k] - 2 x[k-1] + x[k-2] for k >= 2; head0 = x[0], head1 = x[1] - x[0]
+// Residuals r[from..n) go into the payload; for orders 1 and 2 zig-zag mapped.
+struct Prediction {
+  int order = 0;
+  std::size_t from = 0;
+  std::uint64_t head0 = 0, head1 = 0;
+};
+
+std::size_t payload_start(int order, std::size_t n) {
+  return std::min<std::size_t>(n, static_cast<std::size_t>(order));
+}
+
+// The payload values (what gets shuffled) of residuals r under `order`.
+std::uint64_t payload_value(std::int64_t r, int order) {
+  return order == 0 ? static_cast<std::uint64_t>(r) : zigzag(r);
+}
+
+Prediction predict(const std::vector<std::int64_t>& x, int order, std::vector<std::int64_t>& r) {
   const std::size_t n = x.size();
   r.resize(n);
+  Prediction p;
+  p.order = order;
+  p.from = payload_start(order, n);
   const auto u = [&](std::size_t k) { return static_cast<std::uint64_t>(x[k]); };
-  for (std::size_t k = 1; k < n; ++k) {
-    std::uint64_t p = 0;
-    if (order == 0) {
-      p = u(0);
-    } else if (order == 1 || k == 1) {
-      p = u(k - 1);
-    } else {
-      p = 2 * u(k - 1) - u(k - 2);
-    }
-    r[k] = static_cast<std::int64_t>(u(k) - p);
+  if (order == 0) {
+    const std::int64_t lo = *std::min_element(x.begin(), x.end());
+    p.head0 = static_cast<std::uint64_t>(lo);
+    for (std::size_t k = 0; k < n; ++k) r[k] = static_cast<std::int64_t>(u(k) - p.head0);
+    return p;
   }
+  p.head0 = u(0);
+  if (order == 1) {
+    for (std::size_t k = 1; k < n; ++k) r[k] = static_cast<std::int64_t>(u(k) - u(k - 1));
+    return p;
+  }
+  if (n >= 2) p.head1 = u(1) - u(0);
+  for (std::size_t k = 2; k < n; ++k) r[k] = static_cast<std::int64_t>(u(k) - 2 * u(k - 1) + u(k - 2));
+  return p;
 }
 
-void integrate(std::vector<std::int64_t>& x, int order) {
-  // x[0] is the first value, x[k>0] the residuals: rebuild in place.
+// Rebuilds x in place from its residuals x[from..n) and the header values.
+void reconstruct(std::vector<std::int64_t>& x, const Prediction& p) {
   const std::size_t n = x.size();
-  const auto u = [&](std::size_t k) { return static_cast<std::uint64_t>(x[k]); };
-  const std::uint64_t first = n > 0 ? u(0) : 0;
-  for (std::size_t k = 1; k < n; ++k) {
-    std::uint64_t p = 0;
-    if (order == 0) {
-      p = first;
-    } else if (order == 1 || k == 1) {
-      p = u(k - 1);
-    } else {
-      p = 2 * u(k - 1) - u(k - 2);
-    }
-    x[k] = static_cast<std::int64_t>(u(k) + p);
+  if (n == 0) return;
+  auto* u = reinterpret_cast<std::uint64_t*>(x.data());  // same object, unsigned view (wrapping)
+  if (p.order == 0) {
+    for (std::size_t k = 0; k < n; ++k) u[k] += p.head0;
+    return;
   }
+  u[0] = p.head0;
+  if (p.order == 1) {
+    for (std::size_t k = 1; k < n; ++k) u[k] += u[k - 1];
+    return;
+  }
+  if (n >= 2) u[1] = u[0] + p.head1;
+  for (std::size_t k = 2; k < n; ++k) u[k] += 2 * u[k - 1] - u[k - 2];
 }
 
-// Index of the first residual that goes into the payload: order 2 keeps its first residual (the
-// first difference) in the header, so a ramp leaves nothing but zeros.
-std::size_t payload_start(int order, std::size_t n) {
-  return std::min<std::size_t>(n, order == 2 ? 2 : 1);
-}
-
-// Cost estimate of the payload residuals: the sum of their zig-zag bit lengths.
-std::uint64_t bit_cost(const std::vector<std::int64_t>& r, std::size_t from) {
+// Cost estimate of a prediction: the sum of the bit lengths of its zig-zagged residuals, taken
+// about the middle of their range for order 0 (its payload is x - min, which Huffman coding costs
+// by its spread, not by its offset: measuring from the minimum would favour order 1 on white noise,
+// whose differences have twice its variance).
+std::uint64_t bit_cost(const std::vector<std::int64_t>& r, const Prediction& p) {
   std::uint64_t bits = 0;
-  for (std::size_t k = from; k < r.size(); ++k) bits += static_cast<std::uint64_t>(std::bit_width(zigzag(r[k])));
+  if (p.order == 0) {
+    std::uint64_t hi = 0;
+    for (std::size_t k = 0; k < r.size(); ++k) hi = std::max(hi, static_cast<std::uint64_t>(r[k]));
+    const std::uint64_t mid = hi / 2;
+    for (std::size_t k = 0; k < r.size(); ++k)
+      bits += static_cast<std::uint64_t>(std::bit_width(zigzag(static_cast<std::int64_t>(static_cast<std::uint64_t>(r[k]) - mid))));
+    return bits;
+  }
+  for (std::size_t k = p.from; k < r.size(); ++k) bits += static_cast<std::uint64_t>(std::bit_width(zigzag(r[k])));
   return bits;
 }
 
 struct Scratch {
   std::vector<std::int64_t> x, r, best;
+  std::vector<std::uint64_t> values;  ///< payload values before shuffling / after unshuffling
   std::vector<std::byte> shuffled, compressed;
   ZSTD_CCtx* cctx = nullptr;
   ZSTD_DCtx* dctx = nullptr;
@@ -152,65 +185,76 @@ Scratch& scratch() {
   return s;
 }
 
-// Appends the body (order, width, packing, first values, gcd, payload) of integer sequence s.x.
+// Appends the body (order, width, packing, header values, gcd, payload) of integer sequence s.x.
 void put_integer_body(std::vector<std::byte>& out, Scratch& s, ChannelReport& rep) {
   const std::size_t n = s.x.size();
-  int best_order = 0;
+  Prediction best;
   std::uint64_t best_cost = UINT64_MAX;
   for (int order = 0; order <= kMaxOrder; ++order) {
-    residuals(s.x, order, s.r);
-    const std::uint64_t cost = bit_cost(s.r, payload_start(order, n));
+    const Prediction p = predict(s.x, order, s.r);
+    const std::uint64_t cost = bit_cost(s.r, p);
     if (cost < best_cost) {
       best_cost = cost;
-      best_order = order;
+      best = p;
       s.best.swap(s.r);
     }
   }
-  const std::size_t from = payload_start(best_order, n);
   std::uint64_t gcd = 0;
-  for (std::size_t k = from; k < n; ++k) {
+  for (std::size_t k = best.from; k < n; ++k) {
     const std::int64_t v = s.best[k];
     gcd = std::gcd(gcd, v < 0 ? 0 - static_cast<std::uint64_t>(v) : static_cast<std::uint64_t>(v));
   }
   // A divisor beyond INT64_MAX only arises from wrapped residuals: leave those undivided.
   if (gcd == 0 || gcd > static_cast<std::uint64_t>(INT64_MAX)) gcd = 1;
+  const std::size_t m = n - best.from;
+  s.values.resize(m);
   std::uint64_t widest = 0;
-  for (std::size_t k = from; k < n; ++k) {
-    s.best[k] /= static_cast<std::int64_t>(gcd);  // exact: every residual is a multiple of gcd
-    widest |= zigzag(s.best[k]);
+  for (std::size_t k = 0; k < m; ++k) {
+    // Exact: every residual is a multiple of gcd.
+    const std::int64_t q = gcd == 1 ? s.best[best.from + k] : s.best[best.from + k] / static_cast<std::int64_t>(gcd);
+    s.values[k] = payload_value(q, best.order);
+    widest |= s.values[k];
   }
   const int width = static_cast<int>((std::bit_width(widest) + 7) / 8);
-  out.push_back(static_cast<std::byte>(best_order));
+  out.push_back(static_cast<std::byte>(best.order));
   out.push_back(static_cast<std::byte>(width));
   const std::size_t packing_at = out.size();
   out.push_back(std::byte{0});
-  put_varint(out, zigzag(s.x[0]));
-  if (from == 2) put_varint(out, zigzag(s.best[1]));
+  put_varint(out, zigzag(static_cast<std::int64_t>(best.head0)));
+  if (best.order == 2) put_varint(out, zigzag(static_cast<std::int64_t>(best.head1)));
   put_varint(out, gcd);
-  rep.order = best_order;
+  rep.order = best.order;
   rep.width = width;
-  const std::size_t m = n - from;
   if (width == 0 || m == 0) return;
-  s.shuffled.resize(m * static_cast<std::size_t>(width));
+  if (s.cctx == nullptr) {
+    s.cctx = ZSTD_createCCtx();
+    if (s.cctx != nullptr) {
+      ZSTD_CCtx_setParameter(s.cctx, ZSTD_c_compressionLevel, kZstdLevel);
+      ZSTD_CCtx_setParameter(s.cctx, ZSTD_c_contentSizeFlag, 0);  // the decoder knows the size
+      ZSTD_CCtx_setParameter(s.cctx, ZSTD_c_dictIDFlag, 0);
+    }
+  }
+  s.shuffled.resize(m);
+  s.compressed.resize(ZSTD_compressBound(m));
+  std::uint8_t packed = 0;
   for (int b = 0; b < width; ++b) {
-    std::byte* plane = s.shuffled.data() + static_cast<std::size_t>(b) * m;
+    // Each byte plane on its own: its own Huffman table, and planes of noise stay raw (nothing
+    // to gain, and nothing to decompress on reading).
+    auto* plane = reinterpret_cast<std::uint8_t*>(s.shuffled.data());
     const int shift = 8 * b;
-    for (std::size_t k = 0; k < m; ++k) plane[k] = static_cast<std::byte>(zigzag(s.best[from + k]) >> shift);
+    for (std::size_t k = 0; k < m; ++k) plane[k] = static_cast<std::uint8_t>(s.values[k] >> shift);
+    std::size_t z = 0;
+    if (s.cctx != nullptr) z = ZSTD_compress2(s.cctx, s.compressed.data(), s.compressed.size(), plane, m);
+    if (z != 0 && !ZSTD_isError(z) && z + kMinPlaneGain < m) {
+      packed = static_cast<std::uint8_t>(packed | (1u << b));
+      put_varint(out, z);
+      out.insert(out.end(), s.compressed.begin(), s.compressed.begin() + static_cast<std::ptrdiff_t>(z));
+    } else {
+      out.insert(out.end(), s.shuffled.begin(), s.shuffled.end());
+    }
   }
-  if (s.cctx == nullptr) s.cctx = ZSTD_createCCtx();
-  std::size_t z = 0;
-  if (s.cctx != nullptr) {
-    s.compressed.resize(ZSTD_compressBound(s.shuffled.size()));
-    z = ZSTD_compressCCtx(s.cctx, s.compressed.data(), s.compressed.size(), s.shuffled.data(),
-                          s.shuffled.size(), kZstdLevel);
-  }
-  if (z != 0 && !ZSTD_isError(z) && z < s.shuffled.size()) {
-    out[packing_at] = std::byte{1};
-    out.insert(out.end(), s.compressed.begin(), s.compressed.begin() + static_cast<std::ptrdiff_t>(z));
-    rep.zstd = true;
-  } else {
-    out.insert(out.end(), s.shuffled.begin(), s.shuffled.end());
-  }
+  out[packing_at] = static_cast<std::byte>(packed);
+  rep.zstd = packed != 0;
 }
 
 void encode_channel(std::span<const float> v, std::vector<std::byte>& out, ChannelReport& rep) {
@@ -231,37 +275,52 @@ void encode_channel(std::span<const float> v, std::vector<std::byte>& out, Chann
 
 // Reads a body of n values into s.x.
 void read_integer_body(Reader& in, std::size_t n, Scratch& s) {
-  const int order = in.u8();
+  Prediction p;
+  p.order = in.u8();
   const int width = in.u8();
   const int packing = in.u8();
-  if (order > kMaxOrder || width > 8 || packing > 1) corrupt("bad segment parameters");
-  s.x.resize(n);
-  if (n == 0) return;
-  const std::size_t from = payload_start(order, n);
-  s.x[0] = unzigzag(in.varint());
-  if (from == 2) s.x[1] = unzigzag(in.varint());
+  if (p.order > kMaxOrder || width > 8 || (packing >> width) != 0) corrupt("bad segment parameters");
+  p.from = payload_start(p.order, n);
+  p.head0 = static_cast<std::uint64_t>(unzigzag(in.varint()));
+  if (p.order == 2) p.head1 = static_cast<std::uint64_t>(unzigzag(in.varint()));
   const std::uint64_t gcd = in.varint();
   if (gcd == 0) corrupt("zero divisor");
-  const std::size_t m = n - from;
-  const std::size_t raw = m * static_cast<std::size_t>(width);
-  std::span<const std::byte> planes = in.rest();
-  if (packing == 1) {
-    if (s.dctx == nullptr) s.dctx = ZSTD_createDCtx();
-    if (s.dctx == nullptr) throw StorageError("zstd: cannot allocate a decompression context");
-    s.shuffled.resize(raw);
-    const std::size_t z = ZSTD_decompressDCtx(s.dctx, s.shuffled.data(), raw, planes.data(), planes.size());
-    if (ZSTD_isError(z) || z != raw) corrupt(std::string("zstd: ") + (ZSTD_isError(z) ? ZSTD_getErrorName(z) : "short payload"));
-    planes = s.shuffled;
-  } else if (planes.size() != raw) {
-    corrupt("payload has " + std::to_string(planes.size()) + " bytes, expected " + std::to_string(raw));
+  s.x.resize(n);
+  if (n == 0) return;
+  const std::size_t m = n - p.from;
+  std::span<const std::byte> rest = in.rest();
+  std::size_t pos = 0;
+  s.values.assign(m, 0);
+  s.shuffled.resize(m);
+  for (int b = 0; b < width; ++b) {
+    const std::uint8_t* plane = nullptr;
+    if ((packing >> b) & 1) {
+      std::uint64_t z = 0;
+      if (!get_varint(rest, pos, z) || z > rest.size() - pos) corrupt("plane " + std::to_string(b) + " length");
+      if (s.dctx == nullptr) s.dctx = ZSTD_createDCtx();
+      if (s.dctx == nullptr) throw StorageError("zstd: cannot allocate a decompression context");
+      const std::size_t got = ZSTD_decompressDCtx(s.dctx, s.shuffled.data(), m, rest.data() + pos, z);
+      if (ZSTD_isError(got) || got != m) {
+        corrupt(std::string("zstd: ") + (ZSTD_isError(got) ? ZSTD_getErrorName(got) : "short plane"));
+      }
+      pos += z;
+      plane = reinterpret_cast<const std::uint8_t*>(s.shuffled.data());
+    } else {
+      if (rest.size() - pos < m) corrupt("plane " + std::to_string(b) + " ends early");
+      plane = reinterpret_cast<const std::uint8_t*>(rest.data() + pos);
+      pos += m;
+    }
+    const int shift = 8 * b;
+    for (std::size_t k = 0; k < m; ++k) s.values[k] |= static_cast<std::uint64_t>(plane[k]) << shift;
   }
-  for (std::size_t k = 0; k < m; ++k) {
-    std::uint64_t u = 0;
-    for (int b = 0; b < width; ++b)
-      u |= static_cast<std::uint64_t>(static_cast<std::uint8_t>(planes[static_cast<std::size_t>(b) * m + k])) << (8 * b);
-    s.x[from + k] = static_cast<std::int64_t>(static_cast<std::uint64_t>(unzigzag(u)) * gcd);
+  if (pos != rest.size()) corrupt("segment has " + std::to_string(rest.size() - pos) + " bytes left over");
+  auto* x = reinterpret_cast<std::uint64_t*>(s.x.data()) + p.from;
+  if (p.order == 0) {
+    for (std::size_t k = 0; k < m; ++k) x[k] = s.values[k] * gcd;
+  } else {
+    for (std::size_t k = 0; k < m; ++k) x[k] = static_cast<std::uint64_t>(unzigzag(s.values[k])) * gcd;
   }
-  integrate(s.x, order);
+  reconstruct(s.x, p);
 }
 
 }  // namespace

@@ -9,10 +9,10 @@
 ///     kScales (the bus's integers: sensor nm, drive mA, encoder counts, plain counters). The
 ///     integers are stored, not the floats: this is where the rig's quantisation is recovered;
 ///   - `float_bits`: any other float, as its bit pattern mapped to an order-preserving integer.
-/// Integers (of either kind) are predicted by a polynomial of order 0, 1 or 2 (the cheapest for
-/// the chunk), the residuals divided by their greatest common divisor (an ADC step of 15 nm is 15
-/// counts of 1 nm), zig-zag mapped, cut to the narrowest byte width that holds them, byte-shuffled
-/// (all first bytes, then all second bytes, ...) and compressed with zstd when that is smaller.
+/// Integers (of either kind) are predicted by a polynomial of order 0 (the chunk's minimum), 1 or 2
+/// (the cheapest for the chunk), the residuals divided by their greatest common divisor (an ADC step
+/// of 15 nm is 15 counts of 1 nm), zig-zag mapped (orders 1, 2), cut to the narrowest byte width
+/// that holds them and split into byte planes (format below).
 ///
 /// Encoding (little-endian):
 ///   chunk    := u8 format (=1), u8 0, u16 channels, u32 samples, u32 end[channels], segment...
@@ -21,8 +21,13 @@
 ///               constant:        u32 bits
 ///               scaled_integer:  u8 scale_id, body
 ///               float_bits:      body
-///   body     := u8 order, u8 width, u8 packing (0 raw, 1 zstd), varint zigzag(first), varint gcd,
-///               payload (the samples-1 residuals, width bytes each, shuffled; zstd if packing 1)
+///   body     := u8 order, u8 width, u8 packed, varint zigzag(head0), [order 2: varint
+///               zigzag(head1)], varint gcd, then `width` byte planes of the residuals from index
+///               `order` on (order 0: all), divided by gcd (plane b holds byte b of every residual);
+///               plane b is zstd-compressed, preceded by its varint length, if bit b of `packed` is
+///               set, else raw. head0 = the minimum (order 0) or the first value; head1 = x1 - x0.
+/// Each plane is compressed on its own (its own Huffman table; a plane of noise stays raw, which
+/// also spares the reader its decompression).
 
 #include <cstddef>
 #include <cstdint>
@@ -46,7 +51,9 @@ enum class ChannelCoding : std::uint8_t { constant = 0, scaled_integer = 1, floa
 /// Index = scale_id (stored; append only). The products are spelled as the rig's conversions
 /// compute them (rt/bus/process_image.hpp), so the doubles are the same and so are the floats.
 /// They are tried in this order, coarsest first: a float32 has only 24 bits, so a finer scale
-/// would also reproduce values of a coarser grid, with larger integers and no common divisor.
+/// would also reproduce values of a coarser grid, with larger integers and no common divisor. A
+/// scale applies only where it is coarser than the float's resolution (|n| < 2^23): on a finer grid
+/// every float would pass.
 inline constexpr double kScales[] = {
     1.0,                                         // counters, state, flags
     2.0 * 3.14159265358979323846 / 65536,        // encoder, counts -> rad

@@ -21,7 +21,7 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.abspath(os.path.join(HERE, "..", "..", ".."))
 sys.path.insert(0, os.path.join(REPO, "tests", "integration", "server"))
-import server_process_test as sp  # noqa: E402  (Server, request)
+import test_process as sp  # noqa: E402  (Server, request)
 
 
 def req(method, path, body=None, token=sp.OP):
@@ -56,6 +56,7 @@ def hold(seconds):
 
 
 def drive(levitate_s, rotate_s):
+    req("POST", "/api/control/take", {})
     st, gs, _, _ = req("POST", "/api/designs", {"method": "lqr", "m_n": 25e-6, "u_max_a": 2.0,
                                                "integral_weight": 1e6, "observer_factor": 4})
     assert st == 201 and gs["stable"], (st, gs)

@@ -69,7 +69,7 @@ TEST(ChunkCodec, TheRigsIntegersAreStoredAsIntegers) {
   constexpr std::size_t n = 2000;
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0.0, 13.0);
-  std::vector<float> v(6 * n);
+  std::vector<float> v(7 * n);
   const double two_pi_per_count = 2.0 * 3.14159265358979323846 / 65536;
   for (std::size_t k = 0; k < n; ++k) {
     const auto adc = static_cast<std::int32_t>(std::lround(noise(rng))) + 20;
@@ -79,9 +79,12 @@ TEST(ChunkCodec, TheRigsIntegersAreStoredAsIntegers) {
     v[3 * n + k] = static_cast<float>(static_cast<double>(123456 + k));
     v[4 * n + k] = 4.0f;
     v[5 * n + k] = static_cast<float>(0.3 * std::sin(0.01 * static_cast<double>(k)) + 1e-4 * noise(rng));
+    // A continuous current near 2 A: every such float is some multiple of 1e-9 (the grid is finer
+    // than the float), which must not pass for integers.
+    v[6 * n + k] = static_cast<float>(1.97 + 1e-3 * noise(rng));
   }
   std::vector<ChannelReport> r;
-  expect_bit_exact(v, round_trip(v, 6, &r));
+  expect_bit_exact(v, round_trip(v, 7, &r));
   EXPECT_EQ(r[0].coding, ChannelCoding::scaled_integer);
   EXPECT_EQ(db::codec::kScales[r[0].scale_id], 1e-9);
   EXPECT_EQ(r[0].width, 1) << "the 15 nm grid is divided out: residuals of +-40 steps fit a byte";
@@ -96,6 +99,8 @@ TEST(ChunkCodec, TheRigsIntegersAreStoredAsIntegers) {
   EXPECT_EQ(r[4].bytes, 5u);
   EXPECT_EQ(r[5].coding, ChannelCoding::float_bits);
   EXPECT_GE(r[5].order, 1) << "a smooth signal is predicted from its previous values";
+  EXPECT_EQ(r[6].coding, ChannelCoding::float_bits);
+  EXPECT_LT(r[6].bytes, 3 * n) << "13 mA of noise is ~2^16 float steps at 2 A: under 3 bytes a sample";
   // The counter and the constant cost next to nothing; the noisy position about a byte a sample.
   EXPECT_LT(r[3].bytes, 100u);
   EXPECT_LT(r[0].bytes, n);

@@ -373,9 +373,12 @@ TEST(Retention, AccountedBytesBoundTheChunkPagesSqliteUses) {
       "'sqlite_autoindex_sample_chunks_1', 'sample_chunks_time')");
   ASSERT_TRUE(st->step());
   const std::int64_t pages = st->column_int(0);
-  // SQLite's pages of the chunk table and its indexes never exceed what the budget counts, and
-  // the accounting over-counts by at most 15 %.
-  EXPECT_LE(pages, used) << "accounted " << used << ", pages " << pages;
+  // SQLite's pages of the chunk table and its indexes never exceed what the budget counts, but for
+  // the interior pages of the three b-trees (a root page each once a tree has two leaves: a
+  // constant, far less than a chunk, which the per-row accounting leaves out), and the accounting
+  // over-counts by at most 15 %.
+  constexpr std::int64_t kTreeRoots = 3 * 4096;
+  EXPECT_LE(pages, used + kTreeRoots) << "accounted " << used << ", pages " << pages;
   EXPECT_GE(pages, used * 85 / 100) << "accounted " << used << ", pages " << pages;
 }
 

@@ -15,6 +15,7 @@
 #include "server/api/identification_json.hpp"
 #include "server/app/model_service.hpp"
 #include "server/app/rig_service.hpp"
+#include "server/app/storage_limits.hpp"
 #include "server/auth/authenticator.hpp"
 #include "server/auth/token_hash.hpp"
 #include "server/jobs/job_pool.hpp"
@@ -154,6 +155,10 @@ int main(int argc, char** argv) {
     db::Store store(config.db_path);
     for (auto id : store.recovered_run_ids())
       std::cout << "bc-server: run " << id << " was interrupted by a crash; marked aborted\n";
+    const auto limits = server::app::apply_storage_limits(config.storage, store, config.db_path);
+    std::cout << "bc-server: sample storage budget "
+              << (limits.budget_bytes ? server::app::format_bytes(*limits.budget_bytes) : std::string("unlimited")) << " ("
+              << limits.budget_source << "), free-space floor " << server::app::format_bytes(limits.free_floor_bytes) << "\n";
 
     server::auth::Authenticator auth(config.control_lease_s);
     setup_tokens(config, store, auth);

@@ -30,6 +30,17 @@ double get_number(const json& doc, const char* key, double fallback, double min,
                                      std::to_string(min) + ", " + std::to_string(max) + "]");
   return v;
 }
+// A byte count under `section`: an integer >= 0 (at most 2^62), or nullopt when absent.
+std::optional<std::int64_t> get_byte_count(const json& section, const std::string& prefix, const char* key) {
+  auto it = section.find(key);
+  if (it == section.end()) return std::nullopt;
+  const std::string name = prefix + "." + key;
+  constexpr std::int64_t kMax = std::int64_t{1} << 62;
+  if (!it->is_number_integer() || (it->is_number_unsigned() ? it->get<std::uint64_t>() > static_cast<std::uint64_t>(kMax)
+                                                            : it->get<std::int64_t>() < 0))
+    throw ServerConfigError(name, name + " = " + shown(*it) + ": must be a whole number of bytes >= 0");
+  return it->get<std::int64_t>();
+}
 }  // namespace
 
 void validate_rig_selector(const std::string& rig) {
@@ -45,7 +56,7 @@ ServerConfig parse_server_config(const json& doc) {
   static const char* known[] = {"bind",          "port",           "db",
                                 "config_dir",    "web_dir",        "rig",       "rig_clock",
                                 "io_threads",    "control_lease_s", "body_limit_bytes",
-                                "ws_send_queue_bytes", "max_speed_rpm", "allowed_origins", "tokens", "_comment"};
+                                "ws_send_queue_bytes", "max_speed_rpm", "allowed_origins", "tokens", "storage", "_comment"};
   for (auto it = doc.begin(); it != doc.end(); ++it) {
     bool ok = false;
     for (const char* k : known) ok = ok || it.key() == k;
@@ -96,6 +107,15 @@ ServerConfig parse_server_config(const json& doc) {
         throw ServerConfigError(key + ".token", key + ".token: must be at least 16 characters");
       c.tokens.push_back(std::move(tc));
     }
+  }
+  if (auto it = doc.find("storage"); it != doc.end()) {
+    if (!it->is_object()) throw ServerConfigError("storage", "storage must be an object {budget_bytes, free_floor_bytes}");
+    for (auto k = it->begin(); k != it->end(); ++k) {
+      if (k.key() != "budget_bytes" && k.key() != "free_floor_bytes")
+        throw ServerConfigError("storage." + k.key(), "unknown key 'storage." + k.key() + "' in server config");
+    }
+    c.storage.budget_bytes = get_byte_count(*it, "storage", "budget_bytes");
+    c.storage.free_floor_bytes = get_byte_count(*it, "storage", "free_floor_bytes");
   }
   return c;
 }

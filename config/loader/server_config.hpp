@@ -4,7 +4,9 @@
 /// Relative paths are taken relative to the process's working directory (the repository root when
 /// started as documented in docs/server.md).
 
+#include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -17,6 +19,13 @@ struct ServerTokenConfig {
   std::string name;
   std::string role;   ///< "viewer" | "operator"
   std::string token;  ///< plaintext in the config file; only its SHA-256 is stored in the db
+};
+
+/// `storage` in server.json: the store's budget for evictable samples and the free space kept on
+/// the database's file system (docs/storage.md, "Budget and retention"). Unset: derived at start.
+struct ServerStorageConfig {
+  std::optional<std::int64_t> budget_bytes;      ///< default: db::default_budget_bytes
+  std::optional<std::int64_t> free_floor_bytes;  ///< default: db::default_free_floor_bytes
 };
 
 struct ServerConfig {
@@ -39,6 +48,7 @@ struct ServerConfig {
   double max_speed_rpm = 3000.0;
   std::vector<std::string> allowed_origins;
   std::vector<ServerTokenConfig> tokens;
+  ServerStorageConfig storage;
 };
 
 /// Thrown for a bad server config; `key()` names the offending key.

@@ -60,3 +60,20 @@ TEST(ServerConfig, AnErrorMessageQuotesAHostileValueSafely) {
     EXPECT_LT(std::string(e.what()).size(), 200u) << e.what();
   }
 }
+
+TEST(ServerConfig, StorageBudgetAndFloorAreWholeByteCountsNamedByTheirKey) {
+  const auto c = cfg::parse_server_config({{"storage", {{"budget_bytes", 3000000}, {"free_floor_bytes", 0}}}});
+  EXPECT_EQ(c.storage.budget_bytes, 3000000);
+  EXPECT_EQ(c.storage.free_floor_bytes, 0);
+  const auto unset = cfg::parse_server_config(nlohmann::json::object());
+  EXPECT_FALSE(unset.storage.budget_bytes.has_value()) << "no key: derived from the disk at start";
+  EXPECT_FALSE(unset.storage.free_floor_bytes.has_value());
+  EXPECT_EQ(cfg::parse_server_config({{"storage", {{"budget_bytes", 5}}}}).storage.free_floor_bytes, std::nullopt);
+  EXPECT_EQ(server_config_error_key({{"storage", {{"budget_bytes", -1}}}}), "storage.budget_bytes");
+  EXPECT_EQ(server_config_error_key({{"storage", {{"budget_bytes", 1.5}}}}), "storage.budget_bytes");
+  EXPECT_EQ(server_config_error_key({{"storage", {{"budget_bytes", "1G"}}}}), "storage.budget_bytes");
+  EXPECT_EQ(server_config_error_key({{"storage", {{"free_floor_bytes", -4096}}}}), "storage.free_floor_bytes");
+  EXPECT_EQ(server_config_error_key({{"storage", {{"budget", 5}}}}), "storage.budget");
+  EXPECT_EQ(server_config_error_key({{"storage", 5}}), "storage");
+  EXPECT_EQ(server_config_error_key({{"storage", {{"budget_bytes", 18446744073709551615ull}}}}), "storage.budget_bytes");
+}

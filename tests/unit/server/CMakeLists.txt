@@ -34,3 +34,7 @@ endif()
 if(TARGET bc_server_app)
   bc_add_area_gtest(VARIANT rotation SOURCES test_rotation_run.cpp DEPS bc_server_app)
 endif()
+# Storage budget and floor from server.json and the disk (server/app/storage_limits.*).
+if(TARGET bc_server_app)
+  bc_add_area_gtest(VARIANT storage SOURCES test_storage_limits.cpp DEPS bc_server_app)
+endif()

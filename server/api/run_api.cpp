@@ -11,6 +11,7 @@
 #include "db/errors.hpp"
 #include "db/store.hpp"
 #include "rt/ident/export/mat_export.hpp"
+#include "server/api/run_json.hpp"
 #include "server/api/routes.hpp"
 #include "server/app/app_context.hpp"
 #include "server/http/json_body.hpp"
@@ -173,7 +174,12 @@ json run_json(const db::RunRecord& r) {
           {"channels", channels},
           {"sample_rate_hz", r.sample_rate_hz},
           {"sample_count", r.sample_count},
-          {"chunk_count", r.chunk_count}};
+          {"chunk_count", r.chunk_count},
+          {"record_mode", r.record_mode},
+          {"samples", r.samples},
+          {"pinned", r.pinned},
+          {"sample_bytes", r.sample_bytes},
+          {"storage", r.storage}};
 }
 
 void register_run_routes(http::Router& router, AppContext& ctx) {
@@ -224,6 +230,7 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
                 json names = json::array();
                 for (const auto& c : s.channels) names.push_back({{"name", c.name}, {"unit", c.unit}});
                 json out = {{"run_id", id}, {"channels", names}, {"decimated", s.decimated},
+                            {"source", s.source}, {"resolution_s", s.resolution_ns * 1e-9},
                             {"sample_rate_hz", s.sample_rate_hz}, {"samples_in_range", s.samples_in_range},
                             {"from_s", (s.from_ns - run.started_ns) * 1e-9}, {"to_s", (s.to_ns - run.started_ns) * 1e-9}};
                 json t = json::array();
@@ -285,6 +292,8 @@ void register_run_routes(http::Router& router, AppContext& ctx) {
                   res.stream = std::make_shared<CsvBody>(*ctx.store, id, channels);
                 } catch (const db::InvalidArgument& e) {
                   throw ApiError(422, e.what(), "channels");
+                } catch (const db::Conflict& e) {
+                  throw ApiError(409, e.what(), "id");  // no full-rate samples: the message says why
                 }
                 res.headers.emplace_back("Content-Disposition", "attachment; filename=\"run-" + std::to_string(id) + ".csv\"");
                 return res;

@@ -6,6 +6,7 @@
 #include "db/errors.hpp"
 #include "db/store.hpp"
 #include "server/api/routes.hpp"
+#include "server/api/storage_json.hpp"
 #include "server/app/app_context.hpp"
 #include "server/app/rig_service.hpp"
 #include "server/auth/authenticator.hpp"
@@ -54,7 +55,19 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
                                 {"queue_depth", w.queue_depth},
                                 {"last_error", w.async_failures ? json(w.last_async_error) : json(nullptr)},
                                 {"last_error_time", w.async_failures ? json(iso_time(w.last_async_error_ns)) : json(nullptr)}};
-                json body = {{"status", recent ? "degraded" : "ok"},
+                // The budget and its use; a recording that could not fit even after eviction in the
+                // last minute makes the server "degraded" too (the rotor stays up; docs/storage.md).
+                bool stopped_recently = false;
+                try {
+                  const json budget = storage_status_json(ctx);
+                  for (const char* k : {"budget_bytes", "used_bytes", "free_floor_bytes", "disk_free_bytes"}) storage[k] = budget[k];
+                  const json& stopped = budget["last_recording_stopped"];
+                  storage["recording_stopped"] = stopped;
+                  stopped_recently = stopped.is_object() && now_ns - stopped.value("time_ns", std::int64_t{0}) < 60'000'000'000LL;
+                } catch (const std::exception& e) {
+                  storage["status_error"] = e.what();  // liveness answers even when the store cannot
+                }
+                json body = {{"status", recent || stopped_recently ? "degraded" : "ok"},
                              {"version", kSoftwareVersion},
                              {"rig", ctx.config.rig},
                              {"rig_running", ctx.rig != nullptr},
@@ -62,7 +75,8 @@ void register_system_routes(http::Router& router, AppContext& ctx) {
                              {"storage", storage}};
                 return ApiResponse::json(200, body.dump());
               },
-              {"Liveness: version, rig selector, uptime, storage write failures (status degraded after one in the last "
+              {"Liveness: version, rig selector, uptime, storage write failures, budget and use (status degraded after a "
+               "failed write or a recording stopped for lack of room in the last "
                "minute). No token needed.", "", {}, {}}});
 
   router.add({"GET", "/api/whoami", http::Access::viewer, http::Execution::io_thread,

@@ -233,7 +233,7 @@ def run_checks(args):
     st, spec, _, _ = request("GET", "/api/openapi.json")
     check(st == 200 and spec["openapi"].startswith("3."), "openapi document")
     for p in ["/api/health", "/api/model", "/api/designs", "/api/gainsets/{id}/activate", "/api/runs/{id}/samples",
-              "/api/rig/liftup", "/api/stream", "/api/control/take"]:
+              "/api/rig/liftup", "/api/stream", "/api/control/take", "/api/storage", "/api/runs/{id}/pin"]:
         check(p in spec["paths"], f"openapi lists {p}")
     st, who, _, _ = request("GET", "/api/whoami", token=VIEW)
     check(st == 200 and who["role"] == "viewer", "whoami viewer")
@@ -387,6 +387,7 @@ def run_checks(args):
         st, _, ctype, text = request("GET", f"/api/runs/{sim['run_id']}/export?format=csv&channels=y_d_m", token=VIEW)
         check(st == 200 and ctype.startswith("text/csv") and text.count(b"\n") > 1000, "CSV export")
         bad_input_sweep(gs["id"], sim["run_id"])
+        pin_checks(sim["run_id"])
         delete_samples_checks(sim["run_id"])
     # the README script, every step, on the twin
     steps = "model,design,simulate,liftup,land"
@@ -397,6 +398,46 @@ def run_checks(args):
     check(r.returncode == 0, f"commission_twin.py --steps {steps}")
     st, _, _, _ = request("POST", "/api/control/release", {}, token=OP)
     check(st == 200, "release control")
+
+
+def storage_status():
+    st, s, _, _ = request("GET", "/api/storage", token=VIEW)
+    check(st == 200, f"GET /api/storage ({st})")
+    return s
+
+
+def pin_checks(run_id):
+    """POST/DELETE /api/runs/{id}/pin on an ended run: refused requests change nothing; a pin shows on
+    the run, in /api/storage and as a storage event; unpinning undoes it; both are idempotent."""
+    health = request("GET", "/api/health")[1]["storage"]
+    before, status = request("GET", f"/api/runs/{run_id}", token=VIEW)[1], storage_status()
+    check(not before["pinned"] and before["samples"] == "full" and before["sample_bytes"] > 0
+          and status["used_bytes"] >= before["sample_bytes"] and status["budget_bytes"] > 0
+          and status["budget_source"] == "default" and health["budget_bytes"] == status["budget_bytes"]
+          and health["used_bytes"] == status["used_bytes"],
+          f"run, /api/storage and health show samples, use and the budget ({status})")
+    for method, token, path, body, code, field in [
+            ("POST", VIEW, f"/api/runs/{run_id}/pin", {}, 403, None),
+            ("POST", OP, "/api/runs/99999/pin", {}, 404, None),
+            ("POST", OP, f"/api/runs/{run_id}/pin", {"forever": True}, 400, "forever"),
+            ("POST", OP, f"/api/runs/{run_id}/pin?forever=1", {}, 400, "forever"),
+            ("DELETE", VIEW, f"/api/runs/{run_id}/pin", None, 403, None)]:
+        st, p, _, _ = request(method, path, body, token=token)
+        check(st == code and (field is None or p["field"] == field), f"{method} {path} {body or ''}: {code} ({st})")
+    check(not request("GET", f"/api/runs/{run_id}", token=VIEW)[1]["pinned"] and storage_status()["pinned_runs"] == 0,
+          "refused pins changed nothing")
+    for attempt in (1, 2):
+        st, run, _, _ = request("POST", f"/api/runs/{run_id}/pin", {}, token=OP)
+        check(st == 200 and run["pinned"], f"pin ({attempt}): 200, pinned ({st})")
+    s = storage_status()
+    check(s["pinned_runs"] == 1 and s["pinned_bytes"] == before["sample_bytes"], f"/api/storage counts the pin ({s})")
+    events = request("GET", f"/api/events?kind=storage&run_id={run_id}", token=VIEW)[1]["events"]
+    check([e["details"]["action"] for e in events] == ["pinned"] and events[0]["actor"] == "op",
+          "one storage event for the pin (the second changed nothing), naming the operator")
+    for attempt in (1, 2):
+        st, run, _, _ = request("DELETE", f"/api/runs/{run_id}/pin", token=OP)
+        check(st == 200 and not run["pinned"], f"unpin ({attempt}): 200, not pinned ({st})")
+    check(storage_status()["pinned_runs"] == 0, "unpinned: /api/storage counts no pin")
 
 
 def delete_samples_checks(run_id):
@@ -418,8 +459,14 @@ def delete_samples_checks(run_id):
           and all(k in run["metrics"] for k in before["metrics"]),
           "the run and its metrics stay; the metrics record the deletion")
     smp = request("GET", f"/api/runs/{run_id}/samples?channels=y_d_m", token=VIEW)[1]
-    st, _, _, text = request("GET", f"/api/runs/{run_id}/export?format=csv&channels=y_d_m", token=VIEW)
-    check(smp["samples_in_range"] == 0 and st == 200 and text.count(b"\n") == 1, "no samples left: CSV is the header only")
+    check(run["samples"] == "summary" and smp["source"] == "summary" and smp["decimated"]
+          and sum(smp["bucket_count"]) == before["sample_count"],
+          f"the run still plots from its min/max summary, every sample counted ({smp['source']})")
+    st, p, _, _ = request("GET", f"/api/runs/{run_id}/export?format=csv&channels=y_d_m", token=VIEW)
+    check(st == 409 and p["field"] == "id" and "deleted" in p["detail"],
+          f"CSV export of a run whose samples are gone: 409 saying why ({st} {p and p.get('detail')})")
+    st, p, _, _ = request("POST", f"/api/runs/{run_id}/pin", {}, token=OP)
+    check(st == 409 and p["field"] == "id", f"pinning a run that keeps no samples: 409 ({st})")
     st, p, _, _ = request("GET", f"/api/runs/{run_id}/export?format=mat", token=VIEW)
     check(st == 409, f".mat export of a run without samples: 409 ({st})")
 

@@ -29,13 +29,10 @@ def req(method, path, body=None, token=sp.OP):
 
 
 def wait(pred, timeout_s, what):
-    deadline = time.time() + timeout_s
-    while time.time() < deadline:
-        value = pred()
-        if value:
-            return value
-        time.sleep(0.1)
-    raise RuntimeError("timed out waiting for " + what)
+    value = sp.wait_until(pred, timeout_s, 0.1)
+    if value is None:
+        raise RuntimeError("timed out waiting for " + what)
+    return value
 
 
 def healthy():

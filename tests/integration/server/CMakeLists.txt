@@ -21,3 +21,6 @@ bc_add_server_process_test(test_rotation_revolutions.py TIMEOUT 120)
 # The database's disk fills up while a lift-up records: rotor stays up, health degraded, causes named.
 # Mounts a 24 MiB tmpfs (root); skipped with a message where it cannot.
 bc_add_server_process_test(test_storage_full.py TIMEOUT 120 SKIP_RETURN_CODE 77)
+# Storage soak: lift-ups and identifications on the twin in virtual time record more than three
+# times a 3 MB budget; use never passes budget + one chunk, pins and permanent data stay.
+bc_add_server_process_test(test_storage_soak.py TIMEOUT 600)

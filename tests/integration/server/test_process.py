@@ -26,6 +26,17 @@ def check(cond, what):
         failures.append(what)
 
 
+def wait_until(pred, timeout_s, interval_s=0.05):
+    """pred()'s first truthy value within timeout_s seconds, else None."""
+    deadline = time.time() + timeout_s
+    while time.time() < deadline:
+        value = pred()
+        if value:
+            return value
+        time.sleep(interval_s)
+    return None
+
+
 def free_port():
     s = socket.socket()
     s.bind(("127.0.0.1", 0))

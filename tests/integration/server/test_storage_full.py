@@ -6,6 +6,7 @@ recorder counting failed writes; a request that needs storage is stored if a sma
 else answered 503 naming the cause ("database or disk is full", not SQLite's clean-up error; the
 unit test Writer.FullDatabaseTellsEveryTaskOfTheBatchTheCause pins that case). Landing still works. Needs root (mount);
 without it the test says so and is skipped (exit 77; a failure under BC_REQUIRE_ALL_TESTS=1). Python standard library only."""
+import json
 import os
 import shutil
 import subprocess
@@ -46,6 +47,15 @@ def main():
     server = None
     try:
         server = sp.configured_server(args, tmp)
+        # The disk itself fills: no budget or floor stops the recording first (on a 24 MiB file
+        # system the default floor is all of it and the budget 0, which is the other path: a
+        # recording that cannot fit the budget, covered by the store's unit tests).
+        cfg_path = os.path.join(tmp, "server.json")
+        with open(cfg_path) as f:
+            cfg = json.load(f)
+        cfg["storage"] = {"budget_bytes": 1 << 40, "free_floor_bytes": 0}
+        with open(cfg_path, "w") as f:
+            json.dump(cfg, f)
         server.start()
         st, health, _, _ = req("GET", "/api/health", token=None)
         check(st == 200 and health["status"] == "ok" and health["storage"]["write_failures"] == 0,

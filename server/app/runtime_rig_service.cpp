@@ -97,6 +97,9 @@ json RuntimeRigService::state_json() const {
   const auto w = ctx_.store->writer_stats();
   out["recorder"]["storage_write_failures"] = w.async_failures;
   out["recorder"]["storage_last_error"] = w.async_failures ? json(w.last_async_error) : json(nullptr);
+  // A recording that cannot fit the storage budget even after eviction ends here, the run goes on.
+  const auto stopped = rec ? ctx_.store->recording_stopped(*rec) : std::nullopt;
+  out["recorder"]["recording_stopped"] = stopped ? json(*stopped) : json(nullptr);
   return out;
 }
 

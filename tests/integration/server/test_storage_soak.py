@@ -183,9 +183,40 @@ def soak(db_path):
     for rid, n in identifications.items():
         got = len(req("GET", f"/api/runs/{rid}/frf", token=sp.VIEW)[1]["points"])
         check(got == n and n > 0, f"identification {rid} keeps its {n} FRF points ({got})")
+    cannot_fit(gs["id"])
     st, run, _, _ = req("DELETE", f"/api/runs/{pinned}/pin")
     check(st == 200 and not run["pinned"], "unpinned")
     print(f"   max used {max_used} B, max SQLite sample pages {max_pages} B, budget {BUDGET} B")
+
+
+def cannot_fit(gainset_id):
+    """Every run with samples pinned, nothing is evictable: the next recording ends at the budget,
+    visibly, and the rotor stays up."""
+    for r in req("GET", "/api/runs?page_size=1000", token=sp.VIEW)[1]["runs"]:
+        if r["samples"] == "full" and r["sample_bytes"] > 0 and not r["pinned"]:
+            check(req("POST", f"/api/runs/{r['id']}/pin", {})[0] == 200, f"pinned run {r['id']}")
+    st, lift, _, _ = req("POST", "/api/rig/liftup", {"gainset_id": gainset_id, "profile": "ramp", "ramp_s": 0.2})
+    check(st == 202, f"a lift-up with nothing left to evict is accepted ({st})")
+    if st != 202:
+        return
+    health = wait(lambda: (lambda h: h if (h["storage"]["recording_stopped"] or {}).get("run_id") == lift["run_id"]
+                           else None)(req("GET", "/api/health", token=None)[1]), 120,
+                  f"the recording of run {lift['run_id']} to stop at the budget")
+    state = rig_state()
+    if health:
+        stopped = health["storage"]["recording_stopped"]
+        check(health["status"] == "degraded" and stopped["run_id"] == lift["run_id"] and "budget" in stopped["reason"],
+              f"health: degraded, the recording of run {lift['run_id']} stopped at the budget ({stopped})")
+    check(state["state"] == "levitating" and state["recording_run_id"] == lift["run_id"]
+          and "budget" in (state["recorder"]["recording_stopped"] or ""),
+          f"rig state: still levitating, the recorder says why its samples stopped ({state['recorder']})")
+    status = req("GET", "/api/storage", token=sp.VIEW)[1]
+    check(status["used_bytes"] <= BUDGET + ONE_CHUNK, f"still within budget + one chunk ({status['used_bytes']})")
+    req("POST", "/api/rig/land", {})
+    wait(lambda: req("GET", f"/api/runs/{lift['run_id']}", token=sp.VIEW)[1]["status"] != "running", 60, "the run to end")
+    run = req("GET", f"/api/runs/{lift['run_id']}", token=sp.VIEW)[1]
+    check(run["status"] == "completed" and "recording_stopped" in run["storage"] and run["sample_count"] > 0,
+          f"the run completed, kept the samples that fitted ({run['sample_count']}) and says where they end")
 
 
 if __name__ == "__main__":

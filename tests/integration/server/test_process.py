@@ -432,7 +432,8 @@ def pin_checks(run_id):
             ("POST", OP, "/api/runs/99999/pin", {}, 404, None),
             ("POST", OP, f"/api/runs/{run_id}/pin", {"forever": True}, 400, "forever"),
             ("POST", OP, f"/api/runs/{run_id}/pin?forever=1", {}, 400, "forever"),
-            ("DELETE", VIEW, f"/api/runs/{run_id}/pin", None, 403, None)]:
+            ("DELETE", VIEW, f"/api/runs/{run_id}/pin", None, 403, None),
+            ("GET", VIEW, "/api/storage?run=1", None, 400, "run")]:
         st, p, _, _ = request(method, path, body, token=token)
         check(st == code and (field is None or p["field"] == field), f"{method} {path} {body or ''}: {code} ({st})")
     check(not request("GET", f"/api/runs/{run_id}", token=VIEW)[1]["pinned"] and storage_status()["pinned_runs"] == 0,

@@ -39,3 +39,6 @@ if(TARGET ecat-virtual-rig)
             --server $<TARGET_FILE:bc-server> --repo ${PROJECT_SOURCE_DIR} --ecat-rig $<TARGET_FILE:ecat-virtual-rig>)
   set_tests_properties(server_run_windows_ethercat PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
+# Storage soak: lift-ups and identifications on the twin in virtual time record more than three
+# times a 25 MB budget; use never passes budget + one chunk, pins and permanent data stay.
+bc_add_server_process_test(test_storage_soak.py TIMEOUT 600)

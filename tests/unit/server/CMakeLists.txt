@@ -44,3 +44,7 @@ endif()
 if(TARGET bc_server_api)
   bc_add_area_gtest(VARIANT samples_body SOURCES test_samples_json_body.cpp DEPS bc_server_api)
 endif()
+# Storage budget and floor from server.json and the disk (server/app/storage_limits.*).
+if(TARGET bc_server_app)
+  bc_add_area_gtest(VARIANT storage SOURCES test_storage_limits.cpp DEPS bc_server_app)
+endif()

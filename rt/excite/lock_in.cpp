@@ -1,5 +1,7 @@
 #include "rt/excite/lock_in.hpp"
 
+#include <algorithm>
+
 namespace rt::excite {
 
 void LockInBank::reset(std::uint32_t samples_per_block) noexcept {
@@ -43,6 +45,7 @@ LockInResult LockInBank::result() const noexcept {
     r.mean[c] = {sum_re_[c] / m, sum_im_[c] / m};
     const double num = sum_re_[c] * sum_re_[c] + sum_im_[c] * sum_im_[c];
     r.coherence[c] = sum_power_[c] > 0.0 ? num / (m * sum_power_[c]) : 0.0;
+    r.variance[c] = blocks_ > 1 ? std::max(0.0, sum_power_[c] - num / m) / (m * (m - 1.0)) : 0.0;
   }
   return r;
 }

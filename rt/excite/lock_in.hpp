@@ -15,7 +15,11 @@
 ///
 ///     γ² = |ΣX_b|² / (M · Σ|X_b|²)      (1 for a perfectly repeatable response, → 1/M for noise)
 ///
-/// follow. Because every block holds whole periods, the excitation itself has the same X_b in
+/// follow, and the variance of the mean from the block-to-block spread,
+///
+///     σ²_X̄ = (Σ|X_b|² − |ΣX_b|²/M) / (M·(M − 1))   (M ≥ 2; the noise power left in X̄)
+///
+/// Because every block holds whole periods, the excitation itself has the same X_b in
 /// every block, so γ² of a channel is its coherence with the excitation (Bendat–Piersol form).
 
 #include <array>
@@ -41,6 +45,7 @@ using ChannelCoefficients = std::array<std::complex<double>, kChannelCount>;
 struct LockInResult {
   ChannelCoefficients mean{};                 ///< X̄ per channel (amplitude units of the channel)
   std::array<double, kChannelCount> coherence{};  ///< γ² per channel, see file comment
+  std::array<double, kChannelCount> variance{};   ///< σ²_X̄ per channel (units², 0 with one block), see file comment
   std::uint32_t blocks = 0;                   ///< M
   std::uint32_t samples_per_block = 0;        ///< N
 };

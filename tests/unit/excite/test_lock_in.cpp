@@ -90,6 +90,49 @@ TEST(LockIn, PureNoiseCoherenceFollowsItsClosedFormLaw) {
   EXPECT_NEAR(static_cast<double>(above_quarter) / trials, p, 4.5 * std::sqrt(p * (1 - p) / trials));  // ±0.024
 }
 
+// The variance of the mean from the block-to-block spread against its closed form: white noise of
+// σ gives E|X_b|² = 4σ²/N per block, so the variance of the mean over M blocks is 4σ²/(N·M), with or
+// without a sine under the noise (the sine is the same in every block and drops out of the spread).
+TEST(LockIn, VarianceOfTheMeanFollowsTheNoiseAndNotTheSine) {
+  constexpr std::uint32_t n_block = 400, periods = 2, blocks = 8, trials = 40;
+  std::mt19937_64 rng(42);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  double variance_sum = 0.0, sine_variance_sum = 0.0;
+  int noise_channels = 0;
+  LockInBank bank;
+  for (std::uint32_t trial = 0; trial < trials; ++trial) {
+    bank.reset(n_block);
+    for (std::uint32_t b = 0; b < blocks; ++b)
+      for (std::uint32_t n = 0; n < n_block; ++n) {
+        const double th = 2.0 * kPi * periods * n / n_block;
+        ChannelSample x{};
+        x[ch_x_d] = std::cos(th) + 0.2 * noise(rng);
+        for (int c = ch_y_d; c < kChannelCount; ++c) x[c] = noise(rng);
+        bank.add(x, std::cos(th), std::sin(th));
+      }
+    const LockInResult r = bank.result();
+    sine_variance_sum += r.variance[ch_x_d];
+    for (int c = ch_y_d; c < kChannelCount; ++c, ++noise_channels) variance_sum += r.variance[c];
+  }
+  // each estimate has 2(M − 1) = 14 degrees of freedom (relative std 0.38): the mean of 400 within
+  // 8 % (4 standard errors); the sine channel's own noise (σ 0.2) over 40 trials within 25 %
+  const double expected = 4.0 / (n_block * blocks);
+  EXPECT_NEAR(variance_sum / noise_channels, expected, 0.08 * expected);
+  EXPECT_NEAR(sine_variance_sum / trials, 0.04 * expected, 0.25 * 0.04 * expected);
+}
+
+TEST(LockIn, VarianceNeedsTwoBlocks) {
+  LockInBank bank;
+  bank.reset(4);
+  for (std::uint32_t n = 0; n < 4; ++n) {
+    ChannelSample x{};
+    x[ch_x_d] = n % 2 ? 1.0 : -1.0;
+    bank.add(x, 1.0, 0.0);
+  }
+  EXPECT_EQ(bank.result().blocks, 1u);
+  EXPECT_EQ(bank.result().variance[ch_x_d], 0.0);
+}
+
 TEST(LockIn, EmptyBankReportsZeros) {
   LockInBank bank;
   bank.reset(10);

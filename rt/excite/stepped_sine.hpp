@@ -55,38 +55,28 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
-#include <optional>
-#include <stdexcept>
 #include <string>
-#include <string_view>
 #include <vector>
 
+#include "rt/excite/envelope_guard.hpp"
+#include "rt/excite/excitation_run.hpp"
 #include "rt/excite/lock_in.hpp"
+#include "rt/excite/plan_checks.hpp"
 
 namespace rt::excite {
 
-/// The current demand the sine is superposed on (radial xy inputs D then ND, then axial).
-enum class ExcitationInput : std::uint8_t { x_d = 0, y_d = 1, x_nd = 2, y_nd = 3, axial = 4 };
-inline constexpr int kInputCount = 5;
 inline constexpr int kMaxPoints = 160;   ///< frequency points per input
 inline constexpr int kMaxRecords = kMaxPoints * kInputCount;
-inline constexpr int kMaxBackoffs = 6;   ///< guard back-offs per point (amplitude ÷ 64 at most)
 /// Growth of the response from one frequency point to the next that the starting amplitude allows
 /// for, inside the guard band (costs at most one more adaptation where the response does not grow).
 inline constexpr double kNextPointGrowth = 2.0;
-
-/// The one name of each input, also the name of the sensor channel it excites (the same in the
-/// API, the stored runs and every message): "x_D", "y_D", "x_ND", "y_ND", "z".
-const char* to_string(ExcitationInput input);
-/// The input of that name; std::nullopt for any other text.
-std::optional<ExcitationInput> input_from_name(std::string_view name);
 
 /// What the operator asks for (JSON-able by the server; SI units).
 struct SteppedSinePlan {
   std::vector<ExcitationInput> inputs{ExcitationInput::x_d, ExcitationInput::y_d, ExcitationInput::x_nd,
                                       ExcitationInput::y_nd};
   double f_min_hz = 1.0;                 ///< log grid from f_min_hz …
-  double f_max_hz = 750.0;                ///< … to f_max_hz
+  double f_max_hz = 750.0;               ///< … to f_max_hz
   int points = 36;                       ///< number of log-spaced points
   std::vector<double> extra_frequencies_hz;  ///< merged into the grid (e.g. a dense band at a mode)
   double target_displacement_m = 4e-6;   ///< adaptive amplitude: wanted first-harmonic |y|
@@ -143,65 +133,8 @@ struct SteppedSineSchedule {
   double nominal_duration_s() const { return static_cast<double>(nominal_samples) * sample_time_s; }
 };
 
-/// What compile_plan throws for the first bad field: the SteppedSinePlan member at fault, its value
-/// and the reason; what() reads "field = value: reason".
-class PlanError : public std::invalid_argument {
- public:
-  PlanError(std::string field, double value, const std::string& what);
-  const std::string& field() const noexcept { return field_; }
-  double value() const noexcept { return value_; }
-
- private:
-  std::string field_;
-  double value_;
-};
-
-/// Checks every field; throws PlanError on the first bad one.
+/// Checks every field (validate → coherent grid → schedule); throws PlanError on the first bad one.
 SteppedSineSchedule compile_plan(const SteppedSinePlan& plan, double sample_time_s);
-
-/// One finished point of one input.
-struct PointRecord {
-  ExcitationInput input = ExcitationInput::x_d;
-  std::uint16_t point_index = 0;
-  double frequency_hz = 0.0;
-  double amplitude_a = 0.0;             ///< excitation amplitude used for the accepted measurement
-  std::uint8_t adaptations = 0;
-  std::uint8_t backoffs = 0;            ///< guard back-offs (amplitude halved near the envelope)
-  bool amplitude_limited = false;       ///< clipped by min/max amplitude, the current cap or the guard
-  double peak_displacement_m = 0.0;     ///< max |y_c| seen during the measurement
-  double peak_current_a = 0.0;          ///< max |u_c| seen during the measurement
-  /// Generator samples elapsed when the point was published: its end on the run's own clock, so
-  /// a reader polling at any rate knows exactly how long each point took (the time-left estimate).
-  std::uint64_t end_sample = 0;
-  LockInResult lock_in;
-};
-
-enum class RunStatus : std::uint8_t { idle = 0, running = 1, completed = 2, aborted = 3 };
-enum class AbortReason : std::uint8_t { none = 0, displacement_envelope = 1, current_envelope = 2, requested = 3 };
-const char* to_string(RunStatus status);
-const char* to_string(AbortReason reason);
-
-/// Where a run left its envelope (or was asked to stop): what the operator needs to choose a lower
-/// target, a higher limit, or a band that avoids the trouble.
-struct AbortSnapshot {
-  ExcitationInput input = ExcitationInput::x_d;
-  std::uint16_t point_index = 0;
-  double frequency_hz = 0.0;
-  const char* phase = "";               ///< ramp, settle, measure, ramp between inputs
-  const char* channel = "";             ///< the sensor or current channel that left the envelope ("" if requested)
-  double value = 0.0;                   ///< its value in that cycle (m or A)
-  double limit = 0.0;                   ///< the envelope it left (m or A)
-  double amplitude_a = 0.0;             ///< excitation amplitude in that cycle
-  std::uint64_t sample = 0;             ///< generator samples elapsed
-};
-/// One line, e.g. "i_y_D 8.03 A > 8 A at x_ND 612.4 Hz (point 9) during settle, excitation 0.41 A".
-std::string describe(const AbortSnapshot& at, AbortReason reason);
-
-/// Measured values of one cycle (the loop's decoded inputs and the controller's demands).
-struct CycleSignals {
-  std::array<double, 5> position_m{};   ///< x_D, y_D, x_ND, y_ND, z
-  std::array<double, 5> current_a{};    ///< demands i_x D, i_y D, i_x ND, i_y ND, i_z (in: controller; out: + excitation)
-};
 
 class SteppedSine {
  public:
@@ -230,17 +163,33 @@ class SteppedSine {
 
  private:
   enum class Phase : std::uint8_t { ramp, settle, measure, ramp_down_point, ramp_down_input, stopping, done };
+  // --- one cycle, in order: start, excitation, envelope, accumulate, then the phase's handler ---
+  void begin_run() noexcept;
+  /// Advances the amplitude ramp, adds the sine to the active input; returns the excitation (A).
+  double excite(CycleSignals& signals, double sin_theta) noexcept;
+  /// Abort envelope and guard; true while the cycle may be measured.
+  bool watch_envelope(const CycleSignals& signals, CyclePeaks& peaks) noexcept;
+  void accumulate(const CycleSignals& signals, double excitation_a, double cos_theta, double sin_theta,
+                  const CyclePeaks& peaks) noexcept;
+  void on_ramp(const PointTiming& point) noexcept;
+  void on_settle(const PointTiming& point) noexcept;
+  void on_measure(const PointTiming& point) noexcept;
+  void on_ramp_down_point() noexcept;
+  void on_ramp_down_input() noexcept;
+  void on_stopping() noexcept;
+  // --- transitions ---
   void begin_point(int point, double amplitude_a) noexcept;
   void begin_ramp(double to_amplitude_a, std::uint32_t samples) noexcept;
   void finish_measurement() noexcept;
+  void publish(const LockInResult& result, bool in_band, bool limited) noexcept;
   /// `near_guard`: the next amplitude was lowered so that a grown response stays in the guard band.
   void advance_after_point(double next_amplitude_a, bool near_guard) noexcept;
   double adapted_amplitude(const LockInResult& r, double amplitude_a, bool& limited,
                            double response_growth = 1.0) const noexcept;
+  /// First-harmonic |Y| (max over the excited axis' sensors) and |U| (current demands) of a result.
+  void response_levels(const LockInResult& r, double& y, double& u) const noexcept;
   void stop(AbortReason reason) noexcept;
   void note_abort(const char* channel, double value, double limit) noexcept;
-  /// `envelope_used`: this cycle's max(|y|/displacement limit, |u|/current limit).
-  bool guard_armed(double envelope_used) const noexcept;
   void back_off(double envelope_used) noexcept;
 
   SteppedSineSchedule schedule_{};
@@ -266,12 +215,10 @@ class SteppedSine {
   double point_amplitude_a_ = 0.0;      // amplitude for this point's measurement
   double pending_amplitude_a_ = 0.0;    // the next point's, while ramping down before the switch
   std::uint8_t adaptations_ = 0;
-  std::uint8_t backoffs_ = 0;
-  std::uint32_t guard_rest_samples_ = 0;  // after a back-off: only a still growing response re-triggers
-  double backoff_level_ = 0.0;            // envelope fraction that triggered the last back-off
   std::uint32_t target_blocks_ = 0;
   bool limited_ = false;
   double peak_y_ = 0.0, peak_u_ = 0.0;
+  EnvelopeGuard guard_;
   LockInBank bank_;
 };
 

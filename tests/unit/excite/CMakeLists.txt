@@ -1,1 +1,1 @@
-bc_add_area_gtest(SOURCES test_lock_in.cpp test_stepped_sine.cpp DEPS test_allocation_counter rt_excite)
+bc_add_area_gtest(SOURCES test_lock_in.cpp test_multisine.cpp test_stepped_sine.cpp DEPS test_allocation_counter rt_excite)

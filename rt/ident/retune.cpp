@@ -12,6 +12,7 @@
 #include "rt/design/gain_set_conversion.hpp"
 #include "rt/design/riccati.hpp"
 #include "rt/model/discretisation.hpp"
+#include "rt/model/rigid_rotor.hpp"
 
 namespace rt::ident {
 
@@ -37,6 +38,18 @@ std::vector<Matrix4cd> predicted_input_sensitivity(const rt::control::RadialGain
     out.push_back((Matrix4cd::Identity() - loop).inverse());
   }
   return out;
+}
+
+Eigen::MatrixXd gain_set_state_transform(const FlexibleModelParameters& p, int n) {
+  const rt::model::RigidRotorModel rigid = rt::model::build_rigid_rotor(p.machine, 0.0);
+  Eigen::MatrixXd t = Eigen::MatrixXd::Zero(n, n);
+  t.block<4, 4>(0, 0).setIdentity();                  // i
+  t.block<4, 4>(4, 4) = rigid.bearing_transform;      // q_b = T_b q
+  t.block<4, 4>(8, 10) = rigid.bearing_transform;     // q̇_b = T_b q̇
+  t.block<2, 2>(12, 8).setIdentity();                 // η
+  t.block<2, 2>(14, 14).setIdentity();                // η̇
+  for (int i = kFlexibleStates; i < n; ++i) t(i, i) = 1.0;   // delay stages
+  return t;
 }
 
 RetuneResult retune_lqr(const FlexibleModelParameters& p, const RetuneRequest& req) {
@@ -93,6 +106,19 @@ RetuneResult retune_lqr(const FlexibleModelParameters& p, const RetuneRequest& r
   r.observer_poles = (r.model.phi - r.l * r.model.c).eigenvalues();
   r.observer_spectral_radius = spectral_radius(r.observer_poles);
   r.stable = r.controller_spectral_radius < 1.0 && r.observer_spectral_radius < 1.0;
+
+  // The gain-set convention (rt/control/gain_set.hpp): the leading 12 states are those of the rigid
+  // model (10), [i; q_b; q̇_b], so a bumpless switch from or to a rigid gain set carries physical
+  // states. The flexible model's state [i; q; η; q̇; η̇; delays] (centre-of-mass coordinates) goes
+  // there by the similarity x_gs = T·x with q_b = T_b·q, q̇_b = T_b·q̇, then η, η̇, delays;
+  // Φ, Γ, C, K, L transform with it and the loop's behaviour stays the same.
+  const Eigen::MatrixXd t = gain_set_state_transform(p, n);
+  const Eigen::MatrixXd t_inv = t.inverse();
+  r.model.phi = t * r.model.phi * t_inv;
+  r.model.gamma = t * r.model.gamma;
+  r.model.c = r.model.c * t_inv;
+  r.k = r.k * t_inv;
+  r.l = t * r.l;
 
   r.gains = rt::design::make_radial_gain_set(r.model.phi, r.model.gamma, r.model.c, r.k, r.k_i, r.l,
                                              r.model.sample_time_s, req.integrator_gain_s);

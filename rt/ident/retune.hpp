@@ -6,7 +6,9 @@
 /// (latency_cycles − 1) input delay stages. The runtime controller (rt/control) already treats the
 /// demand of cycle k as the plant input of the next model step (it propagates x̂ with the demand
 /// applied last cycle), which accounts for one cycle; further bus pipelining is modelled by the
-/// delay stages.
+/// delay stages. The design runs on the model's own states; the gain set (and `model`) comes out in
+/// the gain-set order, the rigid model's [i; q_b; q̇_b] first (gain_set_state_transform), so that
+/// switching from the rigid design a user lifts with is bumpless.
 ///
 ///   LQR (Bryson, eqs 15-18 of the paper):  Φ_a = [Φ 0; g·C I], Γ_a = [Γ; 0],
 ///       Q = blkdiag(Cᵀ Q̄₁ C, w_I I₄), Q̄₁ = I/m_n², R = I/u_max²  → DARE (SLICOT SB02OD) → [K K_I]
@@ -43,7 +45,7 @@ struct RetuneRequest {
 };
 
 struct RetuneResult {
-  rt::model::DiscreteStateSpace model;     ///< gain-set model (Φ, Γ, C)
+  rt::model::DiscreteStateSpace model;     ///< gain-set model (Φ, Γ, C), states in the gain-set order
   Eigen::MatrixXd k, k_i, l;
   Eigen::VectorXcd controller_poles;       ///< eig(Φ_a − Γ_a K_a)
   Eigen::VectorXcd observer_poles;         ///< eig(Φ − LC)
@@ -60,6 +62,10 @@ struct RetuneResult {
   ZoneLimits limits;
   rt::control::RadialGainSet gains;        ///< for the loop (load_gains)
 };
+
+/// The similarity x_gs = T·x that orders the flexible model's states as the gain-set convention
+/// wants: [i; q_b = T_b·q; q̇_b = T_b·q̇; η; η̇; delay stages] (n = 16 + delay states).
+Eigen::MatrixXd gain_set_state_transform(const FlexibleModelParameters& model, int n);
 
 /// Throws rt::design::DesignError naming the request field on a bad request (the same checks as a
 /// radial design: rt::design::validate_bryson_weights) or when a Riccati equation has no

@@ -1,41 +1,21 @@
 #include "rt/ident/identification_run.hpp"
 
+#include <algorithm>
 #include <thread>
 
-#include "rt/ident/frf.hpp"
 
 namespace rt::ident {
 
 using excite::RunStatus;
 
-ExcitationSession::ExcitationSession(const excite::SteppedSineSchedule& schedule)
-    : generator_(std::make_unique<excite::SteppedSine>()) {
-  generator_->load(schedule);
-}
-
-void ExcitationSession::add(const rt::loop::ExcitationContext& ctx, rt::control::RadialVector& radial_a,
-                            double& axial_a) noexcept {
-  excite::CycleSignals s;
-  for (int i = 0; i < 4; ++i) {
-    s.position_m[i] = ctx.position_m(i);
-    s.current_a[i] = radial_a(i);
-  }
-  s.position_m[4] = ctx.axial_position_m;
-  s.current_a[4] = axial_a;
-  generator_->step(s);
-  for (int i = 0; i < 4; ++i) radial_a(i) = s.current_a[i];
-  axial_a = s.current_a[4];
-}
-
 namespace {
 
-IdentificationProgress progress_of(const excite::SteppedSine& g) {
+IdentificationProgress progress_of(const IdentificationSession& g) {
   IdentificationProgress p;
-  const auto& s = g.schedule();
   p.records_published = g.records_published();
-  p.records_planned = static_cast<std::uint32_t>(s.point_count * s.input_count);
-  p.elapsed_s = static_cast<double>(g.samples_elapsed()) * s.sample_time_s;
-  p.planned_s = s.nominal_duration_s();
+  p.records_planned = g.records_planned();
+  p.elapsed_s = static_cast<double>(g.samples_elapsed()) * g.sample_time_s();
+  p.planned_s = g.nominal_duration_s();
   p.status = g.status();
   p.fraction = p.status == RunStatus::completed ? 1.0 : std::min(1.0, p.planned_s > 0 ? p.elapsed_s / p.planned_s : 0.0);
   return p;
@@ -43,10 +23,31 @@ IdentificationProgress progress_of(const excite::SteppedSine& g) {
 
 bool running(RunStatus s) { return s == RunStatus::idle || s == RunStatus::running; }
 
+constexpr std::chrono::milliseconds kPromptPoll{1};
+
+void finish(IdentificationOutcome& out, IdentificationSession& session) {
+  session.service();  // the last block's analysis
+  out.status = session.status();
+  out.abort_reason = session.abort_reason();
+  out.abort_at = session.abort_snapshot();
+  out.records = collect_records(session);
+  out.distortion = session.distortion();
+  out.peak_current_a = session.peak_current_a();
+  out.peak_displacement_m = session.peak_displacement_m();
+}
+
 }  // namespace
 
+std::vector<excite::PointRecord> collect_records(const IdentificationSession& session) {
+  const std::uint32_t n = session.records_published();
+  std::vector<excite::PointRecord> out;
+  out.reserve(n);
+  for (std::uint32_t i = 0; i < n; ++i) out.push_back(session.record(i));
+  return out;
+}
+
 IdentificationOutcome run_identification_virtual(rt::loop::RigLoop& loop, rt::loop::CycleClock& clock,
-                                                 ExcitationSession& session, const ProgressCallback& progress,
+                                                 IdentificationSession& session, const SessionProgressCallback& progress,
                                                  double progress_every_s) {
   IdentificationOutcome out;
   const auto wall0 = std::chrono::steady_clock::now();
@@ -54,11 +55,11 @@ IdentificationOutcome run_identification_virtual(rt::loop::RigLoop& loop, rt::lo
     out.error = std::string("rig must be levitating, is ") + rt::control::to_string(loop.state());
     return out;
   }
-  excite::SteppedSine& gen = session.generator();
-  if (gen.schedule().point_count == 0) {
+  if (session.records_planned() == 0) {
     out.error = "empty schedule";
     return out;
   }
+  IdentificationSession& gen = session;
   loop.set_excitation(&session);
   gen.start();
   rt::loop::Command begin;
@@ -90,6 +91,7 @@ IdentificationOutcome run_identification_virtual(rt::loop::RigLoop& loop, rt::lo
       out.stop_detail = std::string("rig left identifying: ") + rt::control::to_string(st);
       break;
     }
+    gen.service();
     if (!running(gen.status())) break;
     if (progress && cycles % every == 0 && !progress(progress_of(gen), gen)) gen.request_abort();
   }
@@ -106,22 +108,19 @@ IdentificationOutcome run_identification_virtual(rt::loop::RigLoop& loop, rt::lo
   }
   loop.set_excitation(nullptr);
   out.started = seen_identifying;
-  out.status = gen.status();
-  out.abort_reason = gen.abort_reason();
-  out.abort_at = gen.abort_snapshot();
-  out.records = collect_records(gen);
+  finish(out, gen);
   out.rig_time_s = static_cast<double>(cycles) * ts;
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (progress) progress(progress_of(gen), gen);
   return out;
 }
 
-IdentificationOutcome run_identification_runtime(rt::loop::RigRuntime& runtime, ExcitationSession& session,
-                                                 const ProgressCallback& progress,
+IdentificationOutcome run_identification_runtime(rt::loop::RigRuntime& runtime, IdentificationSession& session,
+                                                 const SessionProgressCallback& progress,
                                                  std::chrono::milliseconds poll_interval) {
   IdentificationOutcome out;
   const auto wall0 = std::chrono::steady_clock::now();
-  excite::SteppedSine& gen = session.generator();
+  IdentificationSession& gen = session;
   const double t0 = runtime.snapshot().time_s;
   runtime.set_excitation(&session);
   gen.start();
@@ -135,7 +134,10 @@ IdentificationOutcome run_identification_runtime(rt::loop::RigRuntime& runtime, 
   }
   out.started = true;
   while (running(gen.status())) {
-    std::this_thread::sleep_for(poll_interval);
+    // While the multisine waits for its shaped tables, every poll interval would be excitation time
+    // spent waiting (on a twin in fast virtual time, seconds of rig time per interval).
+    std::this_thread::sleep_for(gen.awaiting_service() ? std::min(poll_interval, kPromptPoll) : poll_interval);
+    gen.service();
     const auto snap = runtime.snapshot();
     if (snap.state != rt::control::RigState::identifying) {
       out.stop_detail = std::string("rig left identifying: ") + rt::control::to_string(snap.state);
@@ -147,14 +149,20 @@ IdentificationOutcome run_identification_runtime(rt::loop::RigRuntime& runtime, 
   end.type = rt::loop::CommandType::identify_end;
   if (runtime.snapshot().state == rt::control::RigState::identifying) runtime.send(end);
   runtime.set_excitation(nullptr);
-  out.status = gen.status();
-  out.abort_reason = gen.abort_reason();
-  out.abort_at = gen.abort_snapshot();
-  out.records = collect_records(gen);
+  finish(out, gen);
   out.rig_time_s = runtime.snapshot().time_s - t0;
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (progress) progress(progress_of(gen), gen);
   return out;
+}
+
+IdentificationOutcome run_identification_runtime(rt::loop::RigRuntime& runtime, SteppedSineSession& session,
+                                                 const ProgressCallback& progress,
+                                                 std::chrono::milliseconds poll_interval) {
+  SessionProgressCallback wrapped;
+  if (progress)
+    wrapped = [&](const IdentificationProgress& p, const IdentificationSession&) { return progress(p, session.generator()); };
+  return run_identification_runtime(runtime, static_cast<IdentificationSession&>(session), wrapped, poll_interval);
 }
 
 }  // namespace rt::ident

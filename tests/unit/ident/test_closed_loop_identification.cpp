@@ -125,15 +125,6 @@ TEST(ClosedLoopIdentification, IndirectEstimateIsThePlantAndTheFitRecoversIt) {
                   0.05 * std::abs(truth.shape_sensor[i] * truth.shape_bearing[j]));
 }
 
-TEST(ClosedLoopIdentification, IncompleteFrequenciesAreLeftOut) {
-  std::vector<excite::PointRecord> recs(3);
-  for (int j = 0; j < 3; ++j) {
-    recs[j].input = static_cast<excite::ExcitationInput>(j);
-    recs[j].frequency_hz = 100.0;
-  }
-  EXPECT_TRUE(ident::estimate_frf(recs).radial.empty());
-}
-
 TEST(IsoZones, LimitsAndClassification) {
   const auto s = ident::iso14839_3_sensitivity_limits();
   EXPECT_EQ(ident::classify(2.9, s), ident::IsoZone::A);

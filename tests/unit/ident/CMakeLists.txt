@@ -1,3 +1,3 @@
 bc_add_area_gtest(SOURCES test_excitation_session.cpp test_flexible_model.cpp test_frf_estimate.cpp
-  test_closed_loop_identification.cpp test_retune_gain_set.cpp test_mat_export.cpp
+  test_identification_consistency.cpp test_retune_gain_set.cpp test_mat_export.cpp
   DEPS test_allocation_counter rt_ident rt_control rt_ident_export)

@@ -1,8 +1,12 @@
-// The estimation chain on a known linear discrete system, driven in closed loop by this test's own
-// harness (no loop, no twin): plant = the flexible model's ZOH form with one cycle of latency,
-// controller = the real runtime RadialController with an LQR gain set, sensor noise, a stepped sine
-// from rt/excite. The indirect estimate must give the plant's exact FRF (closed form C(zI−Φ)⁻¹Γz⁻¹),
-// which the direct Y/U estimate under feedback would not; the fit must recover the parameters.
+// Consistency of the estimation chain with itself: the plant and the reference both come from
+// rt/ident/flexible_model.cpp, so this shows only that FRF estimate, mode estimate and fit
+// reproduce the model they were given — not that the model is right. Harness: the flexible model's
+// ZOH form with one cycle of latency, the real runtime RadialController with an LQR gain set, sensor
+// noise, a stepped sine from rt/excite; the indirect estimate must give the plant's exact FRF
+// C(zI−Φ)⁻¹Γz⁻¹, which the direct Y/U estimate under feedback would not.
+// The same code is checked against a truth it does not start from in tests/integration/ident
+// (the digital twin's own linearisation and parameters, offset from every prior value), and the
+// mode estimate and ISO limits below against closed forms.
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -84,7 +88,7 @@ excite::SteppedSinePlan quick_plan() {
 
 }  // namespace
 
-TEST(ClosedLoopIdentification, IndirectEstimateIsThePlantAndTheFitRecoversIt) {
+TEST(IdentificationConsistency, IndirectEstimateReproducesTheModelPlantAndTheFitItsParameters) {
   const ident::FlexibleModelParameters truth = plant_truth();
   // Controller designed on the nominal Table 1 model (what the operator knows).
   const ident::RetuneResult design = ident::retune_lqr(ident::flexible_parameters_from_machine(model::MachineParameters{}, 1));

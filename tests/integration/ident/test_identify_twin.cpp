@@ -1,5 +1,7 @@
-// Step VI and the retune on the digital twin, in virtual time (fixed seed). The identification code
-// sees only the loop; the twin's truth (its own linearisation and parameters) is read here to judge it.
+// Step VI and the retune on the digital twin, in virtual time (fixed seed), lifted with the default
+// rigid design. The twin's truth is offset from every value the identification starts from
+// (tests/support/twin_rig.hpp: offset_truth), and the results are judged against the
+// twin's own linearisation and parameters.
 #include <cmath>
 #include <complex>
 #include <cstdio>
@@ -14,6 +16,7 @@
 #include "rt/ident/mode_estimate.hpp"
 #include "rt/ident/parameter_fit.hpp"
 #include "rt/ident/retune.hpp"
+#include "tests/integration/ident/ident_flow.hpp"
 #include "tests/support/twin_rig.hpp"
 
 using namespace rt;
@@ -24,89 +27,67 @@ double db(std::complex<double> a, std::complex<double> b) { return 20.0 * std::l
 double deg(std::complex<double> a, std::complex<double> b) { return std::arg(a / b) * 180.0 / std::numbers::pi; }
 
 ident::IdentificationOutcome identify(test_support::TwinRig& rig, const excite::SteppedSinePlan& plan) {
-  ident::ExcitationSession session(excite::compile_plan(plan, kTs));
-  return ident::run_identification_virtual(*rig.loop, rig.clock, session);
+  return test_support::run_stepped_sine(rig, plan);
 }
 }  // namespace
 
-TEST(IdentifyTwin, FullPlanFrfModeFitAndRetune) {
-  const twin::RigSimParameters truth = test_support::rig_truth();
-  test_support::TwinRig rig(truth);
+TEST(IdentifyTwin, OffsetTruthFrfModeFitAndRetune) {
+  const model::MachineParameters machine = test_support::model_machine();
+  const twin::RigSimParameters truth = test_support::offset_truth(machine);
+  test_support::TwinRig rig(truth, machine);
   rig.levitate(0.5);
 
-  // Pass 1: the full default plan, 1–750 Hz over the four radial inputs.
-  excite::SteppedSinePlan plan;
-  const ident::IdentificationOutcome pass1 = identify(rig, plan);
-  std::printf("pass 1: %s, %zu points, rig %.1f s, wall %.2f s\n", excite::to_string(pass1.status), pass1.records.size(),
-              pass1.rig_time_s, pass1.wall_time_s);
-  ASSERT_EQ(pass1.status, excite::RunStatus::completed) << excite::to_string(pass1.abort_reason) << " " << pass1.stop_detail;
+  // The default plan (1–750 Hz, 36 points, four radial inputs), then 21 points around the mode it found.
+  const test_support::FlowResult run = test_support::identify_with_refinement(rig, excite::SteppedSinePlan{});
+  std::printf("stepped sine: %zu points, rig %.1f s, wall %.2f s, coarse mode %.1f Hz, peak current %.2f A, peak |y| %.1f um\n",
+              run.records.size(), run.rig_time_s, run.wall_time_s, run.coarse_mode_hz, run.peak_current_a,
+              run.peak_displacement_m * 1e6);
+  ASSERT_TRUE(run.finished) << run.detail;
   ASSERT_EQ(rig.loop->state(), control::RigState::levitating);
-  const ident::ModeEstimate coarse = ident::estimate_first_mode(ident::estimate_frf(pass1.records).radial);
-  ASSERT_GT(coarse.coarse_frequency_hz, 0.0) << coarse.note;
-
-  // Pass 2: a dense band around the peak found.
-  excite::SteppedSinePlan dense = plan;
-  dense.extra_frequencies_hz = ident::refinement_frequencies(coarse.coarse_frequency_hz, 0.08, 21);
-  dense.points = 1;
-  dense.f_min_hz = dense.f_max_hz = dense.extra_frequencies_hz.front();
-  const ident::IdentificationOutcome pass2 = identify(rig, dense);
-  ASSERT_EQ(pass2.status, excite::RunStatus::completed);
-  std::vector<excite::PointRecord> all = pass1.records;
-  all.insert(all.end(), pass2.records.begin(), pass2.records.end());
-  const ident::FrfEstimate est = ident::estimate_frf(all);
+  const ident::FrfEstimate& est = run.frf;
   ASSERT_GE(est.radial.size(), 50u);
+  EXPECT_LE(run.peak_current_a, excite::SteppedSinePlan{}.current_limit_a);
 
   // 1. FRF vs the twin's own linearisation (times the loop's one-cycle staging, SimBus latency 1).
-  std::vector<double> f;
-  for (const auto& p : est.radial) f.push_back(p.frequency_hz);
-  const auto lin = rig.bus->twin().linearised_plant_frf(f);
-  double worst_db = 0.0, worst_deg = 0.0;
-  int checked = 0;
-  for (std::size_t k = 0; k < f.size(); ++k) {
-    if (f[k] < 10.0 || f[k] > 750.0) continue;
-    const ident::Matrix4cd t = lin[k] * std::polar(1.0, -2.0 * std::numbers::pi * f[k] * kTs);
-    for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 4; ++j) {
-        const bool significant = i == j || std::abs(t(i, j)) >= 0.1 * std::abs(t(i, i));
-        if (!significant) continue;
-        ++checked;
-        const double e_db = db(est.radial[k].plant(i, j), t(i, j)), e_deg = deg(est.radial[k].plant(i, j), t(i, j));
-        worst_db = std::max(worst_db, std::abs(e_db));
-        worst_deg = std::max(worst_deg, std::abs(e_deg));
-        EXPECT_LT(std::abs(e_db), 1.0) << f[k] << " Hz G(" << i << "," << j << ")";
-        EXPECT_LT(std::abs(e_deg), 5.0) << f[k] << " Hz G(" << i << "," << j << ")";
-      }
-  }
-  std::printf("FRF vs twin: %d element-points, worst %.3f dB, %.3f deg\n", checked, worst_db, worst_deg);
+  const test_support::FrfError frf = test_support::frf_error(est, rig.bus->twin());
+  std::printf("FRF vs twin: %d element-points, worst %.3f dB (%.1f Hz), %.3f deg (%.1f Hz, G%d%d, coherence %.4f, %.2f of the "
+              "row's largest)\n",
+              frf.element_points, frf.worst_db, frf.worst_db_hz, frf.worst_deg, frf.worst_deg_hz, frf.worst_deg_element[0],
+              frf.worst_deg_element[1], frf.worst_deg_coherence, frf.worst_deg_relative_size);
+  std::printf("  confident (sigma <= 2.5 %%) element-points: worst %.3f dB, %.3f deg; %d with a larger sigma; %d outside "
+              "1 dB / 5 deg and 3 sigma\n",
+              frf.worst_db_confident, frf.worst_deg_confident, frf.unconfident_points, frf.unflagged_outliers);
+  EXPECT_GT(frf.element_points, 300);
+  // docs/ident.md: the stepped sine measures the excited axis to 1 % (its extension criterion); a cross
+  // term it only sees in passing can stay noisy (on this truth G(x_D, x_ND) at 571 Hz, γ² 0.78, 12°).
+  // Where its own σ is 2.5 % or less it is within 1 dB / 5°, and nowhere is it off by more than that
+  // without its σ saying so.
+  EXPECT_LT(frf.worst_db_confident, 1.0);
+  EXPECT_LT(frf.worst_deg_confident, 5.0);
+  EXPECT_EQ(frf.unflagged_outliers, 0);
 
-  // 2. Mode from the FRF (non-parametric) and the model fit.
-  const ident::ModeEstimate mode = ident::estimate_first_mode(est.radial);
-  ASSERT_TRUE(mode.found) << mode.note;
+  // 2. Mode from the FRF (non-parametric) and the model fit (mass, inertia, geometry held at the model's).
+  const test_support::FitErrors e = test_support::fit_errors(est, machine, truth);
+  ASSERT_TRUE(e.mode.found) << e.mode.note;
   const double f_true = truth.bending.frequency_hz;
-  std::printf("mode (Levy): %.2f Hz, zeta %.4f (twin %.1f Hz, %.4f)\n", mode.frequency_hz, mode.damping_ratio, f_true,
+  std::printf("mode (Levy): %.2f Hz, zeta %.5f (twin %.1f Hz, %.4f)\n", e.mode.frequency_hz, e.mode.damping_ratio, f_true,
               truth.bending.damping_ratio);
-  EXPECT_NEAR(mode.frequency_hz, f_true, 0.01 * f_true);
-
-  model::MachineParameters machine;
-  ident::FlexibleModelParameters start = ident::flexible_parameters_from_machine(machine, 1);
-  start.bending_frequency_hz = mode.frequency_hz;
-  start.bending_damping_ratio = std::clamp(mode.damping_ratio, 1e-3, 0.1);
-  const ident::FitResult fit = ident::fit_model(est.radial, start);
-  const auto& m = fit.model;
-  std::printf("fit: %d it, rms %.4f -> %.4f, max %.3f dB %.3f deg\n", fit.iterations, fit.initial_rms, fit.final_rms,
-              fit.max_magnitude_error_db, fit.max_phase_error_deg);
-  std::printf("  K_x D %.0f (twin %.0f)  ND %.0f (%.0f)  K_i D %.3f (%.3f)  ND %.3f (%.3f)\n", m.position_stiffness_n_per_m[0],
-              truth.bearing_d.position_stiffness_n_per_m, m.position_stiffness_n_per_m[1], truth.bearing_nd.position_stiffness_n_per_m,
-              m.current_stiffness_n_per_a[0], truth.bearing_d.current_stiffness_n_per_a, m.current_stiffness_n_per_a[1],
-              truth.bearing_nd.current_stiffness_n_per_a);
-  std::printf("  f_f %.2f Hz zeta %.5f  w_bw %.0f rad/s  phi_a %.4f %.4f phi_c %.4f %.4f\n", m.bending_frequency_hz,
-              m.bending_damping_ratio, m.actuator_bandwidth_rad_s, m.shape_bearing[0], m.shape_bearing[1], m.shape_sensor[0],
-              m.shape_sensor[1]);
-  EXPECT_NEAR(m.position_stiffness_n_per_m[0], truth.bearing_d.position_stiffness_n_per_m, 0.03 * truth.bearing_d.position_stiffness_n_per_m);
-  EXPECT_NEAR(m.position_stiffness_n_per_m[1], truth.bearing_nd.position_stiffness_n_per_m, 0.03 * truth.bearing_nd.position_stiffness_n_per_m);
-  EXPECT_NEAR(m.current_stiffness_n_per_a[0], truth.bearing_d.current_stiffness_n_per_a, 0.03 * truth.bearing_d.current_stiffness_n_per_a);
-  EXPECT_NEAR(m.current_stiffness_n_per_a[1], truth.bearing_nd.current_stiffness_n_per_a, 0.03 * truth.bearing_nd.current_stiffness_n_per_a);
-  EXPECT_NEAR(m.bending_frequency_hz, f_true, 0.01 * f_true);
+  EXPECT_NEAR(e.mode.frequency_hz, f_true, 0.01 * f_true);
+  const auto& m = e.fit.model;
+  std::printf("fit: %d it, rms %.4f -> %.4f, max %.3f dB %.3f deg\n", e.fit.iterations, e.fit.initial_rms, e.fit.final_rms,
+              e.fit.max_magnitude_error_db, e.fit.max_phase_error_deg);
+  std::printf("  K_x D %+.3f %%  ND %+.3f %%  K_i D %+.3f %%  ND %+.3f %%  f_f %.2f Hz (%+.3f %%)  zeta %.5f (%+.1f %%)\n",
+              100 * e.kx[0], 100 * e.kx[1], 100 * e.ki[0], 100 * e.ki[1], m.bending_frequency_hz, 100 * e.frequency,
+              m.bending_damping_ratio, 100 * e.damping);
+  std::printf("  w_bw %.0f rad/s  drive delay %.1f us  phi_a %.4f %.4f phi_c %.4f %.4f\n", m.actuator_bandwidth_rad_s, m.actuator_delay_s * 1e6, m.shape_bearing[0],
+              m.shape_bearing[1], m.shape_sensor[0], m.shape_sensor[1]);
+  // docs/ident.md: K_x, K_i per bearing and the mode within 0.5 %
+  for (int end = 0; end < 2; ++end) {
+    EXPECT_LT(std::abs(e.kx[end]), 0.005) << "K_x end " << end;
+    EXPECT_LT(std::abs(e.ki[end]), 0.005) << "K_i end " << end;
+  }
+  EXPECT_LT(std::abs(e.frequency), 0.005);
+  EXPECT_LT(std::abs(e.damping), 0.05);   // docs/ident.md: ζ within 5 % (measured +0.2 %)
   // identifiable shape: φ_c,i·φ_a,j products vs the twin's
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 2; ++j) {
@@ -125,9 +106,18 @@ TEST(IdentifyTwin, FullPlanFrfModeFitAndRetune) {
   load.type = loop::CommandType::load_gains;
   load.gain_set_id = 2;
   load.radial = rt_result.gains;
+  // From the default rigid design the rotor was lifted with: the gain set's leading states are the
+  // rigid model's, so the switch carries them (with the flexible model's states first it trips).
   rig.loop->commands().try_push(load);
-  rig.run(0.5);
-  ASSERT_EQ(rig.loop->state(), control::RigState::levitating);
+  double excursion = 0.0;
+  for (int k = 0; k < 10000; ++k) {
+    rig.run(50e-6);
+    for (int c = 0; c < 4; ++c) excursion = std::max(excursion, std::abs(rig.loop->last_sample().position_m[c]));
+  }
+  std::printf("switch from the rigid design: largest |y| in 0.5 s %.1f um\n", excursion * 1e6);
+  ASSERT_EQ(rig.loop->state(), control::RigState::levitating)
+      << control::to_string(rig.loop->state()) << ": " << control::to_string(rig.loop->snapshot().last_trip_cause);
+  EXPECT_LT(excursion, 0.1 * machine.backup_clearance_m);
   EXPECT_EQ(rig.loop->snapshot().gain_set_id, 2u);
 
   // 4. Measured sensitivity with the retuned controller: ISO 14839-3 zone A or B.
@@ -180,8 +170,9 @@ TEST(IdentifyTwin, FullPlanFrfModeFitAndRetune) {
 // The axial input: G_z = Z/I_z from the same indirect closed-loop estimate, judged against the
 // twin's own linearised axial channel (mass, negative stiffness, axial drive), to the same 1 dB / 5°.
 TEST(IdentifyTwin, AxialFrfMatchesTheTwinsLinearisedAxialChannel) {
-  const twin::RigSimParameters truth = test_support::rig_truth();
-  test_support::TwinRig rig(truth);
+  const model::MachineParameters machine = test_support::model_machine();
+  const twin::RigSimParameters truth = test_support::offset_truth(machine);
+  test_support::TwinRig rig(truth, machine);
   rig.levitate(0.3);
 
   excite::SteppedSinePlan plan;

@@ -140,7 +140,7 @@ def rotation(run, config, speeds, *design):
 def identification(run, config):
     result, cmd = run("--config", config, "--step", "identify")
     ident = result["identification"]
-    if ident["status"] != "finished":
+    if ident["status"] != "completed":
         raise ExperimentFailed(f"{cmd}: {ident['status']} {ident.get('detail')}")
     low = [p for p in ident["points"] if p["frequency_hz"] < 10.0]
     return {"command": cmd, "summary": ident["summary"], "rig_time_s": ident["rig_time_s"],

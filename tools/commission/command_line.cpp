@@ -89,7 +89,7 @@ std::vector<std::complex<double>> parse_pole_list(const std::string& text, const
 }
 
 std::string usage() {
-  return "usage: commission [--config DIR] [--step model|design|liftup|rotate|identify] [--method lqr|pole_placement]\n"
+  return "usage: commission [--config DIR] [--step model|design|liftup|rotate|identify|twin-frf] [--method lqr|pole_placement]\n"
          "                  [--m-n METRES] [--u-max AMPS] [--integral-weight W] [--integrator-gain G]\n"
          "                  [--poles LIST] [--observer-poles LIST] [--observer-factor F]\n"
          "                  [--observer-method kalman|pole_placement] [--observer-process-noise AMPS]\n"
@@ -99,12 +99,15 @@ std::string usage() {
          "  liftup:          [--plant design|twin] [--profile step|ramp] [--ramp-s S] [--duration S]\n"
          "  rotate:          [--speeds-rpm RPM,RPM,...] [--revolutions N] [--hold S]\n"
          "  identify:        [--f-min HZ] [--f-max HZ] [--points N] [--hold S]\n"
+         "  twin-frf:        [--frequencies HZ,HZ,...] [--latency-cycles L]\n"
          "  on the twin:     [--rig-sim FILE] [--trace CSV] (trace: liftup, rotate)\n"
          "Prints the model (step I) or a radial + axial design (steps II-III) as JSON; liftup runs that\n"
          "design's lift-up from the backup bearings on the design model (step IV) or on the digital twin\n"
          "(step V), rotate lifts it on the twin and rotates at each speed (paper 5.2), identify lifts it and\n"
          "runs the stepped sine on the four radial inputs (step VI, Fig. 12), all in virtual time on the\n"
-         "realtime loop (bit-identical runs). The twin is FILE, default DIR/rig-sim.json.\n"
+         "realtime loop (bit-identical runs); twin-frf prints the twin's linearised radial plant at the\n"
+         "frequencies, as a loop with bus latency L (default 1) sees it (the truth an identification on\n"
+         "the twin is judged against). The twin is FILE, default DIR/rig-sim.json.\n"
          "LIST: comma-separated z-plane poles: 0.98, 0.97+0.01j, 0.97-0.01j, 0.98*16 (repeat).\n"
          "Without --poles, pole_placement uses the paper's choice: all 16 at exp(-sqrt(K_x/m) T_s).\n"
          "Exit status: 0 ok, 1 configuration or design error, 2 bad options.\n";
@@ -123,7 +126,11 @@ Options parse_command_line(int argc, const char* const* argv) {
     } else if (option == "--config") {
       options.config_dir = value();
     } else if (option == "--step") {
-      options.step = one_of(value(), option, {"model", "design", "liftup", "rotate", "identify"});
+      options.step = one_of(value(), option, {"model", "design", "liftup", "rotate", "identify", "twin-frf"});
+    } else if (option == "--latency-cycles") {
+      const double l = parse_double(value(), option);
+      if (l < 1 || l > 5 || l != std::floor(l)) throw UsageError("--latency-cycles: must be an integer in [1, 5]");
+      options.latency_cycles = static_cast<int>(l);
     } else if (option == "--method") {
       options.method = value();
       if (options.method != "lqr" && options.method != "pole_placement") {
@@ -197,6 +204,11 @@ Options parse_command_line(int argc, const char* const* argv) {
       throw UsageError("unknown option '" + option + "'");
     }
   }
+  if (options.step == "twin-frf" && options.frequencies_hz.empty()) {
+    throw UsageError("--step twin-frf: needs --frequencies");
+  }
+  for (double f : options.frequencies_hz)
+    if (!(f > 0.0)) throw UsageError("--frequencies: every frequency must be > 0");
   if (!options.poles.empty() && options.method != "pole_placement") {
     throw UsageError("--poles: only valid with --method pole_placement");
   }

@@ -18,7 +18,8 @@ class UsageError : public std::runtime_error {
 
 struct Options {
   std::string config_dir = "config";
-  std::string step = "design";           ///< model | design | liftup | rotate | identify
+  std::string step = "design";           ///< model | design | liftup | rotate | identify | twin-frf
+  int latency_cycles = 1;                ///< twin-frf: bus latency of the loop that sees the plant
   std::string method = "lqr";            ///< lqr | pole_placement
   std::optional<double> max_output_deviation_m;
   std::optional<double> max_input_a;

@@ -13,6 +13,7 @@
 #include "tools/commission/identification_step.hpp"
 #include "tools/commission/resting_rotor_check.hpp"
 #include "tools/commission/twin_experiments.hpp"
+#include "tools/commission/twin_frf.hpp"
 
 namespace {
 
@@ -121,6 +122,11 @@ nlohmann::json run_on_loop(const rt::model::MachineParameters& parameters, const
 }
 
 nlohmann::json run(const commission::Options& options) {
+  if (options.step == "twin-frf") {
+    const std::string rig_path =
+        options.rig_sim_path.value_or((std::filesystem::path(options.config_dir) / "rig-sim.json").string());
+    return commission::twin_frf_json(rig_path, options.frequencies_hz, options.latency_cycles);
+  }
   const auto parameters = cfg::load_machine_parameters(options.config_dir);
   if (options.step == "model") return cfg::model_to_json(parameters, options.speed_rad_s.value_or(0.0));
   const rt::design::RadialDesign design = design_from_options(parameters, options);

@@ -70,6 +70,24 @@ json identified_parameters(const json& parent, const rt::ident::FlexibleModelPar
   return out;
 }
 
+/// What the fit held fixed and where it came from: force-to-displacement FRFs determine K/m, not m.
+json held_json(const db::ModelRecord& model, const rt::model::MachineParameters& m) {
+  // The model's provenance names each parameter's source ("measured" with the note of
+  // config/machine.json, "operator:<name>" for PUT /api/model) and carries through identified versions.
+  const auto provenance = [&](const char* key) -> json {
+    const json& p = model.provenance;
+    return p.is_object() && p.contains(key) ? p[key] : json(nullptr);
+  };
+  return {{"mass_kg", m.mass_kg},
+          {"mass_provenance", provenance("mass_kg")},
+          {"transverse_inertia_kgm2", m.transverse_inertia_kgm2},
+          {"bearing_planes_m", {m.a_m, m.b_m}},
+          {"sensor_planes_m", {m.c_m, m.d_m}},
+          {"from_model", {{"id", model.id}, {"name", model.name}, {"version", model.version}}},
+          {"note", "the FRF determines K_x/m and K_i/m only: the fit holds the rigid-body data at this model's; a "
+                   "rotor of another mass shows as K_x and K_i off by the mass ratio"}};
+}
+
 }  // namespace
 
 json retune_from_identification(AppContext& ctx, const RetuneInput& in, const std::string& actor) {
@@ -143,7 +161,8 @@ json retune_from_identification(AppContext& ctx, const RetuneInput& in, const st
                          {"note", fit.note},
                          {"parameters", flexible_json(fit.model)},
                          {"initial_parameters", flexible_json(fit.initial)},
-                         {"modal_gain", matrix_to_json(fit.modal_gain)}};
+                         {"modal_gain", matrix_to_json(fit.modal_gain)},
+                         {"held", held_json(parent, machine)}};
   // New model version (lineage rig_identified).
   json provenance = parent.provenance.is_object() ? parent.provenance : json::object();
   provenance["flexible_model"] = {{"source", "identified"}, {"identification_run_id", run_id}, {"parameters", flexible_json(fit.model)}};

@@ -15,7 +15,8 @@ bc_add_server_process_test(test_process.py TIMEOUT 300)
 # Wall clock at 50 µs: alone, so another test cannot take its core.
 bc_add_server_process_test(test_stream.py TIMEOUT 300 RUN_SERIAL TRUE)
 # Step VI through the server: identification, abort, FRF export (csv/mat), retune, rotation runs.
-bc_add_server_process_test(test_identification_api.py TIMEOUT 180)
+# Its truth: the twin's linearised plant for the configuration the test writes (commission --step twin-frf).
+bc_add_server_process_test(test_identification_api.py TIMEOUT 180 ENVIRONMENT "BC_COMMISSION=$<TARGET_FILE:commission>")
 # POST /api/rig/rotate `revolutions`: refused values change nothing; 5 turns store 5 turns.
 bc_add_server_process_test(test_rotation_revolutions.py TIMEOUT 120)
 # The database's disk fills up while a lift-up records: rotor stays up, health degraded, causes named.

@@ -3,8 +3,16 @@
 identification (happy path with a short plan, live stream messages, progress and its time left,
 bad inputs, wrong state, roles), abort (points kept, rotor stays up), FRF exports (CSV parsed,
 .mat parsed with a small MAT-5 reader from the standard library), retune (stable gain set that
-activates and keeps the rotor up) and a rotation run. Python standard library only."""
+activates and keeps the rotor up) and a rotation run. Python standard library only.
+
+The numbers are judged against truths the server did not start from (ident_truth.py): the twin is
+config/rig-sim.json with the model's rigid-body data (the fit holds the mass); the measured G
+against the twin's linearisation for the configuration this test wrote (`commission --step
+twin-frf`, itself checked against a closed form), the ISO 14839-3 peak and the 1x response against
+the active gain set's controller closed around that truth, K and the mode against the values the
+test wrote."""
 import json
+import math
 import os
 import shutil
 import signal
@@ -17,6 +25,8 @@ import zlib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import test_process as sp  # noqa: E402  (Server, request, ws_* helpers)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "support"))
+import ident_truth as truth  # noqa: E402  (independent truths: tests/support/ident_truth.py)
 
 OP, VIEW = sp.OP, sp.VIEW
 check = sp.check
@@ -51,10 +61,10 @@ def wait_identification(run_id, timeout_s=60.0, on_progress=None):
 
 
 def levitate_twin():
-    """Designs the LQR that lifts the twin (4x observer: docs/realtime.md), activates it and lifts
-    (control held); returns the lift-up answer, or None if the rotor did not levitate."""
-    st, gs, _, _ = req("POST", "/api/designs", {"method": "lqr", "m_n": 25e-6, "u_max_a": 2.0, "integral_weight": 1e6,
-                                                "observer_factor": 4})
+    """Designs the default rigid LQR (Kalman observer), activates it and lifts (control held), as a
+    user must before anything is identified; returns the lift-up answer, or None if the rotor did
+    not levitate."""
+    st, gs, _, _ = req("POST", "/api/designs", {"method": "lqr"})
     check(st == 201 and gs["stable"], "LQR designed")
     req("POST", f"/api/gainsets/{gs['id']}/activate", {})
     st, lift, _, _ = req("POST", "/api/rig/liftup", {"gainset_id": gs["id"], "profile": "ramp", "ramp_s": 0.2})
@@ -62,6 +72,19 @@ def levitate_twin():
     state = wait_state({"levitating", "tripped"})
     check(state["state"] == "levitating", f"levitating ({state['state']})")
     return lift if state["state"] == "levitating" else None
+
+
+def check_held(rt):
+    """The retune answer names the rigid-body data the fit held: the model's (machine.json) mass."""
+    held = rt["fit"].get("held") or {}
+    prov = held.get("mass_provenance") or {}
+    check(held.get("mass_kg") == TWIN["machine"]["mass_kg"] and prov.get("source") and held.get("from_model", {}).get("id"),
+          f"retune answer names the mass it held and where it came from ({held.get('mass_kg')} kg, {prov.get('source')}, "
+          f"model {held.get('from_model')})")
+
+
+def state_gainset():
+    return req("GET", "/api/rig/state", token=VIEW)[1]["active_gainset_id"]
 
 
 def problem(st, p, status, field):
@@ -114,13 +137,90 @@ def mat5_matrix(body):
     return name, {"dims": dims, "values": values}  # column-major
 
 
+TWIN = {}   # rig_sim_file, rig (values), machine (values), commission
+LIFT = {}   # gainset_id: the gain set the rotor was lifted with
+
+
+def check_twin_truth():
+    """The CLI's twin plant against the closed form of the twin's parameters (rigid rotor + mode by
+    modal superposition, first-order current loop) where the current loop's lag is small: below 80 Hz
+    the twin's PI loop with its sampling delay and the first-order form differ by < 0.3 % and 0.3 deg."""
+    f = [20.0, 40.0, 80.0]
+    cli = truth.twin_plant(TWIN["commission"], TWIN["rig_sim_file"], f)
+    worst_mag, worst_deg = 0.0, 0.0
+    for k, fk in enumerate(f):
+        cf = truth.closed_form_plant(TWIN["rig"], fk)
+        for i, j in ((0, 0), (1, 1), (2, 2), (3, 3), (0, 2), (2, 0), (1, 3), (3, 1)):
+            r = cli[k][i][j] / cf[i][j]
+            worst_mag = max(worst_mag, abs(abs(r) - 1.0))
+            worst_deg = max(worst_deg, abs(math.degrees(math.atan2(r.imag, r.real))))
+    check(worst_mag < 0.01 and worst_deg < 1.0,
+          f"twin-frf equals the closed form at 20-80 Hz (worst {100 * worst_mag:.3f} %, {worst_deg:.3f} deg)")
+
+
+CONFIDENT_SIGMA = 0.025   # an element-point whose own sigma is at most 2.5 % claims better than 1 dB / 5 deg at 3 sigma
+
+
+def frf_vs_truth(frf):
+    """(worst dB, worst deg over the confident element-points, points outside 1 dB / 5 deg and 3 sigma,
+    element-points, where the worst is) of the stored G against the twin's plant: every element at
+    least 0.1 x its row's largest (a diagonal notch between the rigid body and the mode is 1/20 of
+    its row). Confident: the estimate's own relative_std at most CONFIDENT_SIGMA; a cross term near a
+    tenth of its row has sigma ~10 % on this short plan even at coherence 0.99 (MIMO amplification)."""
+    f = frf["frequency_hz"]
+    t = truth.twin_plant(TWIN["commission"], TWIN["rig_sim_file"], f)
+    worst_db = worst_deg = 0.0
+    outliers = points = 0
+    where = ""
+    for k in range(len(f)):
+        for i in range(4):
+            row = max(abs(v) for v in t[k][i])
+            for j in range(4):
+                if abs(t[k][i][j]) < 0.1 * row:
+                    continue
+                points += 1
+                g = complex(*frf["G"][k][i][j])
+                r = g / t[k][i][j]
+                d_db = abs(20 * math.log10(abs(r)))
+                d_deg = abs(math.degrees(math.atan2(r.imag, r.real)))
+                sigma = frf["relative_std"][k][i][j]
+                if sigma <= CONFIDENT_SIGMA:
+                    if d_db > worst_db or d_deg > worst_deg:
+                        where = (f"{f[k]:.1f} Hz G{i}{j} {d_db:.2f} dB {d_deg:.2f} deg, coherence "
+                                 f"{frf['coherence'][k][i][j]:.4f}, sigma {100 * sigma:.2f} %, {abs(t[k][i][j]) / row:.2f} of its row")
+                    worst_db, worst_deg = max(worst_db, d_db), max(worst_deg, d_deg)
+                if (d_db > 1.0 and d_db > 20 * math.log10(1 + 3 * sigma)) or (d_deg > 5.0 and d_deg > math.degrees(3 * sigma)):
+                    outliers += 1
+    return worst_db, worst_deg, outliers, points, where
+
+
+def expected_sensitivity_peak(gainset, frequencies_hz):
+    """max over axes and frequencies of |S_i,jj| of the gain set's controller closed around the twin."""
+    plants = truth.twin_plant(TWIN["commission"], TWIN["rig_sim_file"], frequencies_hz)
+    ts = TWIN["machine"]["sample_time_s"]
+    peak = 0.0
+    for f, p in zip(frequencies_hz, plants):
+        s_i = truth.input_sensitivity(truth.controller_frf(gainset, f, ts), p)
+        peak = max(peak, max(abs(s_i[j][j]) for j in range(4)))
+    return peak
+
+
+def zone_of(peak):
+    return "A" if peak <= 3.0 else "B" if peak <= 4.0 else "C" if peak <= 5.0 else "D"
+
+
 def main():
     args = sp.parse_server_args()
     tmp = tempfile.mkdtemp(prefix="bc-ident-test-")
-    server = sp.configured_server(args, tmp)
+    config_dir, rig, machine = truth.write_twin_config(args.repo, tmp)
+    TWIN.update(rig_sim_file=os.path.join(config_dir, "rig-sim.json"), rig=rig, machine=machine,
+                commission=os.environ.get("BC_COMMISSION", ""))
+    check(os.access(TWIN["commission"], os.X_OK), f"BC_COMMISSION names the commission tool ({TWIN['commission']!r})")
+    server = sp.configured_server(args, tmp, config_dir=config_dir)
     t0 = time.time()
     server.start()
     try:
+        check_twin_truth()
         running_id = run_checks()
         check(server.stop() == 0, "SIGTERM during an identification: clean exit")
         if running_id:
@@ -142,10 +242,12 @@ def main():
 
 
 def run_checks():
-    short = {"inputs": ["x_D", "y_D", "x_ND", "y_ND"], "f_min_hz": 10, "f_max_hz": 700, "points": 8,
+    short = {"inputs": ["x_D", "y_D", "x_ND", "y_ND"], "f_min_hz": 10, "f_max_hz": 700, "points": 16,
              # the default abort envelope (8 A): near the 600 Hz bending mode the rigid LQR's current demand
              # rings past what the previous point predicts; the envelope guard backs off instead of aborting
              "extra_frequencies_hz": [560, 580, 600, 620, 640]}
+    # 16 log points: with fewer below 100 Hz the fitted K_x, K_i spread by about 1 % from run to run
+    n_f = 16 + 5
     spec = req("GET", "/api/openapi.json", token=None)[1]
     for path in ("/api/identifications", "/api/identifications/{run_id}", "/api/identifications/{run_id}/abort",
                  "/api/runs/{id}/frf", "/api/retune"):
@@ -178,6 +280,7 @@ def run_checks():
     lift = levitate_twin()
     if lift is None:
         return
+    LIFT["gainset_id"] = state_gainset()
 
     # WebSocket: collect ident_* messages
     ws, status, _ = sp.ws_connect("/api/stream?token=" + VIEW)
@@ -187,7 +290,7 @@ def run_checks():
     # happy path
     t_start = time.time()
     st, started, _, _ = req("POST", "/api/identifications", short)
-    check(st == 202 and started["run_id"] > 0 and started["records_planned"] == 13 * 4,
+    check(st == 202 and started["run_id"] > 0 and started["records_planned"] == n_f * 4,
           f"identification started: 202 with run_id, records_planned ({st} {started})")
     if st != 202:
         return
@@ -202,9 +305,9 @@ def run_checks():
     def note(p):
         # the estimate once the first input is done (its points teach the estimator the real durations),
         # and once three of the four are
-        if p and p["status"] == "running" and p["records_published"] >= 13 and not estimates:
+        if p and p["status"] == "running" and p["records_published"] >= n_f and not estimates:
             estimates.append((time.time() - t_start, p["planned_s"], p["elapsed_s"], p["time_left_s"], p["planned_rig_s"]))
-        if p and p["status"] == "running" and p["records_published"] >= 39 and not late_estimates:
+        if p and p["status"] == "running" and p["records_published"] >= 3 * n_f and not late_estimates:
             late_estimates.append(p["planned_rig_s"])
     messages = {"ident_point": [], "ident_progress": [], "ident_done": []}
     final = None
@@ -233,7 +336,7 @@ def run_checks():
     check(final is not None and final["status"] == "completed", f"identification completed ({final and final['status']}, {final and final['detail']})")
     if final is None:
         return
-    check(final["records_published"] == final["records_planned"] == 52, "every point published")
+    check(final["records_published"] == final["records_planned"] == 4 * n_f, "every point published")
     print(f"  identification: {wall:.1f} s wall, rig {final['rig_elapsed_s']:.2f} s; nominal {started['nominal_s']:.2f} s rig, "
           f"first estimate {started['planned_rig_s']:.2f} s rig; after one input (t, planned, elapsed, left): {estimates}")
     check(bool(estimates), "progress sampled after the first input")
@@ -252,7 +355,7 @@ def run_checks():
             check(abs(late_estimates[0] - real_rig) < 0.10 * real_rig,
                   f"time left honest after three inputs: {late_estimates[0]:.2f} s rig predicted vs {real_rig:.2f} s real")
     pts = messages["ident_point"]
-    check(len(pts) == 52 and [m["index"] for m in pts] == list(range(52)), f"52 ident_point messages in order ({len(pts)})")
+    check(len(pts) == 4 * n_f and [m["index"] for m in pts] == list(range(4 * n_f)), f"{4 * n_f} ident_point messages in order ({len(pts)})")
     check(all(len(m["responses"]) == 4 and all(0 <= r["coherence"] <= 1 for r in m["responses"]) for m in pts),
           "ident_point carries 4 outputs with coherence")
     # (the guard rests only at the minimum amplitude or after its 6 back-offs of one point)
@@ -266,30 +369,31 @@ def run_checks():
     st, frf, _, _ = req("GET", f"/api/runs/{run_id}/frf", token=VIEW)
     check(st == 200 and frf["status"] == "completed" and frf["frf"] is not None, "frf stored")
     f = frf["frf"]["frequency_hz"]
-    check(len(f) == 13 and len(frf["points"]) == 52, f"13 radial frequencies, 52 points ({len(f)})")
-    # physical check against the design model overlay. The design model is rigid: at 382 Hz the twin's
-    # 600 Hz bending mode already adds 1.7-1.8 dB (measured in repeated runs), and the identification's
-    # own accuracy requirement is 1 dB (checked against the twin's linearisation in tests/integration/ident),
-    # so the diagonal must be within 1.8 + 1 dB, rounded to 3 dB, of the model over 10..400 Hz.
-    worst = 0.0
-    for k, fk in enumerate(f):
-        if 10 <= fk <= 400:
-            for i in range(4):
-                worst = max(worst, abs(frf["frf"]["G_magnitude_db"][k][i][i] - frf["frf"]["G_model_magnitude_db"][k][i][i]))
-    check(worst < 3.0, f"|G_ii| within 3 dB of the design model 10-400 Hz (worst {worst:.2f} dB)")
+    check(len(f) == n_f and len(frf["points"]) == 4 * n_f, f"{n_f} radial frequencies, {4 * n_f} points ({len(f)})")
+    # against the twin's linearisation for the configuration this test wrote (ident_truth.py)
+    worst_db, worst_deg, outliers, points, where = frf_vs_truth(frf["frf"])
+    check(worst_db < 1.0 and worst_deg < 5.0 and points >= 40,
+          f"G within 1 dB / 5 deg of the twin's linearised plant where its sigma <= 2.5 % ({points} element-points, worst "
+          f"{worst_db:.2f} dB, {worst_deg:.2f} deg; last worst: {where})")
+    check(outliers == 0, f"nowhere off by more than 1 dB / 5 deg without its relative_std saying so ({outliers} points)")
     iso3, iso2 = frf["iso14839_3"], frf["iso14839_2"]
-    check(iso3 is not None and iso3["zone"] in "ABCD" and len(iso3["axes"]) == 4 and iso3["limits"]["ab"] == 3.0 and iso3["source"],
-          f"ISO 14839-3 per axis with limits and source (worst {iso3 and iso3['worst_peak']:.2f}, zone {iso3 and iso3['zone']})")
+    active = req("GET", f"/api/gainsets/{LIFT['gainset_id']}", token=VIEW)[1]
+    expected = expected_sensitivity_peak(active, frf["frf"]["frequency_hz"])
+    check(iso3 is not None and len(iso3["axes"]) == 4 and iso3["limits"]["ab"] == 3.0 and iso3["source"]
+          and abs(iso3["worst_peak"] - expected) < 0.05 * expected and iso3["zone"] == zone_of(expected),
+          f"ISO 14839-3 of the lift-up gain set: {iso3 and iso3['worst_peak']:.3f} zone {iso3 and iso3['zone']}, "
+          f"expected {expected:.3f} zone {zone_of(expected)} (its controller closed around the twin)")
     check(iso2 is not None and iso2["zone"] == "A", f"ISO 14839-2 orbit zone A ({iso2 and iso2['ends']})")
     mode = frf["mode"]
-    check(mode is not None and mode["found"] and 540 < mode["frequency_hz"] < 660,
-          f"first flexible mode found near 600 Hz ({mode and mode['frequency_hz']:.1f} Hz)")
+    f_mode = TWIN["rig"]["bending"]["frequency_hz"]
+    check(mode is not None and mode["found"] and abs(mode["frequency_hz"] - f_mode) < 0.01 * f_mode,
+          f"first flexible mode within 1 % of the twin's {f_mode} Hz ({mode and mode['frequency_hz']:.1f} Hz)")
 
     # exports
     st, _, ctype, text = req("GET", f"/api/runs/{run_id}/frf?format=csv", token=VIEW)
     rows = text.decode().strip().split("\n")
     check(st == 200 and ctype.startswith("text/csv") and rows[0].startswith("frequency_hz,output,input,G_re")
-          and len(rows) == 1 + 13 * 16, f"CSV export: header + 13x16 rows ({len(rows)})")
+          and len(rows) == 1 + n_f * 16, f"CSV export: header + {n_f}x16 rows ({len(rows)})")
     g00 = [complex(float(r.split(",")[3]), float(r.split(",")[4])) for r in rows[1:] if r.split(",")[1:3] == ["x_D", "x_D"]]
     check(all(abs(a - complex(*frf["frf"]["G"][k][0][0])) <= 1e-9 * abs(a) for k, a in enumerate(g00)), "CSV G equals the JSON G")
     st, _, ctype, data = req("GET", f"/api/runs/{run_id}/frf?format=mat", token=VIEW)
@@ -298,10 +402,10 @@ def run_checks():
         mat = mat5_variables(data)
         check(set(mat) >= {"frequency_hz", "G", "S_i", "coherence", "G_model"}, f".mat variables {sorted(mat)}")
         if "G" in mat:
-            check(list(mat["G"]["dims"]) == [4, 4, 13], f".mat G is 4x4x13 ({mat['G']['dims']})")
+            check(list(mat["G"]["dims"]) == [4, 4, n_f], f".mat G is 4x4x{n_f} ({mat['G']['dims']})")
             # column-major: G(i, j, k) at i + 4j + 16k
             ok = all(abs(mat["G"]["values"][i + 4 * j + 16 * k] - complex(*frf["frf"]["G"][k][i][j])) <= 1e-9 * abs(mat["G"]["values"][i + 4 * j + 16 * k])
-                     for k in range(13) for i in range(4) for j in range(4))
+                     for k in range(n_f) for i in range(4) for j in range(4))
             check(ok and all(abs(a - b) < 1e-9 for a, b in zip(mat["frequency_hz"]["values"], f)), ".mat G and frequencies equal the JSON")
     st, p, _, _ = req("GET", f"/api/runs/{run_id}/frf?format=xls", token=VIEW)
     check(problem(st, p, 422, "format"), "frf format=xls: 422")
@@ -351,8 +455,16 @@ def run_checks():
         print(f"  retune {time.time() - t:.2f} s: K_x {fit['position_stiffness_n_per_m']}, K_i {fit['current_stiffness_n_per_a']}, "
               f"f {fit['bending_frequency_hz']:.1f} Hz; fit rms {rt['fit']['initial_rms']:.3f} -> {rt['fit']['final_rms']:.3f}; "
               f"peak {rt['design']['worst_peak']:.2f} zone {rt['design']['zone']} (on measured {rt['design']['predicted_on_measured']['worst_peak']:.2f})")
-        check(all(500e3 < k < 850e3 for k in fit["position_stiffness_n_per_m"]) and all(24 < k < 34 for k in fit["current_stiffness_n_per_a"]),
-              "fitted K_x, K_i physical (within ~20 % of Table 1)")
+        rig = TWIN["rig"]
+        true_kx = [rig["bearing_d"]["position_stiffness_n_per_m"], rig["bearing_nd"]["position_stiffness_n_per_m"]]
+        true_ki = [rig["bearing_d"]["current_stiffness_n_per_a"], rig["bearing_nd"]["current_stiffness_n_per_a"]]
+        errors = [fit["position_stiffness_n_per_m"][e] / true_kx[e] - 1 for e in range(2)] + \
+                 [fit["current_stiffness_n_per_a"][e] / true_ki[e] - 1 for e in range(2)]
+        check(all(abs(x) < 0.01 for x in errors),
+              f"fitted K_x, K_i per bearing within 1 % of the twin's ({', '.join(f'{100 * x:+.2f} %' for x in errors)})")
+        f_err = fit["bending_frequency_hz"] / rig["bending"]["frequency_hz"] - 1
+        check(abs(f_err) < 0.005, f"fitted bending mode within 0.5 % of the twin's ({100 * f_err:+.3f} %)")
+        check_held(rt)
         check(rt["design"]["zone"] in "AB", f"retuned sensitivity peak in zone A/B ({rt['design']['worst_peak']:.2f})")
         st, model, _, _ = req("GET", f"/api/models/{rt['model_id']}", token=VIEW)
         check(st == 200 and model["name"] == "rig_identified" and "flexible_model" in model["provenance"], "identified model stored")
@@ -401,7 +513,16 @@ def run_checks():
         if run["status"] == "completed":
             print(f"  rotation: {m['measured_speed_rpm']:.1f} r/min, sync {m['sync_amplitude_m']}, orbit {m['orbit_peak_m']}")
             check(abs(m["measured_speed_rpm"] - 300) < 9 and m["revolutions"] >= 20, "rotation at speed for 20 turns")
-            check(all(0 < m["sync_amplitude_m"][e] < 20e-6 for e in ("D", "ND")), "1x amplitude per end measured")
+            # closed form: the twin's runout and unbalance through the active gain set's loop at 1x
+            gs = req("GET", f"/api/gainsets/{state_gainset()}", token=VIEW)[1]
+            f1 = m["measured_speed_rpm"] / 60.0
+            p = truth.twin_plant(TWIN["commission"], TWIN["rig_sim_file"], [f1])[0]
+            h = truth.controller_frf(gs, f1, TWIN["machine"]["sample_time_s"])
+            expect = truth.sync_response(TWIN["rig"], h, p, m["measured_speed_rpm"])
+            got = [complex(*m["sync"][e][a]) for e in ("D", "ND") for a in ("x", "y")]
+            rel = [abs(abs(g) - abs(x)) / abs(x) for g, x in zip(got, expect)]
+            check(all(r < 0.2 for r in rel), "1x amplitude per channel within 20 % of the closed form (" +
+                  ", ".join(f"{abs(g) * 1e9:.0f} vs {abs(x) * 1e9:.0f} nm" for g, x in zip(got, expect)) + ")")
             check(run["sample_count"] == m["samples"] and {c["name"] for c in run["channels"]} >= {"i_alpha_d_a", "x_nd_m"},
                   "rotation samples stored (orbit and alpha-beta currents)")
         st, _, _, _ = req("POST", "/api/rig/rotate", {"speed_rpm": 0})

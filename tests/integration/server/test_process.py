@@ -35,15 +35,16 @@ def free_port():
 
 
 class Server:
-    def __init__(self, binary, repo, tmp, port):
+    def __init__(self, binary, repo, tmp, port, config_dir=None):
         self.binary, self.repo, self.tmp, self.port = binary, repo, tmp, port
+        self.config_dir = config_dir or os.path.join(repo, "config")
         self.proc = None
 
     def start(self):
         log = open(os.path.join(self.tmp, "server.log"), "a")
         self.proc = subprocess.Popen(
             [self.binary, "--server-config", os.path.join(self.tmp, "server.json"),
-             "--config", os.path.join(self.repo, "config"), "--port", str(self.port),
+             "--config", self.config_dir, "--port", str(self.port),
              "--db", os.path.join(self.tmp, "bc.sqlite"), "--web", os.path.join(self.repo, "web"),
              "--rig-clock", os.environ.get("BC_RIG_CLOCK", "virtual")],
             stdout=log, stderr=subprocess.STDOUT, cwd=self.repo)
@@ -83,16 +84,17 @@ def parse_server_args():
     return ap.parse_args()
 
 
-def configured_server(args, tmp, control_lease_s=60):
+def configured_server(args, tmp, control_lease_s=60, config_dir=None):
     """A Server (not started) on a free loopback port, with the test's operator and viewer tokens in
-    tmp/server.json; sets PORT for request()."""
+    tmp/server.json (and the configuration directory `config_dir`, default the repository's);
+    sets PORT for request()."""
     global PORT
     PORT = free_port()
     with open(os.path.join(tmp, "server.json"), "w") as f:
         json.dump({"bind": "127.0.0.1", "port": PORT, "control_lease_s": control_lease_s,
                    "tokens": [{"name": "op", "role": "operator", "token": OP},
                               {"name": "viewer", "role": "viewer", "token": VIEW}]}, f)
-    return Server(args.server, args.repo, tmp, PORT)
+    return Server(args.server, args.repo, tmp, PORT, config_dir)
 
 
 def request(method, path, body=None, token=None, headers=None, port=None, raw=None):

@@ -175,6 +175,7 @@ TEST(IdentificationResults, IndirectEstimateOfAKnownPlantStoredAndExported) {
     for (double f : freqs) {
       rt::excite::PointRecord r;
       r.input = static_cast<rt::excite::ExcitationInput>(j);
+      r.experiment = static_cast<std::uint8_t>(j);   // as the stepped sine numbers its experiments
       r.frequency_hz = f;
       r.amplitude_a = 0.1;
       cd u[4];

@@ -82,7 +82,9 @@ TEST(ExcitationSession, MultisineRunsOnTheHookWithoutAllocating) {
   p.settle_s = 0.01;
   p.ramp_s = 0.002;
   const excite::MultisineSchedule schedule = excite::compile_multisine_plan(p, 50e-6);
+  const test_support::AllocationCounter construction;
   ident::MultisineSession session(schedule);
+  EXPECT_GT(construction.count(), 0u);   // the recording and the tables, off the cycle: the counter is live
   EXPECT_EQ(session.method(), ident::ExcitationMethod::multisine);
   // one record per excited line and orthogonal block
   expect_whole_run_without_allocation(session, static_cast<std::uint32_t>(schedule.line_count() * 4));

@@ -110,10 +110,12 @@ void register_identification_routes(http::Router& router, AppContext& ctx) {
                 auto request = parse_identification_request(body, service.machine());
                 return ApiResponse::json(202, start_json(service.start(std::move(request), r.principal->name)).dump());
               },
-              {"Step VI: adaptive stepped-sine identification on the levitating rotor (runs on its own thread; "
-               "progress over GET /api/identifications/{run_id} and ident_progress/ident_point stream messages). "
-               "Stores a run of kind identification. 409 unless levitating or while another runs.",
-               R"({"inputs":["x_D","y_D","x_ND","y_ND"],"f_min_hz":1,"f_max_hz":750,"points":36,"current_limit_a":8,"displacement_limit_m":6e-5})", {}, {409, 422, 503}}});
+              {"Step VI: identification on the levitating rotor, method multisine (default: orthogonal multisines on "
+               "the four radial inputs at once) or stepped_sine (one input and frequency at a time; also the axial "
+               "input) (runs on its own thread; progress over GET /api/identifications/{run_id} and "
+               "ident_progress/ident_point stream messages). Stores a run of kind identification. 409 unless "
+               "levitating or while another runs.",
+               R"({"method":"multisine","f_min_hz":1,"f_max_hz":750,"points":36,"current_limit_a":8,"displacement_limit_m":6e-5})", {}, {409, 422, 503}}});
 
   router.add({"GET", "/api/identifications/{run_id}", http::Access::viewer, http::Execution::io_thread,
               [&ctx](ApiRequest& r) {

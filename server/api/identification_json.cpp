@@ -29,7 +29,10 @@ json progress_json(const app::JobProgress& p) {
   const bool done = p.finished();
   const double planned = p.elapsed_s + p.time_left_s;
   json current = nullptr;
-  if (p.current) current = {{"input", rt::excite::to_string(p.current->input)}, {"frequency_hz", p.current->frequency_hz}};
+  if (p.current && p.current->block >= 0)
+    current = {{"block", p.current->block}, {"blocks", p.current->blocks}};   // the multisine: every input and line
+  else if (p.current)
+    current = {{"input", rt::excite::to_string(p.current->input)}, {"frequency_hz", p.current->frequency_hz}};
   return {{"run_id", p.run_id},
           {"status", app::to_string(p.status)},
           {"phase", app::to_string(p.phase)},
@@ -49,6 +52,7 @@ json progress_json(const app::JobProgress& p) {
 
 json start_json(const app::IdentificationStart& start) {
   json out = progress_json(start.progress);
+  out["method"] = rt::ident::to_string(start.method);
   out["frequencies_hz"] = start.frequencies_hz;
   out["inputs"] = input_names(start.inputs);
   out["parent_run_id"] = start.parent_run_id ? json(*start.parent_run_id) : json(nullptr);
@@ -61,7 +65,8 @@ json live_frf_json(const app::IdentificationJob& job) {
   const auto records = job.points();
   for (std::size_t i = 0; i < records.size(); ++i) points.push_back(app::point_json(records[i], i));
   return {{"run_id", job.run_id()}, {"status", "running"}, {"partial", true},
-          {"inputs", input_names(job.request().plan.inputs)}, {"outputs", radial_outputs()},
+          {"method", rt::ident::to_string(job.request().method)},
+          {"inputs", input_names(app::sweep_pass(job.request()).inputs())}, {"outputs", radial_outputs()},
           {"points", points}, {"frf", nullptr}, {"mode", nullptr}, {"iso14839_3", nullptr},
           {"iso14839_2", nullptr}, {"progress", progress_json(job.progress())}};
 }
@@ -74,6 +79,7 @@ json stored_frf_json(const app::AppContext& ctx, std::int64_t run_id) {
           {"status", run.status},
           {"partial", run.status == "running"},
           {"detail", run.status_detail},
+          {"method", run.config.contains("plan") ? run.config["plan"].value("method", "stepped_sine") : "stepped_sine"},
           {"inputs", run.config.contains("plan") ? run.config["plan"]["inputs"] : json::array()},
           {"outputs", radial_outputs()},
           {"points", app::points_from_rows(rows)},
@@ -81,6 +87,8 @@ json stored_frf_json(const app::AppContext& ctx, std::int64_t run_id) {
           {"mode", m.value("mode", json(nullptr))},
           {"iso14839_3", m.value("iso14839_3", json(nullptr))},
           {"iso14839_2", m.value("iso14839_2", json(nullptr))},
+          {"nonlinear_distortion", m.value("nonlinear_distortion", json(nullptr))},
+          {"peak_current_a", m.value("peak_current_a", json(nullptr))},
           {"rig_time_s", m.value("rig_time_s", json(nullptr))},
           {"wall_time_s", m.value("wall_time_s", json(nullptr))},
           {"progress", m.value("progress", json(nullptr))}};

@@ -2,9 +2,12 @@
 /// @file
 /// The POST /api/identifications body → the request the domain runs (identification_plan.hpp).
 ///
-/// Every field has the name of its rt::excite::SteppedSinePlan member; inputs are the names of
-/// rt::excite::to_string ("x_D", "y_D", "x_ND", "y_ND", "z"). Wrong type / unknown field → 400, out
-/// of range → 422, naming the field (also for what compile_plan refuses: rt::excite::PlanError).
+/// `method` "multisine" (default) or "stepped_sine" chooses the plan; the fields both share (band,
+/// points, extra frequencies, amplitudes, envelope, refine_mode) go to either, a field of the other
+/// method is refused (422 naming it). Every field has the name of its plan member (both plans take the API's names); inputs
+/// are the names of rt::excite::to_string ("x_D", "y_D", "x_ND", "y_ND", "z"). The multisine's inputs are the four
+/// radial ones (given or not). Wrong type / unknown field → 400, out of range → 422, naming the API's
+/// field (also for what the plan compilers refuse: rt::excite::PlanError names the member).
 
 #include <nlohmann/json.hpp>
 

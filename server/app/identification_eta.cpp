@@ -18,6 +18,26 @@ IdentificationEta::IdentificationEta(const rt::excite::SteppedSineSchedule& s, d
     }
 }
 
+IdentificationEta::IdentificationEta(const rt::excite::MultisineSchedule& s) : prior_ratio_(1.0), prior_weight_s_(5.0) {
+  const double ts = s.sample_time_s;
+  const double lead = static_cast<double>(s.ramp_samples + s.settle_samples);
+  const double shaping = s.shaping_periods * (lead + s.period_samples) * ts;
+  const double block = (lead + static_cast<double>(s.periods) * s.period_samples) * ts;
+  const int lines = std::max(1, s.line_count());
+  // A block's records end together: its first record carries the whole block (so the time left falls
+  // while the block is measured), the others none. One "input" of the stepped-sine form holds every
+  // record, so no record predicts another by index; the learned ratio does.
+  points_per_input_ = lines * s.blocks;
+  for (int b = 0; b < s.blocks; ++b) {
+    const double length = block + (b == 0 ? shaping : 0.0) + (b == s.blocks - 1 ? s.ramp_samples * ts : 0.0);
+    for (int l = 0; l < lines; ++l) {
+      nominal_s_.push_back(l == 0 ? length : 0.0);
+      frequency_hz_.push_back(s.frequency_hz(s.excited[static_cast<std::size_t>(l)]));
+      nominal_total_s_ += nominal_s_.back();
+    }
+  }
+}
+
 void IdentificationEta::record_finished(double end_rig_s) {
   if (published_ >= nominal_s_.size()) return;
   measured_s_.push_back(std::max(0.0, end_rig_s - last_end_rig_s_));

@@ -1,13 +1,18 @@
 #pragma once
 /// @file
-/// Honest time left of a stepped-sine identification: it learns each point's real duration while
+/// Honest time left of an identification pass: it learns each point's real duration while
 /// the run goes (the nominal schedule leaves out adaptation repeats, coherence extensions and the
 /// envelope guard's back-offs). The algorithm and how well it predicts are in docs/ident.md,
 /// "Time left"; the prior 2.1 and its weight of 5 nominal seconds are the defaults below.
+///
+/// The multisine's schedule is deterministic but for guard back-offs and the waits for its shaped
+/// tables: each block (its lines' records together) is predicted as its nominal length × r with
+/// the prior r₀ = 1, and r learned from the blocks measured (their records end together).
 
 #include <cstdint>
 #include <vector>
 
+#include "rt/excite/multisine_plan.hpp"
 #include "rt/excite/stepped_sine.hpp"
 
 namespace server::app {
@@ -16,6 +21,7 @@ class IdentificationEta {
  public:
   explicit IdentificationEta(const rt::excite::SteppedSineSchedule& schedule, double prior_ratio = 2.1,
                              double prior_weight_s = 5.0);
+  explicit IdentificationEta(const rt::excite::MultisineSchedule& schedule);
 
   /// The next record in schedule order finished at `end_rig_s` (rig s since the excitation began,
   /// from its sample stamp). Records past the schedule's end are ignored.

@@ -1,5 +1,6 @@
 #include "server/app/identification_job.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 #include <thread>
@@ -68,6 +69,11 @@ const char* to_string(JobAbortReason reason) {
   return "none";
 }
 
+IdentificationEta eta_of(const IdentificationPass& pass) {
+  if (pass.method == rt::ident::ExcitationMethod::multisine) return IdentificationEta(pass.multisine);
+  return IdentificationEta(pass.stepped);
+}
+
 IdentificationJob::IdentificationJob(AppContext& ctx, const IdentificationRig& rig, IdentificationAnnouncer& announcer,
                                      std::int64_t run_id, IdentificationRequest request, std::string actor)
     : ctx_(ctx),
@@ -76,7 +82,7 @@ IdentificationJob::IdentificationJob(AppContext& ctx, const IdentificationRig& r
       run_id_(run_id),
       request_(std::move(request)),
       actor_(std::move(actor)),
-      shared_(request_.schedule) {}
+      shared_(sweep_pass(request_)) {}
 
 bool IdentificationJob::running() const {
   std::lock_guard lock(mutex_);
@@ -120,7 +126,7 @@ void IdentificationJob::announce_progress() { announcer_.progress(progress()); }
 void IdentificationJob::run() {
   try {
     const OrbitPeaks orbit = measure_orbit();
-    if (sweep(request_.schedule, JobPhase::sweep) && request_.refine_mode && !abort_requested_) refine();
+    if (sweep(sweep_pass(request_), JobPhase::sweep) && request_.refine_mode && !abort_requested_) refine();
     store_and_announce(evaluate(orbit));
   } catch (const std::exception& e) {
     fail(e.what());
@@ -141,25 +147,22 @@ OrbitPeaks IdentificationJob::measure_orbit() {
   return {peaks[0], peaks[1], true};
 }
 
-bool IdentificationJob::on_pass_progress(const rt::ident::IdentificationProgress& p, const rt::excite::SteppedSine& gen,
-                                         double pass_wall_s) {
+bool IdentificationJob::on_pass_progress(const rt::ident::IdentificationProgress& p, const rt::ident::IdentificationSession& session,
+                                         const IdentificationPass& pass, double pass_wall_s) {
   std::vector<std::pair<rt::excite::PointRecord, std::uint32_t>> fresh;
   {
     std::lock_guard lock(mutex_);
     Shared& s = shared_;
     const auto have = static_cast<std::uint32_t>(s.points.size()) - s.record_offset;
     for (std::uint32_t i = have; i < p.records_published; ++i) {
-      const auto& record = gen.record(i);
+      const auto& record = session.record(i);
       fresh.emplace_back(record, s.record_offset + i);
       s.points.push_back(record);
-      s.eta.record_finished(static_cast<double>(record.end_sample) * gen.schedule().sample_time_s);
+      s.eta.record_finished(static_cast<double>(record.end_sample) * session.sample_time_s());
     }
     s.eta.observe(p.elapsed_s, pass_wall_s);
-    const std::uint32_t next = p.records_published;
-    const auto& schedule = gen.schedule();
-    if (p.status == rt::excite::RunStatus::running && next < static_cast<std::uint32_t>(schedule.point_count * schedule.input_count))
-      s.current = PointInProgress{schedule.inputs[next / schedule.point_count],
-                                  schedule.points[next % schedule.point_count].frequency_hz};
+    if (p.status == rt::excite::RunStatus::running)
+      s.current = pass.current(p.records_published);
     else
       s.current.reset();
   }
@@ -167,25 +170,27 @@ bool IdentificationJob::on_pass_progress(const rt::ident::IdentificationProgress
   return !abort_requested_.load();
 }
 
-bool IdentificationJob::sweep(const rt::excite::SteppedSineSchedule& schedule, JobPhase phase) {
-  rt::ident::ExcitationSession session(schedule);
+bool IdentificationJob::sweep(const IdentificationPass& pass, JobPhase phase) {
+  const std::unique_ptr<rt::ident::IdentificationSession> session = pass.session();
   auto last_announced = Clock::now() - std::chrono::seconds(1);
   const auto pass_started = Clock::now();
   {
     std::lock_guard lock(mutex_);
     shared_.phase = phase;
   }
-  auto on_progress = [&](const rt::ident::IdentificationProgress& p, const rt::excite::SteppedSine& gen) {
-    const bool go_on = on_pass_progress(p, gen, seconds_since(pass_started));
+  auto on_progress = [&](const rt::ident::IdentificationProgress& p, const rt::ident::IdentificationSession& s) {
+    const bool go_on = on_pass_progress(p, s, pass, seconds_since(pass_started));
     if (seconds_since(last_announced) >= kProgressEveryS) {
       announce_progress();
       last_announced = Clock::now();
     }
     return go_on;
   };
-  const auto outcome = rt::ident::run_identification_runtime(*rig_.runtime, session, on_progress, kPoll);
+  const auto outcome = rt::ident::run_identification_runtime(*rig_.runtime, *session, on_progress, kPoll);
   rig_time_s_ += outcome.rig_time_s;
   wall_time_s_ += outcome.wall_time_s;
+  peak_current_a_ = std::max(peak_current_a_, outcome.peak_current_a);
+  if (phase == JobPhase::sweep) distortion_ = outcome.distortion;
   records_.insert(records_.end(), outcome.records.begin(), outcome.records.end());
   {
     std::lock_guard lock(mutex_);
@@ -226,17 +231,16 @@ void IdentificationJob::refine() {
     outcome_detail_ = "refinement skipped: no mode peak found (" + coarse.note + ")";
     return;
   }
-  const auto schedule =
-      rt::excite::compile_plan(refinement_plan(request_.plan, coarse.coarse_frequency_hz), rig_.machine.sample_time_s);
+  const IdentificationPass pass = refinement_pass(request_, coarse.coarse_frequency_hz, rig_.machine.sample_time_s);
   {
     std::lock_guard lock(mutex_);
     Shared& s = shared_;
     s.rig_elapsed_before_s += s.eta.rig_elapsed_s();
     s.wall_elapsed_before_s += s.eta.wall_elapsed_s();
-    s.eta = IdentificationEta(schedule);
-    s.records_planned = s.record_offset + static_cast<std::uint32_t>(schedule.point_count * schedule.input_count);
+    s.eta = eta_of(pass);
+    s.records_planned = s.record_offset + pass.records_planned();
   }
-  sweep(schedule, JobPhase::refine);
+  sweep(pass, JobPhase::refine);
 }
 
 IdentificationEvaluation IdentificationJob::evaluate(const OrbitPeaks& orbit) {
@@ -256,6 +260,9 @@ IdentificationEvaluation IdentificationJob::evaluate(const OrbitPeaks& orbit) {
   auto evaluation = evaluate_identification(records_, rig_.machine, rig_.latency_cycles, gains, orbit);
   evaluation.metrics["rig_time_s"] = rig_time_s_;
   evaluation.metrics["wall_time_s"] = wall_time_s_;
+  evaluation.metrics["method"] = rt::ident::to_string(request_.method);
+  evaluation.metrics["peak_current_a"] = peak_current_a_;
+  evaluation.metrics["nonlinear_distortion"] = distortion_ ? distortion_json(*distortion_) : json(nullptr);
   if (!gains_note.empty()) evaluation.metrics["iso14839_3_note"] = gains_note;
   return evaluation;
 }

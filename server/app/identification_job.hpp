@@ -4,9 +4,9 @@
 /// Its phases, in order, one method each:
 ///
 ///   1. orbit     0-peak orbit of the levitating rotor over kOrbitWindowS (ISO 14839-2)
-///   2. sweep     the request's stepped-sine plan on the loop (rt::ident::run_identification_runtime)
-///   3. refine    with refine_mode, a dense pass around the first mode the sweep found
-///                (identification_plan.hpp holds the policy)
+///   2. sweep     the request's plan, either method, on the loop (rt::ident::run_identification_runtime)
+///   3. refine    with refine_mode, a dense pass of the same method around the first mode the sweep
+///                found (identification_plan.hpp holds the policy)
 ///   4. evaluate  FRF, model overlay, first mode, ISO 14839-3/-2 (identification_results.hpp)
 ///   5. store and announce   the evaluation and final progress stored with the run, then announced
 ///
@@ -48,12 +48,6 @@ const char* to_string(JobStatus status);
 const char* to_string(JobPhase phase);
 const char* to_string(JobAbortReason reason);
 
-/// The point being measured: input and frequency.
-struct PointInProgress {
-  rt::excite::ExcitationInput input = rt::excite::ExcitationInput::x_d;
-  double frequency_hz = 0.0;
-};
-
 /// What a reader sees of a job at one moment. Wall times are seconds since the excitation began
 /// (left: IdentificationEta's estimate, with the refinement pass to come); rig times are loop time.
 struct JobProgress {
@@ -72,6 +66,9 @@ struct JobProgress {
 
   bool finished() const { return status != JobStatus::running; }
 };
+
+/// The time-left estimator of a pass (identification_eta.hpp), for its method.
+IdentificationEta eta_of(const IdentificationPass& pass);
 
 class IdentificationJob {
  public:
@@ -97,15 +94,15 @@ class IdentificationJob {
  private:
   OrbitPeaks measure_orbit();
   /// Runs one pass and adds its records; false when the job must not go on (see accept()).
-  bool sweep(const rt::excite::SteppedSineSchedule& schedule, JobPhase phase);
+  bool sweep(const IdentificationPass& pass, JobPhase phase);
   void refine();
   IdentificationEvaluation evaluate(const OrbitPeaks& orbit);
   void store_and_announce(IdentificationEvaluation evaluation);
   void fail(const std::string& why);
 
-  /// Takes what the generator published since the last call (ExcitationSession progress callback).
-  bool on_pass_progress(const rt::ident::IdentificationProgress& p, const rt::excite::SteppedSine& generator,
-                        double pass_wall_s);
+  /// Takes what the session published since the last call (its progress callback).
+  bool on_pass_progress(const rt::ident::IdentificationProgress& p, const rt::ident::IdentificationSession& session,
+                        const IdentificationPass& pass, double pass_wall_s);
   /// Records how a pass ended; false if it did not finish its plan.
   bool accept(const rt::ident::IdentificationOutcome& outcome);
   JobProgress progress_locked(std::optional<JobStatus> final_status = std::nullopt) const;
@@ -124,13 +121,14 @@ class IdentificationJob {
   std::vector<rt::excite::PointRecord> records_;
   double rig_time_s_ = 0.0;
   double wall_time_s_ = 0.0;
+  double peak_current_a_ = 0.0;     // every excited cycle of every pass
+  std::optional<rt::excite::DistortionReport> distortion_;   // the multisine's sweep
   JobStatus outcome_ = JobStatus::completed;
   std::string outcome_detail_;
 
   /// What readers see; guarded by mutex_.
   struct Shared {
-    explicit Shared(const rt::excite::SteppedSineSchedule& schedule)
-        : eta(schedule), records_planned(static_cast<std::uint32_t>(schedule.point_count * schedule.input_count)) {}
+    explicit Shared(const IdentificationPass& first) : eta(eta_of(first)), records_planned(first.records_planned()) {}
     JobStatus status = JobStatus::running;
     JobPhase phase = JobPhase::orbit;
     JobAbortReason abort_reason = JobAbortReason::none;

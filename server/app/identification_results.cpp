@@ -160,6 +160,26 @@ json point_json(const rt::excite::PointRecord& r, std::size_t index) {
           {"responses", responses}};
 }
 
+json distortion_json(const rt::excite::DistortionReport& r) {
+  static const char* const outputs[4] = {"x_D", "y_D", "x_ND", "y_ND"};
+  json channels = json::array();
+  for (int c = 0; c < 4; ++c)
+    channels.push_back({{"output", outputs[c]},
+                        {"odd_db", r.odd_db[c]},
+                        {"even_db", r.even_db[c]},
+                        {"noise_db", r.noise_db[c]},
+                        {"odd_over_noise_db", r.odd_over_noise_db[c]},
+                        {"even_over_noise_db", r.even_over_noise_db[c]}});
+  return {{"odd_shows", r.odd_shows},
+          {"even_shows", r.even_shows},
+          {"summary", r.summary},
+          {"blocks", r.levels.blocks},
+          {"odd_lines", r.levels.odd_lines},
+          {"even_lines", r.levels.even_lines},
+          {"shows_above_db", 10.0 * std::log10(rt::excite::kDistortionShowsRatio)},
+          {"channels", channels}};
+}
+
 json iso14839_2_json(const OrbitPeaks& orbit, double min_clearance_m) {
   if (!orbit.measured) return nullptr;
   const auto limits = rt::ident::iso14839_2_displacement_limits(min_clearance_m);

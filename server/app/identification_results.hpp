@@ -26,6 +26,7 @@
 
 #include "db/records.hpp"
 #include "rt/control/gain_set.hpp"
+#include "rt/excite/multisine_analysis.hpp"
 #include "rt/excite/stepped_sine.hpp"
 #include "rt/ident/frf.hpp"
 #include "rt/model/machine_parameters.hpp"
@@ -77,6 +78,10 @@ std::string frf_csv(const std::vector<db::FrfPoint>& rows);
 /// Radial estimate back as rt FRF points plus the model overlay, for the .mat export.
 void frf_points_from_rows(const std::vector<db::FrfPoint>& rows, std::vector<rt::ident::FrfPoint>& frf,
                           std::vector<rt::ident::Matrix4cd>& model);
+
+/// The multisine's nonlinear distortion report: per output the levels at the unexcited odd and the
+/// even lines against the response and the noise (dB), whether it shows, one summary line.
+nlohmann::json distortion_json(const rt::excite::DistortionReport& report);
 
 /// ISO 14839-2 evaluation of per-end 0-peak displacements (limits from C_min = backup clearance).
 nlohmann::json iso14839_2_json(const OrbitPeaks& orbit, double min_clearance_m);

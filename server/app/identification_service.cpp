@@ -77,7 +77,7 @@ IdentificationStart IdentificationService::start(IdentificationRequest request, 
     start.model_id = current_model(ctx_).record.id;
   }
   start.parent_run_id = rig_.recording_run_id ? rig_.recording_run_id() : std::nullopt;
-  start.config = {{"plan", plan_json(request.plan, request.refine_mode)},
+  start.config = {{"plan", plan_json(request)},
                   {"actor", actor},
                   {"rig", ctx_.config.rig},
                   {"rig_clock", ctx_.config.rig_clock},
@@ -86,10 +86,12 @@ IdentificationStart IdentificationService::start(IdentificationRequest request, 
   const auto run = ctx_.store->begin_run(start);
 
   IdentificationStart out;
-  out.inputs = request.plan.inputs;
-  for (int k = 0; k < request.schedule.point_count; ++k) out.frequencies_hz.push_back(request.schedule.points[k].frequency_hz);
+  const IdentificationPass first = sweep_pass(request);
+  out.method = request.method;
+  out.inputs = first.inputs();
+  out.frequencies_hz = first.frequencies_hz();
   out.parent_run_id = start.parent_run_id;
-  out.nominal_s = IdentificationEta(request.schedule).nominal_total_s();
+  out.nominal_s = eta_of(first).nominal_total_s();
 
   auto job = std::make_shared<IdentificationJob>(ctx_, rig_, *ctx_.identification_announcer, run.id, std::move(request), actor);
   job_ = job;

@@ -42,6 +42,7 @@ struct IdentificationRig {
 /// What start() reports besides the job's first progress.
 struct IdentificationStart {
   JobProgress progress;
+  rt::ident::ExcitationMethod method = rt::ident::ExcitationMethod::multisine;
   std::vector<double> frequencies_hz;              ///< the sweep's grid
   std::vector<rt::excite::ExcitationInput> inputs;
   std::optional<std::int64_t> parent_run_id;       ///< the lift-up recording it runs in

@@ -83,6 +83,55 @@ def check_held(rt):
           f"model {held.get('from_model')})")
 
 
+def multisine_checks():
+    """The default method: a short multisine (the same band as the stepped sine's short plan), its FRF
+    against the twin's plant, its distortion report, and a retune from it."""
+    body = {"f_min_hz": 10, "f_max_hz": 700, "points": 16, "extra_frequencies_hz": [560, 580, 600, 620, 640]}
+    st, started, _, _ = req("POST", "/api/identifications", body)
+    check(st == 202 and started.get("method") == "multisine" and started["records_planned"] % 4 == 0,
+          f"multisine identification started (default method, {started.get('records_planned')} records planned)")
+    if st != 202:
+        return
+    rid = started["run_id"]
+    blocks_seen = set()
+
+    def note(p):
+        if p and p.get("current") and "block" in p["current"]:
+            blocks_seen.add(p["current"]["block"])
+    t = time.time()
+    final = wait_identification(rid, 120, note)
+    check(final["status"] == "completed" and final["records_published"] == started["records_planned"],
+          f"multisine completed, every record ({final['status']}, {final['records_published']} of "
+          f"{started['records_planned']}, {time.time() - t:.1f} s wall, rig {final['rig_elapsed_s']:.1f} s)")
+    check(len(blocks_seen) >= 2, f"progress names the block being measured ({sorted(blocks_seen)})")
+    st, frf, _, _ = req("GET", f"/api/runs/{rid}/frf", token=VIEW)
+    check(st == 200 and frf.get("method") == "multisine" and frf["frf"] is not None, "multisine FRF stored")
+    if st != 200 or frf["frf"] is None:
+        return
+    worst_db, worst_deg, outliers, points, where = frf_vs_truth(frf["frf"])
+    check(worst_db < 1.0 and worst_deg < 5.0 and outliers == 0 and points >= 40,
+          f"multisine G within 1 dB / 5 deg of the twin's plant ({points} element-points, worst {worst_db:.2f} dB, "
+          f"{worst_deg:.2f} deg, {outliers} outside 3 sigma; {where})")
+    nl = frf.get("nonlinear_distortion")
+    check(nl is not None and not nl["odd_shows"] and not nl["even_shows"] and len(nl["channels"]) == 4,
+          f"no nonlinear distortion above the noise ({nl and nl['summary']})")
+    check(frf.get("peak_current_a") is not None and frf["peak_current_a"] <= 8.0,
+          f"every excited cycle inside the 8 A envelope ({frf.get('peak_current_a')})")
+    st, rt, _, _ = req("POST", "/api/retune", {"identification_run_id": rid})
+    check(st == 201, f"retune from the multisine: 201 ({st})")
+    if st == 201:
+        fit, rig = rt["fit"]["parameters"], TWIN["rig"]
+        errors = [fit["position_stiffness_n_per_m"][0] / rig["bearing_d"]["position_stiffness_n_per_m"] - 1,
+                  fit["position_stiffness_n_per_m"][1] / rig["bearing_nd"]["position_stiffness_n_per_m"] - 1,
+                  fit["current_stiffness_n_per_a"][0] / rig["bearing_d"]["current_stiffness_n_per_a"] - 1,
+                  fit["current_stiffness_n_per_a"][1] / rig["bearing_nd"]["current_stiffness_n_per_a"] - 1]
+        f_err = fit["bending_frequency_hz"] / rig["bending"]["frequency_hz"] - 1
+        check(all(abs(x) < 0.01 for x in errors) and abs(f_err) < 0.005,
+              f"multisine retune: K_x, K_i within 1 %, mode within 0.5 % ({', '.join(f'{100 * x:+.2f} %' for x in errors)}; "
+              f"mode {100 * f_err:+.3f} %)")
+        check_held(rt)
+
+
 def state_gainset():
     return req("GET", "/api/rig/state", token=VIEW)[1]["active_gainset_id"]
 
@@ -242,7 +291,7 @@ def main():
 
 
 def run_checks():
-    short = {"inputs": ["x_D", "y_D", "x_ND", "y_ND"], "f_min_hz": 10, "f_max_hz": 700, "points": 16,
+    short = {"method": "stepped_sine", "inputs": ["x_D", "y_D", "x_ND", "y_ND"], "f_min_hz": 10, "f_max_hz": 700, "points": 16,
              # the default abort envelope (8 A): near the 600 Hz bending mode the rigid LQR's current demand
              # rings past what the previous point predicts; the envelope guard backs off instead of aborting
              "extra_frequencies_hz": [560, 580, 600, 620, 640]}
@@ -268,7 +317,11 @@ def run_checks():
            ({"target_displacement_m": -1}, 422, "target_displacement_m"),
            ({"displacement_limit_m": 1.0}, 422, "displacement_limit_m"),
            ({"current_limit_a": 1e3}, 422, "current_limit_a"), ({"refine_mode": "yes"}, 400, "refine_mode"),
-           ({"extra_frequencies_hz": [5, "x"]}, 400, "extra_frequencies_hz"), ({"bogus": 1}, 400, "bogus")]
+           ({"extra_frequencies_hz": [5, "x"]}, 400, "extra_frequencies_hz"), ({"bogus": 1}, 400, "bogus"),
+           # the method and the fields of the other method; the multisine excites the four radial inputs together
+           ({"method": "chirp"}, 422, "method"), ({"method": 3}, 400, "method"),
+           ({"blocks": 3}, 422, "blocks"), ({"method": "stepped_sine", "periods": 4}, 422, "periods"),
+           ({"inputs": ["x_D"]}, 422, "inputs"), ({"orthogonal_blocks": 5}, 422, "orthogonal_blocks")]
     for body, status, field in bad:
         st, p, _, _ = req("POST", "/api/identifications", body)
         check(problem(st, p, status, field), f"identification {json.dumps(body)} -> {status} naming {field} (got {st} {p and p.get('field')})")
@@ -475,8 +528,10 @@ def run_checks():
         check(state["state"] == "levitating" and state["active_gainset_id"] == rt["gainset_id"],
               f"levitating on the retuned gain set ({state['state']}, {state['active_gainset_id']})")
 
+    multisine_checks()
+
     # abort keeps points and the rotor up
-    st, started, _, _ = req("POST", "/api/identifications", {"f_min_hz": 1, "f_max_hz": 750, "points": 40})
+    st, started, _, _ = req("POST", "/api/identifications", {"method": "stepped_sine", "f_min_hz": 1, "f_max_hz": 750, "points": 40})
     check(st == 202, f"long identification started ({st} {started if st != 202 else ''})")
     if st == 202:
         rid = started["run_id"]
@@ -529,7 +584,7 @@ def run_checks():
         check(st == 202, "rotation stopped")
         wait_state({"levitating"}, 10)
     # leave a long identification running: the SIGTERM in main() must end it cleanly
-    st, started, _, _ = req("POST", "/api/identifications", {"f_min_hz": 1, "f_max_hz": 750, "points": 40})
+    st, started, _, _ = req("POST", "/api/identifications", {"method": "stepped_sine", "f_min_hz": 1, "f_max_hz": 750, "points": 40})
     check(st == 202, "identification running at shutdown")
     if st == 202:
         deadline = time.time() + 30

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "rt/excite/multisine_plan.hpp"
 #include "rt/excite/stepped_sine.hpp"
 #include "server/api/identification_request.hpp"
 #include "server/app/identification_eta.hpp"
@@ -117,30 +118,93 @@ TEST(IdentificationEta, CoarsePollingDoesNotBlurThePointDurations) {
   EXPECT_DOUBLE_EQ(eta.rig_time_left_s(), 0.0);
 }
 
-TEST(IdentificationRequest, DefaultsAndFieldErrors) {
-  const auto r = server::api::parse_identification_request(json::object(), rt::model::MachineParameters{});
+TEST(IdentificationRequest, SteppedSineDefaultsAndFieldErrors) {
+  const json stepped = {{"method", "stepped_sine"}};
+  const auto with = [&](json extra) {
+    json body = stepped;
+    body.update(extra);
+    return body;
+  };
+  const auto r = server::api::parse_identification_request(stepped, rt::model::MachineParameters{});
+  EXPECT_EQ(r.method, rt::ident::ExcitationMethod::stepped_sine);
   EXPECT_EQ(r.plan.inputs.size(), 4u);
   EXPECT_DOUBLE_EQ(r.plan.f_min_hz, 1.0);
   EXPECT_DOUBLE_EQ(r.plan.f_max_hz, 750.0);
   EXPECT_EQ(r.schedule.point_count, 36);
   EXPECT_FALSE(r.refine_mode);
-  const auto z = server::api::parse_identification_request(json{{"inputs", {"z", "x_ND"}}, {"points", 3}},
+  const auto z = server::api::parse_identification_request(with({{"inputs", {"z", "x_ND"}}, {"points", 3}}),
                                                            rt::model::MachineParameters{});
   ASSERT_EQ(z.plan.inputs.size(), 2u);
   EXPECT_EQ(z.plan.inputs[0], rt::excite::ExcitationInput::axial);
   EXPECT_EQ(z.plan.inputs[1], rt::excite::ExcitationInput::x_nd);
-  expect_api_error({{"inputs", "x_D"}}, 400, "inputs");
-  expect_api_error({{"inputs", {"x_D", "w"}}}, 422, "inputs");
-  expect_api_error({{"inputs", {"y_D", "y_D"}}}, 422, "inputs");
-  expect_api_error({{"f_min_hz", true}}, 400, "f_min_hz");
-  expect_api_error({{"f_max_hz", 9500}}, 422, "f_max_hz");  // above 0.45/T_s
-  expect_api_error({{"f_min_hz", 200}, {"f_max_hz", 100}}, 422, "f_max_hz");
-  expect_api_error({{"points", 161}}, 422, "points");
-  expect_api_error({{"points", 3.5}}, 400, "points");
-  expect_api_error({{"blocks", 1}}, 422, "blocks");
-  expect_api_error({{"min_amplitude_a", 0.5}, {"max_amplitude_a", 0.1}}, 422, "max_amplitude_a");
-  expect_api_error({{"displacement_limit_m", 1e-3}}, 422, "displacement_limit_m");  // beyond the backup clearance
+  expect_api_error(with({{"inputs", "x_D"}}), 400, "inputs");
+  expect_api_error(with({{"inputs", {"x_D", "w"}}}), 422, "inputs");
+  expect_api_error(with({{"inputs", {"y_D", "y_D"}}}), 422, "inputs");
+  expect_api_error(with({{"f_min_hz", true}}), 400, "f_min_hz");
+  expect_api_error(with({{"f_max_hz", 9500}}), 422, "f_max_hz");  // above 0.45/T_s
+  expect_api_error(with({{"f_min_hz", 200}, {"f_max_hz", 100}}), 422, "f_max_hz");
+  expect_api_error(with({{"points", 161}}), 422, "points");
+  expect_api_error(with({{"points", 3.5}}), 400, "points");
+  expect_api_error(with({{"blocks", 1}}), 422, "blocks");
+  expect_api_error(with({{"min_amplitude_a", 0.5}, {"max_amplitude_a", 0.1}}), 422, "max_amplitude_a");
+  expect_api_error(with({{"displacement_limit_m", 1e-3}}), 422, "displacement_limit_m");  // beyond the backup clearance
+  expect_api_error(with({{"periods", 4}}), 422, "periods");   // a multisine field
   expect_api_error({{"colour", "red"}}, 400, "colour");
+}
+
+// The default method: the four radial inputs, the same band and grid, its own fields; the stepped
+// sine's fields and other inputs are refused naming the field.
+TEST(IdentificationRequest, MultisineIsTheDefaultWithItsOwnFields) {
+  const auto r = server::api::parse_identification_request(json::object(), rt::model::MachineParameters{});
+  EXPECT_EQ(r.method, rt::ident::ExcitationMethod::multisine);
+  EXPECT_DOUBLE_EQ(r.multisine.f_min_hz, 1.0);
+  EXPECT_DOUBLE_EQ(r.multisine.f_max_hz, 750.0);
+  EXPECT_EQ(r.multisine_schedule.line_count(), 28);
+  EXPECT_EQ(r.multisine_schedule.blocks, 4);
+  const auto m = server::api::parse_identification_request(
+      json{{"method", "multisine"}, {"f_min_hz", 10}, {"f_max_hz", 700}, {"points", 8}, {"periods", 6},
+           {"orthogonal_blocks", 8}, {"period_s", 0.1}, {"inputs", {"y_ND", "x_D", "y_D", "x_ND"}},
+           {"extra_frequencies_hz", {600}}, {"refine_mode", true}},
+      rt::model::MachineParameters{});
+  EXPECT_EQ(m.multisine_schedule.periods, 6);
+  EXPECT_EQ(m.multisine_schedule.blocks, 8);
+  EXPECT_EQ(m.multisine_schedule.period_samples, 2000u);
+  EXPECT_TRUE(m.refine_mode);
+  EXPECT_EQ(server::app::plan_json(m).value("method", ""), "multisine");
+  expect_api_error({{"method", "chirp"}}, 422, "method");
+  expect_api_error({{"method", 3}}, 400, "method");
+  expect_api_error({{"inputs", {"x_D", "y_D"}}}, 422, "inputs");
+  expect_api_error({{"inputs", {"x_D", "y_D", "x_ND", "z"}}}, 422, "inputs");
+  expect_api_error({{"blocks", 3}}, 422, "blocks");             // the stepped sine's lock-in blocks
+  expect_api_error({{"max_measure_s", 1}}, 422, "max_measure_s");
+  expect_api_error({{"orthogonal_blocks", 5}}, 422, "orthogonal_blocks");
+  expect_api_error({{"periods", 1}}, 422, "periods");
+  expect_api_error({{"period_s", 0.5}}, 422, "period_s");       // lines 2 Hz apart above the 1 Hz start
+  expect_api_error({{"phase_seed", -1}}, 422, "phase_seed");
+}
+
+// The multisine's time left: its nominal schedule, each block at once when its records end.
+TEST(IdentificationEta, MultisineBlocksFromTheirNominalLength) {
+  rt::excite::MultisinePlan plan;
+  plan.f_min_hz = 20;
+  plan.f_max_hz = 700;
+  plan.points = 6;
+  plan.period_s = 0.05;
+  const auto s = rt::excite::compile_multisine_plan(plan, kTs);
+  IdentificationEta eta(s);
+  EXPECT_NEAR(eta.nominal_total_s(), s.nominal_duration_s(), 1e-9);
+  EXPECT_NEAR(eta.rig_time_left_s(), s.nominal_duration_s(), 1e-9);
+  const double lead = (s.ramp_samples + s.settle_samples) * kTs;
+  const double block = lead + s.periods * s.period_samples * kTs;
+  const double first_end = s.shaping_periods * (lead + s.period_samples * kTs) + block;
+  eta.observe(0.5 * first_end, 0.1);
+  EXPECT_NEAR(eta.rig_time_left_s(), s.nominal_duration_s() - 0.5 * first_end, 1e-9);
+  // block 0 ends 10 % late: the rest predicted 10 % longer (weighted with the prior over 5 s)
+  for (int l = 0; l < s.line_count(); ++l) eta.record_finished(1.1 * first_end);
+  eta.observe(1.1 * first_end, 0.2);
+  const double ratio = (1.1 * first_end + 5.0) / (first_end + 5.0);
+  EXPECT_NEAR(eta.ratio(), ratio, 1e-12);
+  EXPECT_NEAR(eta.rig_time_left_s(), (s.nominal_duration_s() - first_end) * ratio, 1e-9);
 }
 
 TEST(IdentificationResults, SnrAndLivePointResponse) {

@@ -111,7 +111,7 @@ def multisine_checks():
     worst_db, worst_deg, outliers, points, where = frf_vs_truth(frf["frf"])
     check(worst_db < 1.0 and worst_deg < 5.0 and outliers == 0 and points >= 40,
           f"multisine G within 1 dB / 5 deg of the twin's plant ({points} element-points, worst {worst_db:.2f} dB, "
-          f"{worst_deg:.2f} deg, {outliers} outside 3 sigma; {where})")
+          f"{worst_deg:.2f} deg, {outliers} outside {OUTLIER_SIGMAS:g} sigma; {where})")
     nl = frf.get("nonlinear_distortion")
     check(nl is not None and not nl["odd_shows"] and not nl["even_shows"] and len(nl["channels"]) == 4,
           f"no nonlinear distortion above the noise ({nl and nl['summary']})")
@@ -208,10 +208,15 @@ def check_twin_truth():
 
 
 CONFIDENT_SIGMA = 0.025   # an element-point whose own sigma is at most 2.5 % claims better than 1 dB / 5 deg at 3 sigma
+# An element-point off by more than 1 dB / 5 deg must be within this many of its own sigma. Each run
+# has its own noise realisation (its start against the twin's noise differs): with 3 sigma, about
+# 0.3 % of ~200 element-points per plan exceed it by chance, and one did in one run of eight; at 4
+# sigma the chance is 6e-5 per point.
+OUTLIER_SIGMAS = 4.0
 
 
 def frf_vs_truth(frf):
-    """(worst dB, worst deg over the confident element-points, points outside 1 dB / 5 deg and 3 sigma,
+    """(worst dB, worst deg over the confident element-points, points outside 1 dB / 5 deg and OUTLIER_SIGMAS,
     element-points, where the worst is) of the stored G against the twin's plant: every element at
     least 0.1 x its row's largest (a diagonal notch between the rigid body and the mode is 1/20 of
     its row). Confident: the estimate's own relative_std at most CONFIDENT_SIGMA; a cross term near a
@@ -220,7 +225,7 @@ def frf_vs_truth(frf):
     t = truth.twin_plant(TWIN["commission"], TWIN["rig_sim_file"], f)
     worst_db = worst_deg = 0.0
     outliers = points = 0
-    where = ""
+    where, outlier_at = "", []
     for k in range(len(f)):
         for i in range(4):
             row = max(abs(v) for v in t[k][i])
@@ -238,8 +243,12 @@ def frf_vs_truth(frf):
                         where = (f"{f[k]:.1f} Hz G{i}{j} {d_db:.2f} dB {d_deg:.2f} deg, coherence "
                                  f"{frf['coherence'][k][i][j]:.4f}, sigma {100 * sigma:.2f} %, {abs(t[k][i][j]) / row:.2f} of its row")
                     worst_db, worst_deg = max(worst_db, d_db), max(worst_deg, d_deg)
-                if (d_db > 1.0 and d_db > 20 * math.log10(1 + 3 * sigma)) or (d_deg > 5.0 and d_deg > math.degrees(3 * sigma)):
+                n = OUTLIER_SIGMAS
+                if (d_db > 1.0 and d_db > 20 * math.log10(1 + n * sigma)) or (d_deg > 5.0 and d_deg > math.degrees(n * sigma)):
                     outliers += 1
+                    outlier_at.append(f"{f[k]:.1f} Hz G{i}{j} {d_db:.2f} dB {d_deg:.2f} deg sigma {100 * sigma:.1f} %")
+    if outlier_at:
+        where += "; outside: " + ", ".join(outlier_at)
     return worst_db, worst_deg, outliers, points, where
 
 
@@ -428,7 +437,8 @@ def run_checks():
     check(worst_db < 1.0 and worst_deg < 5.0 and points >= 40,
           f"G within 1 dB / 5 deg of the twin's linearised plant where its sigma <= 2.5 % ({points} element-points, worst "
           f"{worst_db:.2f} dB, {worst_deg:.2f} deg; last worst: {where})")
-    check(outliers == 0, f"nowhere off by more than 1 dB / 5 deg without its relative_std saying so ({outliers} points)")
+    check(outliers == 0, f"nowhere off by more than 1 dB / 5 deg and {OUTLIER_SIGMAS:g} of its own relative_std ({outliers} points"
+          f"{'; ' + where if outliers else ''})")
     iso3, iso2 = frf["iso14839_3"], frf["iso14839_2"]
     active = req("GET", f"/api/gainsets/{LIFT['gainset_id']}", token=VIEW)[1]
     expected = expected_sensitivity_peak(active, frf["frf"]["frequency_hz"])

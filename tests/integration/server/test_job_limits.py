@@ -101,11 +101,13 @@ def cancel_checks(gs_id):
 
 
 def time_limit_checks(args, tmp, gs_id_hint):
-    """A server with job_time_limit_s = 1: the 5 s simulation at the lowest sample time exceeds it."""
+    """A server with job_time_limit_s = 0.1 (the lowest allowed): the 5 s simulation, about 1 s of
+    work on the 2-core VM, exceeds it several times over whatever the load; the LQR design (10 ms)
+    fits under it."""
     server = sp.configured_server(args, tmp)
     cfg_path = os.path.join(tmp, "server.json")
     cfg = json.load(open(cfg_path))
-    cfg["job_time_limit_s"] = 1.0
+    cfg["job_time_limit_s"] = 0.1
     json.dump(cfg, open(cfg_path, "w"))
     server.start()
     try:

@@ -56,6 +56,11 @@ void RunRecording::add(const rt::telemetry::Sample& sample) {
 
 void RunRecording::flush_chunk() {
   if (chunk_count_ == 0) return;
+  if (budget_full_) {
+    ++chunks_dropped_;
+    chunk_count_ = 0;
+    return;
+  }
   db::ChunkInput chunk;
   chunk.first_sample = chunk_first_;
   chunk.t0_ns = chunk_t0_ns_;
@@ -69,6 +74,12 @@ void RunRecording::flush_chunk() {
   try {
     if (ctx_.store->try_append_chunk(run_id_, std::move(chunk))) ++chunks_written_;
     else ++chunks_dropped_;
+  } catch (const db::StorageFull&) {
+    // Not a failure of the store: it stopped this recording at the budget and says so on the
+    // run, health and the rig state (docs/storage.md, "Budget and retention").
+    ++chunks_dropped_;
+    budget_full_ = true;
+    return;
   } catch (const db::StorageError& e) {
     ++chunks_dropped_;
     storage_failed_ = true;

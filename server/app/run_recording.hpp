@@ -76,6 +76,9 @@ class RunRecording {
   std::optional<End> end_;
   bool stopped_ = false;         ///< takes no more samples (its end passed, storage failure, shutdown)
   bool storage_failed_ = false;  ///< the store lost one of its chunks: no more are offered
+  /// The store ended this run's samples at the storage budget (db::StorageFull): the run goes on
+  /// to its normal end with the samples that fitted; later chunks are counted as dropped.
+  bool budget_full_ = false;
   std::optional<std::uint64_t> last_cycle_;
   double first_time_s_ = -1.0;
   std::int64_t next_sample_ = 0;

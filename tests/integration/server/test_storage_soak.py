@@ -95,7 +95,7 @@ def soak(db_path):
                                                "integral_weight": 1e6, "observer_factor": 4})
     check(st == 201 and gs["stable"], "LQR designed")
     req("POST", f"/api/gainsets/{gs['id']}/activate", {})
-    plan = {"inputs": ["x_D"], "f_min_hz": 20, "f_max_hz": 200, "points": 3}
+    plan = {"method": "stepped_sine", "inputs": ["x_D"], "f_min_hz": 20, "f_max_hz": 200, "points": 3}
     pinned = None
     identifications = {}
     max_used = 0

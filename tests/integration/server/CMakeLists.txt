@@ -28,6 +28,9 @@ bc_add_server_process_test(test_run_windows.py TIMEOUT 300)
 bc_add_server_process_test(test_command_answers.py TIMEOUT 300)
 # SIGTERM / kill -9 and restart: the active gain set is loaded (or cleared with a reason); runs aborted with cause.
 bc_add_server_process_test(test_restart_recovery.py TIMEOUT 300)
+# SIGKILL while landed, lifting, levitating, rotating and identifying: nothing committed lost, the
+# recording runs aborted with the cause at restart, integrity_check ok (docs/faults.md).
+bc_add_server_process_test(test_sigkill_recording.py TIMEOUT 120)
 # Repeated channels and bad WebSocket handshakes are problem+json; trips reach the loop under 8 heavy readers.
 bc_add_server_process_test(test_heavy_reads.py TIMEOUT 600 RUN_SERIAL TRUE)
 # Jobs: bounded model ranges, cancellation, per-job time limit.

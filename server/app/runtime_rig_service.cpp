@@ -250,8 +250,15 @@ json RuntimeRigService::rotate(const RotationRequest& request, const std::string
   context.gain_set_id = snap.gain_set_id;
   context.parent_run_id = recorder_.recording_run_id();
   context.from_cycle = snap.cycles;
-  out["run_id"] = rotations_.begin(request, context);
   out["revolutions"] = request.revolutions;
+  // The rotor turns: the run only records it, so a storage failure (a full disk) is reported in
+  // the answer, as for a lift-up, not as a refusal of a command the loop applied.
+  try {
+    out["run_id"] = rotations_.begin(request, context);
+  } catch (const std::exception& e) {
+    out["run_id"] = nullptr;
+    out["recording_error"] = std::string("the rotation is not recorded: ") + e.what();
+  }
   return out;
 }
 

@@ -19,8 +19,8 @@ bc_add_server_process_test(test_stream.py TIMEOUT 300 RUN_SERIAL TRUE)
 bc_add_server_process_test(test_identification_api.py TIMEOUT 180 ENVIRONMENT "BC_COMMISSION=$<TARGET_FILE:commission>")
 # POST /api/rig/rotate `revolutions`: refused values change nothing; 5 turns store 5 turns.
 bc_add_server_process_test(test_rotation_revolutions.py TIMEOUT 120)
-# The database's disk fills up while a lift-up records: rotor stays up, health degraded, causes named.
-# Mounts a 24 MiB tmpfs (root); skipped with a message where it cannot.
+# The database's disk fills up while landed, levitating, rotating, identifying: rotor stays up, failures named.
+# Mounts a 32 MiB tmpfs (root); skipped with a message where it cannot.
 bc_add_server_process_test(test_storage_full.py TIMEOUT 120 SKIP_RETURN_CODE 77)
 # Each lift-up run records exactly its own window: lift → trip → reset → lift → land → lift on the twin.
 bc_add_server_process_test(test_run_windows.py TIMEOUT 300)

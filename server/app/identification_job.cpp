@@ -12,6 +12,7 @@
 #include "server/app/app_context.hpp"
 #include "server/app/gainset_service.hpp"
 #include "server/app/identification_service.hpp"
+#include "server/app/recorder.hpp"
 #include "server/app/sample_taps.hpp"
 
 namespace server::app {
@@ -294,10 +295,14 @@ void IdentificationJob::store_and_announce(IdentificationEvaluation evaluation) 
 
 void IdentificationJob::fail(const std::string& why) {
   std::cerr << "bc-server: identification run " << run_id_ << " failed: " << why << "\n";
-  try {
-    ctx_.store->finish_run(run_id_, to_string(JobStatus::failed), {{"rig_time_s", rig_time_s_}}, why);
-  } catch (const std::exception& e) {
-    std::cerr << "bc-server: identification run " << run_id_ << " not closed: " << e.what() << "\n";
+  if (rig_.recorder) {
+    rig_.recorder->finish_run(run_id_, to_string(JobStatus::failed), {{"rig_time_s", rig_time_s_}}, why);
+  } else {
+    try {
+      ctx_.store->finish_run(run_id_, to_string(JobStatus::failed), {{"rig_time_s", rig_time_s_}}, why);
+    } catch (const std::exception& e) {
+      std::cerr << "bc-server: identification run " << run_id_ << " not closed: " << e.what() << "\n";
+    }
   }
   {
     std::lock_guard lock(mutex_);

@@ -29,6 +29,7 @@ namespace server::app {
 
 struct AppContext;
 class SampleTaps;
+class Recorder;
 
 /// What the service uses of the rig.
 struct IdentificationRig {
@@ -37,6 +38,7 @@ struct IdentificationRig {
   int latency_cycles = 1;  ///< bus latency: the plant the loop sees is H(z)·z^-latency
   SampleTaps* taps = nullptr;
   std::function<std::optional<std::int64_t>()> recording_run_id;  ///< the lift-up run recording samples
+  Recorder* recorder = nullptr;  ///< keeps and retries a run end the store refused (null: said on stderr)
 };
 
 /// What start() reports besides the job's first progress.

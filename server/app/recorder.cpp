@@ -149,11 +149,29 @@ void Recorder::close_complete_locked() {
     if (!(*it)->close()) closing_.push_back(std::move(*it));
     it = open_.erase(it);
   }
-  if (closing_.empty()) return;
+  if (closing_.empty() && refused_ends_.empty()) return;
   const std::int64_t now = now_ns();
   if (now < next_close_retry_ns_) return;
   next_close_retry_ns_ = now + kCloseRetryNs;
   std::erase_if(closing_, [](const std::unique_ptr<RunRecording>& run) { return run->close(); });
+  std::erase_if(refused_ends_, [this](const RunEnd& end) { return store_end(end); });
+}
+
+bool Recorder::store_end(const RunEnd& end) {
+  try {
+    ctx_.store->finish_run(end.run_id, end.status, end.metrics, end.detail);
+    return true;
+  } catch (const std::exception& e) {
+    std::cerr << "bc-server: could not close run " << end.run_id << " (retried): " << e.what() << "\n";
+    return false;
+  }
+}
+
+void Recorder::finish_run(std::int64_t run_id, const std::string& status, const json& metrics, const std::string& detail) {
+  RunEnd end{run_id, status, metrics, detail};
+  if (store_end(end)) return;
+  std::lock_guard lock(mutex_);
+  refused_ends_.push_back(std::move(end));
 }
 
 void Recorder::finish_all(const std::string& status, const std::string& detail) {

@@ -59,6 +59,11 @@ class Recorder {
   void on_event(const rt::loop::Event& event);
   /// Closes every open run now with this status (shutdown); retries closes the store refused.
   void finish_all(const std::string& status, const std::string& detail);
+  /// Stores the end of a run another service records (rotation, identification). When the store
+  /// refuses it (a full disk), the end is kept and retried with the recorder's own refused closes,
+  /// so the run does not stay `running` once the store can write again. Never throws.
+  void finish_run(std::int64_t run_id, const std::string& status, const nlohmann::json& metrics,
+                  const std::string& detail);
   void store_capture(const std::vector<rt::telemetry::Sample>& samples, const rt::telemetry::CaptureInfo& info,
                      const rt::loop::RuntimeSnapshot& snapshot);
   /// The newest open run.
@@ -74,18 +79,27 @@ class Recorder {
     std::vector<rt::loop::Event> events;
     std::uint64_t overflow = 0;
   };
+  struct RunEnd {
+    std::int64_t run_id = 0;
+    std::string status;
+    nlohmann::json metrics;
+    std::string detail;
+  };
   void add_locked(const rt::telemetry::Sample& sample);
   void on_event_locked(const rt::loop::Event& event);
   /// What a loop event means for one run: its end (trip, landing) or its levitation mark.
   static void apply_event(RunRecording& run, const rt::loop::Event& event);
   /// Closes the complete runs (and retries refused closes, at most once a second).
   void close_complete_locked();
+  /// finish_run's one attempt; false (and said on stderr) when the store refused it.
+  bool store_end(const RunEnd& end);
 
   AppContext& ctx_;
   mutable std::mutex mutex_;
   std::optional<Armed> armed_;
   std::vector<std::unique_ptr<RunRecording>> open_;     ///< oldest first
   std::vector<std::unique_ptr<RunRecording>> closing_;  ///< ended; the store refused the final write
+  std::vector<RunEnd> refused_ends_;  ///< finish_run's ends the store refused
   std::int64_t next_close_retry_ns_ = 0;
   nlohmann::json last_stats_ = {{"recording", false}, {"samples", 0}, {"chunks_written", 0}, {"chunks_dropped", 0}};
   std::uint64_t armed_overflow_ = 0;

@@ -10,6 +10,7 @@
 #include "server/app/app_context.hpp"
 #include "server/app/errors.hpp"
 #include "server/app/identification_results.hpp"
+#include "server/app/recorder.hpp"
 
 namespace server::app {
 
@@ -38,8 +39,8 @@ std::vector<db::ChannelSpec> rotation_channel_specs() {
   return out;
 }
 
-RotationRunTap::RotationRunTap(AppContext& ctx, RotationRunSpec spec)
-    : ctx_(ctx), spec_(spec), chunk_(kChannels * kRotationChunkSamples) {}
+RotationRunTap::RotationRunTap(AppContext& ctx, RotationRunSpec spec, Recorder* recorder)
+    : ctx_(ctx), spec_(spec), recorder_(recorder), chunk_(kChannels * kRotationChunkSamples) {}
 
 bool RotationRunTap::finished() const {
   std::lock_guard lock(mutex_);
@@ -176,18 +177,27 @@ void RotationRunTap::finish_locked(const std::string& status, const std::string&
     metrics["orbit_peak_m"] = {{"D", orbit_peak_m_[0]}, {"ND", orbit_peak_m_[1]}};
     metrics["iso14839_2"] = iso14839_2_json({orbit_peak_m_[0], orbit_peak_m_[1], true}, spec_.min_clearance_m);
   }
-  try {
-    ctx_.store->finish_run(spec_.run_id, status, metrics, detail);
-    ctx_.log_event("run", "server", {{"action", "rotation_" + status}, {"speed_rpm", spec_.speed_rpm}, {"detail", detail}},
-                   spec_.run_id);
-  } catch (const std::exception& e) {
-    std::cerr << "bc-server: rotation run " << spec_.run_id << " not closed: " << e.what() << "\n";
+  if (recorder_) {
+    recorder_->finish_run(spec_.run_id, status, metrics, detail);  // kept and retried if the store refuses it
+  } else {
+    try {
+      ctx_.store->finish_run(spec_.run_id, status, metrics, detail);
+    } catch (const std::exception& e) {
+      std::cerr << "bc-server: rotation run " << spec_.run_id << " not closed: " << e.what() << "\n";
+    }
   }
+  ctx_.log_event("run", "server", {{"action", "rotation_" + status}, {"speed_rpm", spec_.speed_rpm}, {"detail", detail}},
+                 spec_.run_id);
 }
 
 RotationRuns::RotationRuns(AppContext& ctx, SampleTaps& taps, double sample_time_s, double min_clearance_m,
-                           rt::loop::LevitationFrame frame)
-    : ctx_(ctx), taps_(taps), sample_time_s_(sample_time_s), min_clearance_m_(min_clearance_m), frame_(frame) {}
+                           rt::loop::LevitationFrame frame, Recorder* recorder)
+    : ctx_(ctx),
+      taps_(taps),
+      sample_time_s_(sample_time_s),
+      min_clearance_m_(min_clearance_m),
+      frame_(frame),
+      recorder_(recorder) {}
 
 void RotationRuns::check(const RotationRequest& request, double max_speed_rpm) {
   const double speed_rpm = request.speed_rpm;
@@ -232,7 +242,7 @@ std::int64_t RotationRuns::begin(const RotationRequest& request, const Context& 
   spec.sample_rate_hz = start.sample_rate_hz;
   spec.frame = frame_;
   spec.from_cycle = context.from_cycle;
-  auto tap = std::make_shared<RotationRunTap>(ctx_, spec);
+  auto tap = std::make_shared<RotationRunTap>(ctx_, spec, recorder_);
   {
     std::lock_guard lock(mutex_);
     open_ = tap;

@@ -34,6 +34,7 @@
 namespace server::app {
 
 struct AppContext;
+class Recorder;
 
 /// Turns recorded when the request does not say (`POST /api/rig/rotate` without `revolutions`).
 inline constexpr int kDefaultRotationRevolutions = 20;
@@ -71,7 +72,8 @@ std::vector<db::ChannelSpec> rotation_channel_specs();
 
 class RotationRunTap final : public SampleTap {
  public:
-  RotationRunTap(AppContext& ctx, RotationRunSpec spec);
+  /// `recorder`: where the run's end goes when the store refuses it (retried); null: said on stderr.
+  RotationRunTap(AppContext& ctx, RotationRunSpec spec, Recorder* recorder = nullptr);
   bool on_samples(const rt::telemetry::Sample* samples, std::size_t count) override;
   /// Ends the run early with status `aborted` (any thread; no-op once finished).
   void abort(const std::string& reason);
@@ -86,6 +88,7 @@ class RotationRunTap final : public SampleTap {
 
   AppContext& ctx_;
   RotationRunSpec spec_;
+  Recorder* recorder_ = nullptr;
   mutable std::mutex mutex_;
   Phase phase_ = Phase::waiting;
   double first_time_s_ = -1.0, settle_start_s_ = -1.0, record_start_s_ = -1.0;
@@ -109,7 +112,7 @@ class RotationRunTap final : public SampleTap {
 class RotationRuns {
  public:
   RotationRuns(AppContext& ctx, SampleTaps& taps, double sample_time_s, double min_clearance_m,
-               rt::loop::LevitationFrame frame);
+               rt::loop::LevitationFrame frame, Recorder* recorder = nullptr);
 
   /// Throws FieldError naming `speed_rpm` above `max_speed_rpm`, or `revolutions` whose recording
   /// would take longer than kMaxRotationRecordS at that speed (with the most turns that fit).
@@ -135,6 +138,7 @@ class RotationRuns {
   double sample_time_s_;
   double min_clearance_m_;
   rt::loop::LevitationFrame frame_;
+  Recorder* recorder_ = nullptr;
   std::mutex mutex_;
   std::shared_ptr<RotationRunTap> open_;
 };

@@ -68,7 +68,7 @@ RuntimeRigService::RuntimeRigService(AppContext& ctx, const rt::model::MachinePa
       runtime_(loop_config_for(machine), rig_bus_->bus()),
       recorder_(ctx),
       pump_(runtime_, *ctx.hub, recorder_, taps_, [this](const rt::loop::Event& e) { handle_event(e); }),
-      rotations_(ctx, taps_, machine.sample_time_s, machine.backup_clearance_m, runtime_.config().frame) {
+      rotations_(ctx, taps_, machine.sample_time_s, machine.backup_clearance_m, runtime_.config().frame, &recorder_) {
   load_stored_gain_set();
   const bool wall = ctx.config.rig_clock == "wall";
   auto started = runtime_.start({.clock = wall ? rt::loop::ClockKind::wall : rt::loop::ClockKind::virtual_fast,
@@ -82,6 +82,7 @@ RuntimeRigService::RuntimeRigService(AppContext& ctx, const rt::model::MachinePa
   ident.latency_cycles = rig_bus_->bus().latency_cycles();
   ident.taps = &taps_;
   ident.recording_run_id = [this] { return recorder_.recording_run_id(); };
+  ident.recorder = &recorder_;
   identification_ = std::make_unique<IdentificationService>(ctx_, std::move(ident));
 }
 

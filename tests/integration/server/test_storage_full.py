@@ -112,6 +112,14 @@ def main():
         st, lift, _, _ = req("POST", "/api/rig/liftup", {"gainset_id": gs["id"], "profile": "ramp", "ramp_s": 0.2})
         check(st == 202 and lift.get("run_id"), f"lift-up accepted (it records every sample) ({st} {lift})")
         run_id = (lift or {}).get("run_id")
+        # identifying: started while the disk still has room, it runs while the recording fills it
+        closed_later = []  # runs that must be closed once the disk has room again
+        check(sp.wait_state({"levitating", "tripped"})["state"] == "levitating", "levitating")
+        st, ident, _, _ = req("POST", "/api/identifications", {"method": "stepped_sine", "f_min_hz": 1,
+                                                                "f_max_hz": 750, "points": 40})
+        check(st == 202, f"[identifying] identification started before the disk is full ({st} {ident if st != 202 else ''})")
+        if st == 202:
+            closed_later.append(ident["run_id"])
         # 20 kHz of 28 channels fills the disk within seconds of rig time
         degraded = wait_for(lambda: (lambda h: h if h["status"] == "degraded" else None)(req("GET", "/api/health", token=None)[1]), 60)
         check(bool(degraded), "health turns degraded when background writes fail")
@@ -120,7 +128,16 @@ def main():
             check(degraded["storage"]["write_failures"] > 0 and "full" in err and degraded["storage"]["last_error_time"],
                   f"health names the storage error: {err[:120]}")
         state = req("GET", "/api/rig/state", token=VIEW)[1]
-        check(state["state"] == "levitating", f"the rotor stays up ({state['state']})")
+        check(state["state"] in ("identifying", "levitating"), f"the rotor stays up ({state['state']})")
+        if st == 202:
+            print(f"  the disk was full while the rig was {state['state']}")
+            req("POST", f"/api/identifications/{ident['run_id']}/abort", {})
+            final = wait_for(lambda: (lambda g: g if g.get("status") not in ("running", "aborting") else None)(
+                req("GET", f"/api/identifications/{ident['run_id']}", token=VIEW)[1]), 60)
+            check(bool(final), f"[identifying] the identification ends on the full disk ({final and final.get('status')}: "
+                               f"{final and final.get('detail')})")
+            s = sp.wait_state({"levitating", "tripped"}, 30)
+            check(s["state"] == "levitating", f"[identifying] the rotor stays levitating ({s['state']})")
         check(state["recorder"]["storage_write_failures"] > 0 and "full" in (state["recorder"]["storage_last_error"] or ""),
               f"rig state: recorder counts the failed writes ({state['recorder'].get('storage_write_failures')})")
         # A small row may still fit in pages the rolled-back chunks left free (201); if it does not,
@@ -131,24 +148,23 @@ def main():
               f"a request needing storage: stored, or 503 naming the cause ({st} {detail[:120]})")
         fill_disk(filler)  # what the rolled-back chunks left free in the file system
 
-        # identifying: its run row is stored before the excitation starts. Refused 503 naming the
-        # cause, nothing changed; or, when the row still fits in free pages, it runs on the full disk
-        # (stopped here by an abort): the rotor stays levitating either way, and its run is closed
-        # (checked after the recovery below)
-        ident_run = None
+        # an identification requested on the full disk: its run row is stored before the excitation
+        # starts. Refused 503 naming the cause, nothing changed; or, when the row still fits in free
+        # pages, it runs on the full disk (stopped here by an abort): the rotor stays levitating
+        # either way, and its run is closed (checked after the recovery below)
         st, p, _, _ = req("POST", "/api/identifications", {"method": "stepped_sine", "inputs": ["x_D"], "f_min_hz": 10,
                                                           "f_max_hz": 100, "points": 4})
         detail = (p or {}).get("detail", "")
         check(st == 202 or (st == 503 and "full" in detail),
-              f"[identifying] identification on a full disk: started, or 503 naming the cause ({st} {detail[:120]})")
+              f"[levitating] identification on a full disk: started, or 503 naming the cause ({st} {detail[:120]})")
         if st == 202:
-            ident_run = p["run_id"]
-            req("POST", f"/api/identifications/{ident_run}/abort", {})
+            closed_later.append(p["run_id"])
+            req("POST", f"/api/identifications/{p['run_id']}/abort", {})
             final = wait_for(lambda: (lambda g: g if g.get("status") not in ("running", "aborting") else None)(
-                req("GET", f"/api/identifications/{ident_run}", token=VIEW)[1]), 60)
-            check(bool(final), f"[identifying] it ends on the full disk ({final and final.get('status')})")
+                req("GET", f"/api/identifications/{p['run_id']}", token=VIEW)[1]), 60)
+            check(bool(final), f"[levitating] it ends on the full disk ({final and final.get('status')})")
         s = sp.wait_state({"levitating", "tripped"}, 30)
-        check(s["state"] == "levitating", f"[identifying] the rotor stays levitating ({s['state']})")
+        check(s["state"] == "levitating", f"[levitating] the rotor stays levitating, not excited ({s['state']})")
 
         # rotating: the rotor turns, the answer says the rotation is not recorded
         st, rot, _, _ = req("POST", "/api/rig/rotate", {"speed_rpm": 300, "revolutions": 5})
@@ -178,10 +194,10 @@ def main():
             print(f"  free after the run closed: {free_bytes(tmp)} B")
             st, _, _, _ = req("DELETE", f"/api/runs/{run_id}/samples")
             check(st in (200, 202, 204), f"its samples deleted ({st})")
-        if ident_run:
-            run = sp.wait_run(ident_run, 30)
+        for rid in closed_later:
+            run = sp.wait_run(rid, 30)
             check(run["status"] in ("aborted", "failed") and run["status_detail"],
-                  f"the identification run is closed with its cause ({run['status']}: {run['status_detail'][:100]})")
+                  f"the identification run {rid} is closed with its cause ({run['status']}: {run['status_detail'][:100]})")
         st, _, _, _ = req("POST", "/api/designs", {"method": "lqr"})
         check(st == 201, f"a design is stored again ({st})")
         st, lift, _, _ = req("POST", "/api/rig/liftup", {"gainset_id": gs["id"], "profile": "ramp", "ramp_s": 0.2})

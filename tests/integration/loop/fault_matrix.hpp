@@ -6,6 +6,10 @@
 // each cell is one of the reactions the document defines:
 //   "counted" | "no effect" | "recorded" | "ridden through" | "torque off" | "trip `cause`"
 // A fault's name encodes what to inject ("lost frames, burst of 20", "drive fault: torque_d", ...).
+// The faults of the server process ("server killed (SIGKILL) while recording", "disk full") have
+// their own reactions ("nothing lost" | "run aborted" | "not recorded" | "run failed"); the server
+// process tests (tests/integration/server) check them, so read_matrix returns them apart.
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <fstream>
@@ -70,6 +74,14 @@ struct Row {
   Fault fault;
   std::array<Reaction, kStates.size()> cells;
 };
+
+/// A row of a fault of the server process: its cells as written (one of kProcessReactions).
+struct ProcessRow {
+  std::string name;
+  std::array<std::string, kStates.size()> cells;
+};
+inline constexpr std::array<const char*, 2> kProcessFaults{"server killed (SIGKILL) while recording", "disk full"};
+inline constexpr std::array<const char*, 4> kProcessReactions{"nothing lost", "run aborted", "not recorded", "run failed"};
 
 namespace detail {
 inline std::string trim(const std::string& s) {
@@ -155,8 +167,9 @@ inline Fault parse_fault(const std::string& name) {
   return f;
 }
 
-/// Reads the matrix table of docs/faults.md. Throws with the line when the table is malformed.
-inline std::vector<Row> read_matrix(const std::string& path) {
+/// Reads the matrix table of docs/faults.md: the loop's rows, and the server process's rows into
+/// `process_rows` when given. Throws with the line when the table is malformed.
+inline std::vector<Row> read_matrix(const std::string& path, std::vector<ProcessRow>* process_rows = nullptr) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot read " + path);
   std::vector<Row> rows;
@@ -186,6 +199,16 @@ inline std::vector<Row> read_matrix(const std::string& path) {
     if (cells.empty() || detail::starts_with(cells[0], "---")) continue;
     if (cells.size() != kStates.size() + 1)
       throw std::runtime_error("docs/faults.md: matrix row with " + std::to_string(cells.size()) + " cells: " + line);
+    if (std::find(kProcessFaults.begin(), kProcessFaults.end(), cells[0]) != kProcessFaults.end()) {
+      ProcessRow row{cells[0], {}};
+      for (std::size_t s = 0; s < kStates.size(); ++s) {
+        if (std::find(kProcessReactions.begin(), kProcessReactions.end(), cells[s + 1]) == kProcessReactions.end())
+          throw std::runtime_error("docs/faults.md: unknown reaction of the server process '" + cells[s + 1] + "'");
+        row.cells[s] = cells[s + 1];
+      }
+      if (process_rows) process_rows->push_back(row);
+      continue;
+    }
     Row row;
     row.name = cells[0];
     row.fault = parse_fault(row.name);

@@ -3,6 +3,7 @@
 // rig state runs the whole column on one rig, recovering after each fault without a restart.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <memory>
 
 #include "config/loader/rig_sim_config.hpp"
@@ -109,6 +110,16 @@ TEST(TwinFaultMatrix, DocumentHasEveryFaultOfTheIssueInEveryState) {
   EXPECT_TRUE(has(Fault::Kind::overcurrent, [](const Fault&) { return true; }));
   for (double t : {0.02, 0.15})
     EXPECT_TRUE(has(Fault::Kind::host_stall, [t](const Fault& f) { return std::abs(f.seconds - t) < 1e-9; })) << t;
+  // The server process's faults: their rows are checked by server_sigkill_recording and
+  // server_storage_full, which read them from the same table.
+  std::vector<fault_matrix::ProcessRow> process_rows;
+  fault_matrix::read_matrix(std::string(BC_REPO_ROOT) + "/docs/faults.md", &process_rows);
+  for (const char* name : fault_matrix::kProcessFaults) {
+    EXPECT_EQ(std::count_if(process_rows.begin(), process_rows.end(),
+                            [name](const fault_matrix::ProcessRow& r) { return r.name == name; }),
+              1)
+        << name;
+  }
 }
 
 TEST(TwinFaultMatrix, Landed) { run_column(State::landed); }

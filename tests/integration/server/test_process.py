@@ -109,6 +109,17 @@ def configured_server(args, tmp, control_lease_s=60, config_dir=None):
     return Server(args.server, args.repo, tmp, PORT, config_dir)
 
 
+def fault_row(repo, fault):
+    """The cells of one row of the fault matrix in docs/faults.md, by state ({"landed": ..., ...})."""
+    with open(os.path.join(repo, "docs", "faults.md")) as f:
+        lines = f.read().split("## The matrix", 1)[1].splitlines()
+    table = [[c.strip() for c in line.strip().strip("|").split("|")] for line in lines if line.startswith("|")]
+    for cells in table[2:]:
+        if cells[0] == fault:
+            return dict(zip(table[0][1:], cells[1:]))
+    return None
+
+
 def rig_state():
     return request("GET", "/api/rig/state", token=VIEW)[1]
 

@@ -157,7 +157,14 @@ class Rig:
               f"[{state_name}] the rig starts landed with gain set {self.gid} loaded ({s['state']}, {s['active_gainset_id']})")
 
 
+MATRIX_ROW = "server killed (SIGKILL) while recording"
+MATRIX_CELLS = {"landed": "nothing lost", "lifting": "run aborted", "levitating": "run aborted",
+                "rotating": "run aborted", "identifying": "run aborted"}
+
+
 def checks(server, tmp):
+    row = sp.fault_row(server.repo, MATRIX_ROW)
+    check(row == MATRIX_CELLS, f"docs/faults.md states what this test checks: '{MATRIX_ROW}' {row}")
     rig = Rig(server, tmp)
     rig.start()
     st, gs, _, _ = req("POST", "/api/designs", {"method": "lqr"})

@@ -63,8 +63,15 @@ def fill_disk(path):
             pass
 
 
+MATRIX_ROW = "disk full"
+MATRIX_CELLS = {"landed": "not recorded", "lifting": "run failed", "levitating": "run failed",
+                "rotating": "not recorded", "identifying": "run failed"}
+
+
 def main():
     args = sp.parse_server_args()
+    row = sp.fault_row(args.repo, MATRIX_ROW)
+    check(row == MATRIX_CELLS, f"docs/faults.md states what this test checks: '{MATRIX_ROW}' {row}")
     tmp = tempfile.mkdtemp(prefix="bc-storage-full-")
     mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=32m", "tmpfs", tmp],
                              capture_output=True, text=True)

@@ -173,11 +173,15 @@ def main():
         s = sp.wait_state({"levitating", "tripped"}, 30)
         check(s["state"] == "levitating", f"[levitating] the rotor stays levitating, not excited ({s['state']})")
 
-        # rotating: the rotor turns, the answer says the rotation is not recorded
+        # rotating: the rotor turns; the answer says the rotation is not recorded, or, when the run's
+        # row still fits in free pages, the run starts on the full disk and is closed (checked below)
         st, rot, _, _ = req("POST", "/api/rig/rotate", {"speed_rpm": 300, "revolutions": 5})
         err = (rot or {}).get("recording_error") or ""
-        check(st == 202 and rot.get("run_id") is None and "not recorded" in err and "full" in err,
-              f"[rotating] rotate on a full disk: 202, not recorded, naming the cause ({st} {rot})")
+        check(st == 202 and ((rot.get("run_id") is None and "not recorded" in err and "full" in err) or
+                             (rot.get("run_id") and not err)),
+              f"[rotating] rotate on a full disk: 202, not recorded naming the cause, or its run started ({st} {rot})")
+        if st == 202 and rot.get("run_id"):
+            closed_later.append(rot["run_id"])
         s = sp.wait_state({"rotating", "tripped"}, 10)
         check(s["state"] == "rotating", f"[rotating] the rotor turns, levitated ({s['state']})")
         st, _, _, _ = req("POST", "/api/rig/rotate", {"speed_rpm": 0})
@@ -204,7 +208,7 @@ def main():
         for rid in closed_later:
             run = sp.wait_run(rid, 30)
             check(run["status"] in ("aborted", "failed") and run["status_detail"],
-                  f"the identification run {rid} is closed with its cause ({run['status']}: {run['status_detail'][:100]})")
+                  f"the {run['kind']} run {rid} is closed with its cause ({run['status']}: {run['status_detail'][:100]})")
         st, _, _, _ = req("POST", "/api/designs", {"method": "lqr"})
         check(st == 201, f"a design is stored again ({st})")
         st, lift, _, _ = req("POST", "/api/rig/liftup", {"gainset_id": gs["id"], "profile": "ramp", "ramp_s": 0.2})

@@ -68,7 +68,7 @@ RuntimeRigService::RuntimeRigService(AppContext& ctx, const rt::model::MachinePa
       runtime_(loop_config_for(machine), rig_bus_->bus()),
       recorder_(ctx),
       pump_(runtime_, *ctx.hub, recorder_, taps_, [this](const rt::loop::Event& e) { handle_event(e); }),
-      rotations_(ctx, taps_, machine.sample_time_s, machine.backup_clearance_m, runtime_.config().frame) {
+      rotations_(ctx, taps_, machine.sample_time_s, machine.backup_clearance_m, runtime_.config().frame, &recorder_) {
   load_stored_gain_set();
   const bool wall = ctx.config.rig_clock == "wall";
   auto started = runtime_.start({.clock = wall ? rt::loop::ClockKind::wall : rt::loop::ClockKind::virtual_fast,
@@ -82,6 +82,7 @@ RuntimeRigService::RuntimeRigService(AppContext& ctx, const rt::model::MachinePa
   ident.latency_cycles = rig_bus_->bus().latency_cycles();
   ident.taps = &taps_;
   ident.recording_run_id = [this] { return recorder_.recording_run_id(); };
+  ident.recorder = &recorder_;
   identification_ = std::make_unique<IdentificationService>(ctx_, std::move(ident));
 }
 
@@ -250,8 +251,15 @@ json RuntimeRigService::rotate(const RotationRequest& request, const std::string
   context.gain_set_id = snap.gain_set_id;
   context.parent_run_id = recorder_.recording_run_id();
   context.from_cycle = snap.cycles;
-  out["run_id"] = rotations_.begin(request, context);
   out["revolutions"] = request.revolutions;
+  // The rotor turns: the run only records it, so a storage failure (a full disk) is reported in
+  // the answer, as for a lift-up, not as a refusal of a command the loop applied.
+  try {
+    out["run_id"] = rotations_.begin(request, context);
+  } catch (const std::exception& e) {
+    out["run_id"] = nullptr;
+    out["recording_error"] = std::string("the rotation is not recorded: ") + e.what();
+  }
   return out;
 }
 

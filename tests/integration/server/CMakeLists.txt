@@ -19,8 +19,8 @@ bc_add_server_process_test(test_stream.py TIMEOUT 300 RUN_SERIAL TRUE)
 bc_add_server_process_test(test_identification_api.py TIMEOUT 180 ENVIRONMENT "BC_COMMISSION=$<TARGET_FILE:commission>")
 # POST /api/rig/rotate `revolutions`: refused values change nothing; 5 turns store 5 turns.
 bc_add_server_process_test(test_rotation_revolutions.py TIMEOUT 120)
-# The database's disk fills up while a lift-up records: rotor stays up, health degraded, causes named.
-# Mounts a 24 MiB tmpfs (root); skipped with a message where it cannot.
+# The database's disk fills up while landed, levitating, rotating, identifying: rotor stays up, failures named.
+# Mounts a 32 MiB tmpfs (root); skipped with a message where it cannot.
 bc_add_server_process_test(test_storage_full.py TIMEOUT 120 SKIP_RETURN_CODE 77)
 # Each lift-up run records exactly its own window: lift → trip → reset → lift → land → lift on the twin.
 bc_add_server_process_test(test_run_windows.py TIMEOUT 300)
@@ -28,6 +28,9 @@ bc_add_server_process_test(test_run_windows.py TIMEOUT 300)
 bc_add_server_process_test(test_command_answers.py TIMEOUT 300)
 # SIGTERM / kill -9 and restart: the active gain set is loaded (or cleared with a reason); runs aborted with cause.
 bc_add_server_process_test(test_restart_recovery.py TIMEOUT 300)
+# SIGKILL while landed, lifting, levitating, rotating and identifying: nothing committed lost, the
+# recording runs aborted with the cause at restart, integrity_check ok (docs/faults.md).
+bc_add_server_process_test(test_sigkill_recording.py TIMEOUT 120)
 # Repeated channels and bad WebSocket handshakes are problem+json; trips reach the loop under 8 heavy readers.
 bc_add_server_process_test(test_heavy_reads.py TIMEOUT 600 RUN_SERIAL TRUE)
 # Jobs: bounded model ranges, cancellation, per-job time limit.

@@ -85,7 +85,16 @@ Store::Store(const std::filesystem::path& path, StoreOptions options)
   wo.capacity_bytes = options.queue_capacity_bytes;
   wo.batch_interval = std::chrono::milliseconds(options.batch_interval_ms);
   wo.max_batch_tasks = options.max_batch_tasks;
+  wo.after_commit = [impl = impl_.get()](sql::Connection& c) { detail::announce_storage_events(c, *impl); };
   impl_->writer = std::make_unique<Writer>(std::move(writer_connection), wo);
+}
+
+void Store::set_storage_event_observer(std::function<void(const EventRecord&)> observer) {
+  impl_->writer->call([&](sql::Connection& c) {
+    auto st = c.prepare("SELECT COALESCE(MAX(id), 0) FROM events");
+    impl_->announced_event_id = st->step() ? st->column_int(0) : 0;
+    impl_->storage_event_observer = std::move(observer);
+  });
 }
 
 Store::~Store() {

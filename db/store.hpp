@@ -145,6 +145,12 @@ class Store {
   /// Replaces the budget and floor of StoreOptions (e.g. once the server knows what is stored);
   /// applies from the next chunk. Throws db::InvalidArgument for a negative value.
   void set_storage_limits(std::optional<std::int64_t> budget_bytes, std::int64_t free_floor_bytes);
+  /// Calls `observer` for every `storage` event (an eviction, a pin or unpin, a recording stopped)
+  /// stored after this call, in the order stored, on the writer thread once its transaction has
+  /// committed (an event in a rolled-back transaction is never announced). It must be quick and
+  /// must not block on the store; what it throws is dropped. Replaces the previous observer; an
+  /// empty function stops the calls.
+  void set_storage_event_observer(std::function<void(const EventRecord&)> observer);
   /// Why the run's recording ended for lack of room, if it did (the db::StorageFull message).
   std::optional<std::string> recording_stopped(std::int64_t run_id) const;
   /// Like append_chunk but returns false instead of blocking when the queue is full (nothing

@@ -45,6 +45,31 @@ EventPage Store::list_events(const EventQuery& q) const {
   return page;
 }
 
+namespace detail {
+
+void announce_storage_events(sql::Connection& c, Store::Impl& impl) {
+  if (!impl.storage_event_observer) return;
+  auto st = c.prepare(
+      "SELECT id, t_ns, kind, actor, run_id, details_json FROM events WHERE id > ? ORDER BY id");
+  st->bind(1, impl.announced_event_id);
+  std::vector<EventRecord> fresh;
+  while (st->step()) {
+    impl.announced_event_id = st->column_int(0);
+    if (st->column_text(2) != "storage") continue;
+    fresh.push_back({st->column_int(0), st->column_int(1), st->column_text(2), st->column_text(3),
+                     st->column_optional_int(4), parse_json(st->column_text(5))});
+  }
+  for (const auto& e : fresh) {
+    try {
+      impl.storage_event_observer(e);
+    } catch (...) {
+      // The observer's failure is its own; the next events are still announced.
+    }
+  }
+}
+
+}  // namespace detail
+
 std::int64_t Store::touchdown_count() const {
   auto lease = impl_->reads->acquire();
   auto st = lease->prepare("SELECT value FROM machine_counters WHERE name = 'touchdown_count'");

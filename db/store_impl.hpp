@@ -65,9 +65,16 @@ struct Store::Impl {
     return b < 0 ? std::nullopt : std::optional<std::int64_t>(b);
   }
   std::optional<std::int64_t> free_space() const;
+  /// Store::set_storage_event_observer's function and the last event id it was given (or had
+  /// stored before it was set); both used on the writer thread only.
+  std::function<void(const EventRecord&)> storage_event_observer;
+  std::int64_t announced_event_id{0};
 };
 
 namespace detail {
+
+/// After a commit: hands the `storage` events stored since the last call to the observer.
+void announce_storage_events(sql::Connection& c, Store::Impl& impl);
 
 /// Row loaders; each throws db::NotFound naming the id.
 ModelRecord load_model(sql::Connection& c, std::int64_t id);

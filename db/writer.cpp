@@ -120,6 +120,13 @@ void Writer::execute(std::vector<Task>& batch) {
   } catch (...) {
     commit_error = std::current_exception();
   }
+  if (!commit_error && options_.after_commit) {
+    try {
+      options_.after_commit(*connection_);
+    } catch (...) {
+      // Announcing is best effort: what was stored stays stored and every caller hears success.
+    }
+  }
   // Stats first, callbacks second: a caller woken by its callback sees counters that include
   // its own write.
   {

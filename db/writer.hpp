@@ -39,6 +39,10 @@ class Writer {
     std::size_t capacity_bytes{256u << 20};
     std::chrono::milliseconds batch_interval{100};
     std::size_t max_batch_tasks{64};
+    /// Runs on the writer thread after each committed transaction, before the tasks' callbacks,
+    /// with the connection that committed it (e.g. to announce what the transaction stored).
+    /// What it throws is dropped.
+    std::function<void(sql::Connection&)> after_commit;
   };
 
   Writer(std::unique_ptr<sql::Connection> connection, Options options);

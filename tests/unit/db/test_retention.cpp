@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <mutex>
 #include <sstream>
 
 namespace {
@@ -151,6 +152,57 @@ TEST(Retention, BudgetEvictsTheOldestEndedRunsFirstAndLogsEachEviction) {
   EXPECT_GT(status.summary_bytes, 0);
   EXPECT_LT(status.summary_bytes, one) << "a summary is a small fraction of its run";
   EXPECT_EQ(store.integrity_check(), "ok");
+}
+
+TEST(Retention, StorageEventsAreAnnouncedOnceCommittedInTheOrderStored) {
+  db_test::TempDb tmp;
+  const Signal s = make_signal(4, 20'000, 5);
+  const std::int64_t one = bytes_of_run(tmp, s);
+  db::Store store(tmp.path(), with_budget(one * 5 / 2));
+  const auto before = record_ended(store, s, 0);  // stored before the observer: never announced
+  store.pin_run(before, "alice");
+  std::mutex mutex;
+  std::vector<db::EventRecord> seen;
+  store.set_storage_event_observer([&](const db::EventRecord& e) {
+    std::lock_guard lock(mutex);
+    seen.push_back(e);
+  });
+  store.unpin_run(before, "bob");
+  std::vector<std::int64_t> ids{before};
+  for (int i = 1; i < 4; ++i) ids.push_back(record_ended(store, s, i));
+  store.pin_run(ids[3], "alice");
+  EXPECT_THROW(store.pin_run(ids[0], "alice"), db::Conflict) << "evicted: nothing to pin, nothing announced";
+  store.log_event({"trip", "loop", std::nullopt, {{"cause", "test"}}, std::nullopt});
+  store.flush();
+  std::lock_guard lock(mutex);
+  // Exactly the stored storage events after the observer was set, oldest first, as stored.
+  db::EventQuery q;
+  q.kind = "storage";
+  q.page_size = 1000;
+  auto stored = store.list_events(q).events;
+  std::reverse(stored.begin(), stored.end());
+  stored.erase(stored.begin());  // the pin before the observer
+  ASSERT_EQ(seen.size(), stored.size());
+  ASSERT_EQ(seen.size(), 4u) << "unpin, two evictions, pin";
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    EXPECT_EQ(seen[i].id, stored[i].id);
+    EXPECT_EQ(seen[i].t_ns, stored[i].t_ns);
+    EXPECT_EQ(seen[i].actor, stored[i].actor);
+    EXPECT_EQ(seen[i].run_id, stored[i].run_id);
+    EXPECT_EQ(seen[i].details, stored[i].details);
+  }
+  EXPECT_EQ(seen[0].details["action"], "unpinned");
+  EXPECT_EQ(seen[1].details["action"], "samples_evicted");
+  EXPECT_EQ(seen[1].run_id, ids[0]);
+  EXPECT_EQ(seen[2].details["action"], "samples_evicted");
+  EXPECT_EQ(seen[2].run_id, ids[1]);
+  EXPECT_EQ(seen[3].details["action"], "pinned");
+  EXPECT_EQ(seen[3].actor, "alice");
+  // An empty observer stops the calls.
+  store.set_storage_event_observer({});
+  store.unpin_run(ids[3], "bob");
+  store.flush();
+  EXPECT_EQ(seen.size(), 4u);
 }
 
 TEST(Retention, PinnedRunsAreNeverEvictedAndUnpinnedOnesGoOldestFirst) {

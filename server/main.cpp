@@ -15,6 +15,7 @@
 #include "server/api/identification_json.hpp"
 #include "server/app/model_service.hpp"
 #include "server/app/rig_service.hpp"
+#include "server/app/storage_events.hpp"
 #include "server/app/storage_limits.hpp"
 #include "server/auth/authenticator.hpp"
 #include "server/auth/token_hash.hpp"
@@ -182,6 +183,8 @@ int main(int argc, char** argv) {
     // telemetry pump get the CPU first on a busy machine; 503 when 32 wait.
     server::jobs::JobPool reads({.workers = config.read_threads, .queue_limit = 32, .keep_records = false, .nice = 10});
     ctx.reads = &reads;
+    // The store's own storage events (evictions, pins, a recording stopped) reach the stream too.
+    server::app::StorageEventRelay storage_events(store, hub);
     server::api::StreamIdentificationAnnouncer identification_announcer(hub);
     ctx.identification_announcer = &identification_announcer;
 

@@ -44,11 +44,14 @@ void AppContext::log_event(const std::string& kind, const std::string& actor, co
   } catch (const std::exception& e) {
     std::cerr << "bc-server: could not log event '" << kind << "': " << e.what() << "\n";
   }
-  if (hub) {
-    json event = {{"kind", kind}, {"actor", actor}, {"details", details}, {"time", iso_time(t)}};
-    if (run_id) event["run_id"] = *run_id;
-    hub->broadcast({{"op", "event"}, {"event", event}});
-  }
+  if (hub) hub->broadcast(event_message(kind, actor, details, run_id, t));
+}
+
+json event_message(const std::string& kind, const std::string& actor, const json& details,
+                   std::optional<std::int64_t> run_id, std::int64_t t_ns) {
+  json event = {{"kind", kind}, {"actor", actor}, {"details", details}, {"time", iso_time(t_ns)}};
+  if (run_id) event["run_id"] = *run_id;
+  return {{"op", "event"}, {"event", event}};
 }
 
 }  // namespace server::app

@@ -50,6 +50,10 @@ struct AppContext {
                  std::optional<std::int64_t> run_id = std::nullopt) const;
 };
 
+/// The stream message of an event: `{"op": "event", "event": {kind, actor, details, time[, run_id]}}`.
+nlohmann::json event_message(const std::string& kind, const std::string& actor, const nlohmann::json& details,
+                             std::optional<std::int64_t> run_id, std::int64_t t_ns);
+
 /// The running rig; throws Unavailable naming the configured rig when none could be started.
 RigService& running_rig(const AppContext& ctx);
 

@@ -48,3 +48,7 @@ endif()
 if(TARGET bc_server_app)
   bc_add_area_gtest(VARIANT storage SOURCES test_storage_limits.cpp DEPS bc_server_app)
 endif()
+# The store's storage events on the stream (storage_events.*), against a real store.
+if(TARGET bc_server_app)
+  bc_add_area_gtest(VARIANT storage_events SOURCES test_storage_events.cpp DEPS bc_server_app)
+endif()

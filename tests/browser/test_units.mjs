@@ -4,7 +4,8 @@
 // - min/max decimation keeps a one-sample spike and the window's extremes;
 // - the pole-list parser (and its error naming the line);
 // - the run-samples adapter (raw and decimated answers of GET /api/runs/{id}/samples);
-// - the ordering of rig states and identification progress from REST and the stream;
+// - the ordering of rig states, identification progress and storage figures from REST and the stream;
+// - a run's samples state and the storage use in words;
 // - the live strip chart (a drawn spike; an incrementally drawn chart equals one drawn in one go)
 //   and the redraw rate under late animation frames.
 import { launchChromium, serveWeb } from './chromium_harness.mjs';
@@ -39,7 +40,15 @@ try {
       example: { method: 'multisine', f_min_hz: 1, f_max_hz: 750, points: 36, current_limit_a: 8 } } } } } } } },
     '/api/model': { id: 1, parameters: { drive_current_limit_a: 10, backup_clearance_m: 3e-4 } },
   };
+  // GET /api/storage: the first answer is computed first but delivered 300 ms late.
+  let storageAsked = 0;
+  await page.route('http://units.local/api/storage', async (route) => {
+    const n = ++storageAsked;
+    if (n === 1) await new Promise(r => setTimeout(r, 300));
+    await route.fulfill({ contentType: 'application/json', body: JSON.stringify({ used_bytes: n * 1000, budget_bytes: 2_000_000 }) });
+  });
   await page.route('http://units.local/api/**', (route) => {
+    if (new URL(route.request().url()).pathname === '/api/storage') return route.fallback();
     const body = API[new URL(route.request().url()).pathname];
     return body ? route.fulfill({ contentType: 'application/json', body: JSON.stringify(body) }) : route.fulfill({ status: 404, body: '' });
   });
@@ -195,6 +204,25 @@ try {
       olderProgress(pr('running', 4), pr('running', 5)) && !olderProgress(pr('running', 6), pr('running', 5))
       && olderProgress(pr('running', 9), pr('completed', 8)) && !olderProgress(pr('completed', 8), pr('running', 9))
       && !olderProgress({ ...pr('running', 1), run_id: 4 }, pr('completed', 8)));
+
+    const { storage, refreshStorage, useText, samplesState } = await import('/js/storage.js');
+    const late = refreshStorage();                 // answered first, delivered last
+    await new Promise(r => setTimeout(r, 50));
+    await refreshStorage();
+    const shownFirst = storage.figures.used_bytes;
+    const lateApplied = await late;
+    check('storage order: an answer to an earlier request never replaces a later one',
+      shownFirst === 2000 && lateApplied === false && storage.figures.used_bytes === 2000, `${shownFirst} then ${storage.figures.used_bytes}`);
+    check('storage use: used / budget, full from 90 %',
+      useText({ used_bytes: 1_390_000, budget_bytes: 2_000_000 }).text === 'storage 1.39 MB / 2.00 MB (70 %)'
+      && useText({ used_bytes: 1_800_000, budget_bytes: 2_000_000 }).full && !useText({ used_bytes: 1_790_000, budget_bytes: 2_000_000 }).full
+      && useText({ used_bytes: 5, budget_bytes: null }).text === 'storage 5 B / unlimited', JSON.stringify(useText({ used_bytes: 1_390_000, budget_bytes: 2_000_000 })));
+    const st = (r) => samplesState(r).state;
+    check('samples state: full, decimated, evicted or deleted into the summary, none',
+      st({ samples: 'full', sample_bytes: 1e6 }) === 'full' && samplesState({ samples: 'full', sample_bytes: 1_200_000 }).text === 'full rate · 1.20 MB'
+      && st({ samples: 'decimated' }) === 'decimated' && st({ samples: 'summary', storage: { evicted: { bytes: 5 } } }) === 'evicted'
+      && st({ samples: 'summary', storage: { deleted: { bytes: 5 } } }) === 'deleted' && st({ samples: 'none' }) === 'none',
+      samplesState({ samples: 'summary', storage: { evicted: { bytes: 700000 } } }).text);
 
     // ---- live strip chart ----
     const { stripChart, niceRange } = await import('/js/strip_chart.js');

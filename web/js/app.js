@@ -3,6 +3,7 @@ import { get, post, setToken, token, ApiError } from './api.js';
 import { el, clear, showProblem, clearProblems, refreshGuards } from './ui.js';
 import { session, disabledReason, refreshWho, refreshControl, refreshRig, takeControl, releaseControl, setRig, rigClockMayRestart, signOut } from './session.js';
 import { stream } from './stream.js';
+import { storage, refreshStorage, forgetStorage, useText, bytesText } from './storage.js';
 import * as dashboard from './pages/dashboard.js';
 import * as model from './pages/model.js';
 import * as design from './pages/design.js';
@@ -63,10 +64,13 @@ function renderTop() {
   $('rig-trips').textContent = c.trips ?? '—';
   // Recorded samples are stored in the background: a failed write (disk full) must not go unseen.
   const rec = (r && r.recorder) || {};
-  const storage = $('rig-storage');
-  storage.hidden = !(rec.storage_write_failures > 0);
-  storage.textContent = storage.hidden ? '' : `storage ✖ ${rec.storage_write_failures} failed writes`;
-  storage.title = rec.storage_last_error || '';
+  // So must a recording that stopped because its samples did not fit the budget even after eviction.
+  const fail = $('rig-storage');
+  const stopped = rec.recording_stopped || null;
+  fail.hidden = !(rec.storage_write_failures > 0) && !stopped;
+  fail.textContent = fail.hidden ? '' : rec.storage_write_failures > 0
+    ? `storage ✖ ${rec.storage_write_failures} failed writes` : 'storage ✖ recording stopped: no room';
+  fail.title = rec.storage_last_error || stopped || '';
   const w = session.who;
   $('session-role').textContent = w ? `${w.name} · ${w.role}` : 'not signed in';
   const trip = $('trip');
@@ -91,6 +95,20 @@ function renderControl() {
 }
 session.onChange(renderTop);
 
+// Storage used / budget (GET /api/storage), refreshed by the poll and by every `storage` event.
+function renderStorage() {
+  const f = storage.figures;
+  const node = $('storage-use');
+  const { text, full } = useText(f);
+  node.textContent = text;
+  node.dataset.full = String(full);
+  node.title = f ? [`budget ${f.budget_bytes == null ? 'unlimited' : bytesText(f.budget_bytes)} (${f.budget_source})`,
+    `pinned ${bytesText(f.pinned_bytes)} in ${f.pinned_runs} run(s)`, `summaries ${bytesText(f.summary_bytes)}`,
+    `evicted ${f.evicted_runs} run(s), ${bytesText(f.evicted_bytes)} freed`, `disk free ${bytesText(f.disk_free_bytes)}`,
+    f.last_recording_stopped ? `last recording stopped: ${f.last_recording_stopped.reason || ''}` : ''].filter(Boolean).join('\n') : '';
+}
+storage.onChange(renderStorage);
+
 $('trip').addEventListener('click', async () => {
   try { await post('/api/rig/trip', { reason: 'operator pressed TRIP in the UI' }); await refreshRig(); }
   catch (e) { showProblem(e); }
@@ -109,6 +127,7 @@ function logout(message) {
   stream.close();
   clearInterval(pollTimer);
   signOut();
+  forgetStorage();
   clear($('main'));
   if (cleanup) { try { cleanup(); } catch { /* page already gone */ } cleanup = null; }
   showLogin(message);
@@ -123,8 +142,11 @@ async function start() {
   stream.connect();
   const [, rig] = await Promise.allSettled([refreshControl(), refreshRig()]);
   if (rig.status === 'rejected') { rigError = rig.reason; showProblem(rig.reason); }
+  refreshStorage().catch(() => {});
   clearInterval(pollTimer);
+  let tick = 0;
   pollTimer = setInterval(() => {
+    if (++tick % 5 === 0) refreshStorage().catch(() => {});   // the use grows while a run records
     refreshRig().then(() => { rigError = null; }).catch((e) => { rigError = e; renderTop(); });
     if (session.who && session.who.role === 'operator') refreshControl().catch(() => {});
   }, 1000);
@@ -141,6 +163,7 @@ window.addEventListener('bc:unauthorized', () => { if (session.who) logout('Sess
 window.addEventListener('hashchange', route);
 
 stream.on('state', (msg) => { const { op, ...s } = msg; setRig(s); });
+stream.on('event', (e) => { if (e && e.kind === 'storage') refreshStorage().catch(() => {}); });
 stream.on('status', (s) => {
   if (!s.connected) rigClockMayRestart();
   const node = $('stream-status');

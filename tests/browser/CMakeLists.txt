@@ -5,7 +5,7 @@ if(NOT NODE_EXECUTABLE)
   # Still registered, so the lost coverage shows: each test skips (77), or fails under
   # BC_REQUIRE_ALL_TESTS=1 (.ci/run).
   message(WARNING "node not found: the browser tests will skip (fail under BC_REQUIRE_ALL_TESTS=1)")
-  foreach(script test_e2e.mjs test_rig_order.mjs test_command_latency.mjs test_units.mjs)
+  foreach(script test_e2e.mjs test_rig_order.mjs test_command_latency.mjs test_storage.mjs test_units.mjs)
     bc_add_script_test(node ${script} MISSING "node not found (scripts/install-deps.sh installs it)")
   endforeach()
   return()
@@ -35,6 +35,9 @@ bc_browser_server_test(test_e2e.mjs 300)
 bc_browser_server_test(test_rig_order.mjs 120)
 # Lift up, Land and TRIP leave the browser within 200 ms of the click with both cores busy.
 bc_browser_server_test(test_command_latency.mjs 120)
+# With a 2 MB sample budget, lift-ups evict the oldest run: the UI shows use / budget, the evicted
+# run as evicted and plotted from its summary, pins and unpins (also those arriving by the stream).
+bc_browser_server_test(test_storage.mjs 180)
 
 # The UI's pure functions and widgets (telemetry decoder, decimation, strip chart, ordering rules,
 # pole parser, samples adapter) in the same headless Chromium; needs no server.

@@ -17,7 +17,8 @@ export function freePort() {
   });
 }
 
-export async function startServer({ repo, bin, log, web = process.env.BC_WEB_DIR || join(repo, 'web') }) {
+/** `settings`: further server.json keys (e.g. `storage`), over the repository's. */
+export async function startServer({ repo, bin, log, web = process.env.BC_WEB_DIR || join(repo, 'web'), settings = {} }) {
   if (!existsSync(bin)) throw Object.assign(new Error(`bc-server not found at ${bin} (set BC_SERVER_BIN)`), { code: 'NO_SERVER' });
   const dir = mkdtempSync(join(tmpdir(), 'bc-browser-'));
   const port = await freePort();
@@ -28,6 +29,7 @@ export async function startServer({ repo, bin, log, web = process.env.BC_WEB_DIR
     ...base,
     bind: '127.0.0.1', port, db: join(dir, 'bc.sqlite'), config_dir: join(repo, 'config'), web_dir: web,
     rig: 'sim',
+    ...settings,
     tokens: [
       { name: 'e2e-operator', role: 'operator', token: tokens.operator },
       { name: 'e2e-viewer', role: 'viewer', token: tokens.viewer },

@@ -142,8 +142,9 @@ try {
     const { identPlanForm } = await import('/js/pages/ident_plan_form.js');
     const form = identPlanForm();
     document.getElementById('main').append(form.node);
-    await new Promise(r => setTimeout(r, 200));   // the example and the model are read
     const shown = (sel) => !form.node.querySelector(sel).closest('[hidden]');
+    // The request example is read (the method row appears with it); at most 5 s.
+    for (let waited = 0; !shown('#ident-method') && waited < 5000; waited += 20) await new Promise(r => setTimeout(r, 20));
     const msBody = form.body();
     const msView = [shown('#ident-method'), shown('#ident-inputs-fixed'), shown('#ident-in-z')];
     const sel = form.node.querySelector('#ident-method');

@@ -36,7 +36,8 @@ bc_browser_server_test(test_rig_order.mjs 120)
 # Lift up, Land and TRIP leave the browser within 200 ms of the click with both cores busy.
 bc_browser_server_test(test_command_latency.mjs 120)
 # With a 2 MB sample budget, lift-ups evict the oldest run: the UI shows use / budget, the evicted
-# run as evicted and plotted from its summary, pins and unpins (also those arriving by the stream).
+# run as evicted and plotted from its summary, pins and unpins (also those arriving by the stream),
+# a recording stopped at the budget.
 bc_browser_server_test(test_storage.mjs 180)
 
 # The UI's pure functions and widgets (telemetry decoder, decimation, strip chart, ordering rules,

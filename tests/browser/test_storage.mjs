@@ -3,7 +3,8 @@
 // stream's `storage` events), the evicted run's row must turn "evicted" and the top bar must show
 // use / budget; the evicted run's page says so and still plots, from its summary; Pin and Unpin on a
 // run page are reflected there, in the API and (after an API pin, through the stream) in the runs
-// list; a viewer's Pin is disabled with the reason.
+// list; a viewer's Pin is disabled with the reason. With every run pinned, a recording that stops at
+// the budget shows in the top bar as failed writes do, and on its run page.
 // Exit 77 (CTest SKIP) when the server binary does not exist yet.
 import { join } from 'node:path';
 import { startServerOrSkip, api, waitRig, activateLqr, tripCause } from './server_harness.mjs';
@@ -118,6 +119,22 @@ try {
   await viewer.waitForFunction(() => document.querySelector('#run-pin').disabled && /viewer/.test(document.querySelector('#run-pin').parentElement.querySelector('.why').textContent));
   if (!(await viewer.isDisabled('#run-unpin'))) throw new Error('viewer: Unpin enabled');
   await viewer.close();
+
+  // Everything pinned, nothing is evictable: the next recording stops at the budget, and the top
+  // bar shows it as it shows failed writes; the run's page says where its samples end.
+  role = 'operator';
+  for (const r of (await must(api(server, 'viewer', 'GET', '/api/runs?page_size=1000'), 'runs')).runs) {
+    if (r.samples === 'full' && r.sample_bytes > 0 && !r.pinned) await must(api(server, 'operator', 'POST', `/api/runs/${r.id}/pin`, {}), `pin ${r.id}`);
+  }
+  const full = await must(api(server, 'operator', 'POST', '/api/rig/liftup', { gainset_id: gainset, profile: 'ramp', ramp_s: 0.2 }), 'lift-up with nothing evictable');
+  await until(`the recording of run ${full.run_id} to stop at the budget`, async () => (await waitRig(server, ['lifting', 'levitating'], 1000)).recorder?.recording_stopped, 60000);
+  await op.waitForFunction(() => { const n = document.querySelector('#rig-storage'); return !n.hidden && /recording stopped/.test(n.textContent) && /budget/.test(n.title); });
+  const mark = await op.textContent('#rig-storage');
+  await must(api(server, 'operator', 'POST', '/api/rig/land', {}), 'land');
+  await waitRig(server, ['landed', 'idle'], 30000);
+  await until(`run ${full.run_id} to end`, async () => (await runNow(server, full.run_id)).status !== 'running');
+  await go(op, `#/runs/${full.run_id}`, '#run-recording-stopped');
+  log(`recording of run #${full.run_id} stopped: top bar "${mark}", its page says so`);
 
   const s = await waitRig(server, ['landed', 'idle'], 1000).catch(async (e) => { throw new Error(`${e.message}${tripCause(await api(server, 'viewer', 'GET', '/api/rig/state').then(r => r.json))}`); });
   if (errors.length) throw new Error(`browser errors: ${errors.join('; ')}`);

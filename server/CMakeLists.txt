@@ -21,7 +21,7 @@ bc_add_library(bc_server_transport SOURCES ${bc_server_transport_sources}
 
 file(GLOB bc_server_app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
 bc_add_library(bc_server_app SOURCES ${bc_server_app_sources}
-  DEPS bc_server_transport cfg bc_db ${bc_server_rt_deps} nlohmann_json::nlohmann_json Threads::Threads)
+  DEPS bc_server_transport cfg bc_db ${bc_server_rt_deps} OpenSSL::Crypto nlohmann_json::nlohmann_json Threads::Threads)
 
 file(GLOB bc_server_api_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/api/*.cpp)
 bc_add_library(bc_server_api SOURCES ${bc_server_api_sources} DEPS bc_server_app bc_server_transport)

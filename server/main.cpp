@@ -14,6 +14,7 @@
 #include "server/api/api_dispatcher.hpp"
 #include "server/api/identification_json.hpp"
 #include "server/app/model_service.hpp"
+#include "server/app/report_service.hpp"
 #include "server/app/rig_service.hpp"
 #include "server/app/storage_limits.hpp"
 #include "server/auth/authenticator.hpp"
@@ -119,10 +120,14 @@ void setup_tokens(const cfg::ServerConfig& config, db::Store& store, server::aut
 int main(int argc, char** argv) {
   const Overrides o = parse_args(argc, argv);
   cfg::ServerConfig config;
+  std::optional<std::filesystem::path> server_config_file;  // the settings file read, if any
   try {
     const std::filesystem::path file = o.server_config ? std::filesystem::path(*o.server_config)
                                                        : std::filesystem::path(o.config_dir) / "server.json";
-    if (std::filesystem::exists(file) || o.server_config) config = cfg::load_server_config(file);
+    if (std::filesystem::exists(file) || o.server_config) {
+      config = cfg::load_server_config(file);
+      server_config_file = file;
+    }
     if (o.config_dir_given || !std::filesystem::exists(file)) config.config_dir = o.config_dir;
     if (o.bind) config.bind_address = *o.bind;
     if (o.port) config.port = *o.port;
@@ -169,6 +174,12 @@ int main(int argc, char** argv) {
     ctx.auth = &auth;
     ctx.store = &store;
     ctx.hub = &hub;
+    // The configuration files this start reads, with their SHA-256 (the commissioning report's).
+    if (server_config_file) server::app::record_config_file(ctx, "server", server_config_file->string());
+    const std::filesystem::path config_dir(config.config_dir);
+    server::app::record_config_file(ctx, "machine", (config_dir / "machine.json").string());
+    if (config.rig == "sim") server::app::record_config_file(ctx, "rig", (config_dir / "rig-sim.json").string());
+    else server::app::record_config_file(ctx, "rig", (config_dir / "ethercat.json").string());
     const server::jobs::JobPoolOptions job_options{
         .workers = 1, .queue_limit = 16, .keep_records = true,
         .time_limit = std::chrono::milliseconds(static_cast<std::int64_t>(config.job_time_limit_s * 1000.0)), .nice = 0};

@@ -31,6 +31,7 @@ ApiDispatcher::ApiDispatcher(app::AppContext& ctx) : ctx_(ctx), static_files_(ch
   register_identification_routes(router_, ctx_);
   register_retune_routes(router_, ctx_);
   register_storage_routes(router_, ctx_);
+  register_report_routes(router_, ctx_);
   register_openapi_route(router_);
 }
 

@@ -29,6 +29,7 @@ void register_simulation_routes(http::Router& router, app::AppContext& ctx);
 void register_identification_routes(http::Router& router, app::AppContext& ctx);
 void register_retune_routes(http::Router& router, app::AppContext& ctx);
 void register_storage_routes(http::Router& router, app::AppContext& ctx);
+void register_report_routes(http::Router& router, app::AppContext& ctx);
 /// GET /api/openapi.json: registered last, describes every route in `router`.
 void register_openapi_route(http::Router& router);
 

@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -32,6 +33,15 @@ class IdentificationAnnouncer;
 
 inline constexpr const char* kSoftwareVersion = "0.1.0";
 
+/// A configuration file the server read at start: its role ("server", "machine", "rig"), the path
+/// it was read from, its size and the SHA-256 (lower-case hex) of its bytes at start.
+struct ConfigFileDigest {
+  std::string role;
+  std::string path;
+  std::int64_t bytes = 0;
+  std::string sha256;
+};
+
 struct AppContext {
   cfg::ServerConfig config;
   auth::Authenticator* auth = nullptr;
@@ -42,6 +52,7 @@ struct AppContext {
   RigService* rig = nullptr;  ///< null when no rig is running (rig endpoints answer 503)
   /// How identification jobs reach clients (the API layer's stream messages); required by a rig.
   IdentificationAnnouncer* identification_announcer = nullptr;
+  std::vector<ConfigFileDigest> config_files;  ///< filled at start (record_config_file)
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
 
   /// Logs an event in the store and broadcasts it to stream clients. Never throws (a failure to

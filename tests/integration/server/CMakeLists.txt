@@ -43,3 +43,6 @@ endif()
 # Storage soak: lift-ups and identifications on the twin in virtual time record more than three
 # times a 25 MB budget; use never passes budget + one chunk, pins and permanent data stay.
 bc_add_server_process_test(test_storage_soak.py TIMEOUT 600)
+# The commissioning report: the twin commissioned over REST (model → design → simulated and rig
+# lift-up → land); JSON and HTML quote the API's figures, missing sections say so, deterministic.
+bc_add_server_process_test(test_report.py TIMEOUT 300)

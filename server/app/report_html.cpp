@@ -99,6 +99,26 @@ void pole_table(const char* title, const json& poles, std::ostringstream& out) {
   out << "</table>\n";
 }
 
+/// One row per machine parameter: a {"value", "unit"} leaf or a bare value; a group's members are
+/// named "group.member", as the provenance names them.
+void parameter_rows(const json& group, const json& provenance, const std::string& prefix, std::ostringstream& out) {
+  for (const auto& [key, v] : group.items()) {
+    const std::string name = prefix.empty() ? key : prefix + "." + key;
+    if (name == "description") continue;
+    if (v.is_object() && !v.contains("value")) {
+      parameter_rows(v, provenance, name, out);
+      continue;
+    }
+    const json prov = provenance.is_object() && provenance.contains(name) ? provenance[name] : json(nullptr);
+    const json value = v.is_object() ? v["value"] : v;
+    const json unit = v.is_object() ? v.value("unit", json("")) : json("");
+    const json source = prov.is_object() ? prov.value("source", json(nullptr)) : prov;
+    const json note = prov.is_object() ? prov.value("note", json("")) : json("");
+    out << "<tr><td class=\"key\">" << esc(name) << "</td><td>" << text(value) << "</td><td>" << text(unit) << "</td><td>"
+        << text(source) << "</td><td>" << text(note) << "</td></tr>\n";
+  }
+}
+
 void model_html(const json& m, std::ostringstream& out) {
   out << "<section id=\"model\"><h2>Machine and model</h2>\n";
   if (m.value("missing", true)) {
@@ -114,19 +134,8 @@ void model_html(const json& m, std::ostringstream& out) {
         << text(l["created"]) << ")";
     first = false;
   }
-  out << "</p>\n<table><tr><th>parameter</th><th>value</th><th>unit</th><th>source</th><th>provenance</th></tr>\n";
-  for (const auto& [key, v] : m["parameters"].items()) {
-    if (key == "description") continue;
-    const json prov = m["provenance"].is_object() && m["provenance"].contains(key) ? m["provenance"][key] : json(nullptr);
-    if (v.is_object()) {
-      out << "<tr><td class=\"key\">" << esc(key) << "</td><td>" << text(v.value("value", json(nullptr))) << "</td><td>"
-          << text(v.value("unit", json(""))) << "</td><td>" << text(v.value("source", json(nullptr))) << "</td><td>"
-          << text(prov) << "</td></tr>\n";
-    } else {
-      out << "<tr><td class=\"key\">" << esc(key) << "</td><td>" << text(v) << "</td><td></td><td></td><td>" << text(prov)
-          << "</td></tr>\n";
-    }
-  }
+  out << "</p>\n<table class=\"parameters\"><tr><th>parameter</th><th>value</th><th>unit</th><th>source</th><th>note</th></tr>\n";
+  parameter_rows(m["parameters"], m["provenance"], "", out);
   out << "</table></section>\n";
 }
 
@@ -244,7 +253,8 @@ h3 { font-size: 11pt; margin: 8pt 0 3pt; } h4 { font-size: 10pt; margin: 6pt 0 2
 table { border-collapse: collapse; width: 100%; margin: 3pt 0; font-size: 8.5pt; }
 th, td { border: 1px solid #bbb; padding: 1pt 4pt; text-align: left; vertical-align: top; }
 tr { break-inside: avoid; } section { break-inside: auto; }
-td.key { font-family: ui-monospace, monospace; } td.hash, td.details { font-family: ui-monospace, monospace; word-break: break-all; }
+td.key { font-family: ui-monospace, monospace; word-break: break-all; }
+td { overflow-wrap: anywhere; } td.hash, td.details { font-family: ui-monospace, monospace; word-break: break-all; }
 .pass { color: #064; font-weight: bold; } .fail { color: #a00; font-weight: bold; } .none { color: #555; }
 .missing { color: #a00; font-style: italic; }
 svg.plot { border: 1px solid #bbb; font-size: 8px; } svg .axis { stroke: #ccc; } svg .unit { fill: none; stroke: #444; }

@@ -129,7 +129,9 @@ def run_checks():
     numbers = html_numbers(html)
     figures = {}
     for source, values in (("liftup_sim", sim_metrics), ("liftup", lift_metrics),
+                           ("model.parameters", dict(leaves(api_model["parameters"]))),
                            ("gain_set.verdict", dict(leaves(api_gs["verdict"]))),
+                           ("gain_set.axial", dict(leaves(api_gs["axial"]))),
                            ("gain_set.closed_loop_poles", dict(leaves(api_gs["closed_loop_poles"])))):
         for path, v in (values or {}).items():
             if isinstance(v, (int, float)) and not isinstance(v, bool):

@@ -5,7 +5,7 @@ if(NOT NODE_EXECUTABLE)
   # Still registered, so the lost coverage shows: each test skips (77), or fails under
   # BC_REQUIRE_ALL_TESTS=1 (.ci/run).
   message(WARNING "node not found: the browser tests will skip (fail under BC_REQUIRE_ALL_TESTS=1)")
-  foreach(script test_e2e.mjs test_rig_order.mjs test_command_latency.mjs test_units.mjs)
+  foreach(script test_e2e.mjs test_rig_order.mjs test_command_latency.mjs test_units.mjs test_report_page.mjs)
     bc_add_script_test(node ${script} MISSING "node not found (scripts/install-deps.sh installs it)")
   endforeach()
   return()
@@ -43,3 +43,5 @@ set_tests_properties(${BC_TEST_NAME} PROPERTIES
   WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
   TIMEOUT 120
   ENVIRONMENT "PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1")
+# The Commissioning report page shows, selects and prints the server's report.
+bc_browser_server_test(test_report_page.mjs 120)

@@ -13,6 +13,7 @@ import * as retune from './pages/retune.js';
 import * as gainsets from './pages/gainsets.js';
 import * as runs from './pages/runs.js';
 import * as run from './pages/run.js';
+import * as report from './pages/report.js';
 
 const routes = [
   [/^#\/dashboard$/, dashboard, 'dashboard'],
@@ -26,6 +27,7 @@ const routes = [
   [/^#\/gainsets(?:\/(\d+))?$/, gainsets, 'gainsets'],
   [/^#\/runs$/, runs, 'runs'],
   [/^#\/runs\/(\d+)$/, run, 'runs'],
+  [/^#\/report$/, report, 'report'],
 ];
 
 const $ = (id) => document.getElementById(id);

@@ -86,6 +86,46 @@ void pole_plot(const json& cl, const json& obs, std::ostringstream& out) {
   out << "\n<text x=\"4\" y=\"12\">z-plane, unit circle; × closed loop, ○ observer</text></svg>\n";
 }
 
+/// |G_ii| in dB over log frequency for the four radial outputs, the model's dashed; as stored.
+void frf_plot(const json& frf, std::ostringstream& out) {
+  const json& f = frf["frequency_hz"];
+  double fmin = 1e300, fmax = 0.0, lo = 1e300, hi = -1e300;
+  for (std::size_t k = 0; k < f.size(); ++k) {
+    fmin = std::min(fmin, f[k].get<double>());
+    fmax = std::max(fmax, f[k].get<double>());
+    for (const char* key : {"G_magnitude_db", "G_model_magnitude_db"})
+      for (const auto& v : frf[key][k])
+        if (v.is_number()) {
+          lo = std::min(lo, v.get<double>());
+          hi = std::max(hi, v.get<double>());
+        }
+  }
+  if (!(fmin > 0.0) || !(hi > lo)) return;
+  if (fmax <= fmin) fmax = fmin * 10.0;
+  const double w = 480.0, h = 220.0, pad = 30.0;
+  auto x = [&](double hz) { return pad + (std::log10(hz) - std::log10(fmin)) / (std::log10(fmax) - std::log10(fmin)) * (w - 2 * pad); };
+  auto y = [&](double db) { return h - pad - (db - lo) / (hi - lo) * (h - 2 * pad); };
+  static const char* kColours[4] = {"#a00", "#06c", "#080", "#a60"};
+  out << "<svg class=\"plot\" xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h << "\" viewBox=\"0 0 " << w
+      << ' ' << h << "\" role=\"img\" aria-label=\"FRF magnitude\">\n";
+  for (const char* key : {"G_magnitude_db", "G_model_magnitude_db"})
+    for (std::size_t i = 0; i < 4; ++i) {
+      std::ostringstream d;
+      bool first = true;
+      for (std::size_t k = 0; k < f.size(); ++k) {
+        const json& v = frf[key][k][i];
+        if (!v.is_number()) continue;
+        d << (first ? "M" : "L") << x(f[k].get<double>()) << ' ' << y(v.get<double>());
+        first = false;
+      }
+      if (first) continue;
+      out << "<path d=\"" << d.str() << "\" fill=\"none\" stroke=\"" << kColours[i] << "\""
+          << (std::string(key) == "G_model_magnitude_db" ? " stroke-dasharray=\"4 3\"" : "") << "/>\n";
+    }
+  out << "</svg>\n<p class=\"caption\">|G_ii| in dB over log frequency (" << text(f.front()) << "–" << text(f.back())
+      << " Hz, " << text(json(lo)) << " to " << text(json(hi)) << " dB); solid measured, dashed model; x_D red, y_D blue, x_ND green, y_ND orange.</p>\n";
+}
+
 void pole_table(const char* title, const json& poles, std::ostringstream& out) {
   out << "<h4>" << title << "</h4>\n";
   if (!poles.is_array() || poles.empty()) {
@@ -211,6 +251,11 @@ void run_html(const std::string& kind, const json& s, std::ostringstream& out) {
   if (v.contains("reason")) out << " (" << text(v["reason"]) << ")";
   out << "</p>\n";
   requirements_html(v["requirements"], out);
+  if (s.contains("frf")) {
+    out << "<h3>FRF magnitude (diagonal)</h3>\n";
+    if (s["frf"].value("missing", true)) missing_block(s["frf"], out);
+    else frf_plot(s["frf"], out);
+  }
   out << "<h3>Stored metrics</h3><table class=\"metrics\">\n";
   flatten(s["metrics"], "", out);
   out << "</table></section>\n";
@@ -256,7 +301,7 @@ tr { break-inside: avoid; } section { break-inside: auto; }
 td.key { font-family: ui-monospace, monospace; word-break: break-all; }
 td { overflow-wrap: anywhere; } td.hash, td.details { font-family: ui-monospace, monospace; word-break: break-all; }
 .pass { color: #064; font-weight: bold; } .fail { color: #a00; font-weight: bold; } .none { color: #555; }
-.missing { color: #a00; font-style: italic; }
+.missing { color: #a00; font-style: italic; } .caption { font-size: 8pt; color: #333; margin: 1pt 0 4pt; }
 svg.plot { border: 1px solid #bbb; font-size: 8px; } svg .axis { stroke: #ccc; } svg .unit { fill: none; stroke: #444; }
 svg .cl { stroke: #a00; stroke-width: 1.2; } svg .obs { fill: none; stroke: #06c; }
 table.poles { width: auto; display: inline-table; margin-right: 8pt; }

@@ -162,6 +162,28 @@ json run_section(const db::RunRecord& run, bool selected) {
           {"verdict", run_verdict(run)}};
 }
 
+/// The diagonal of the stored radial FRF (G_ii, the model's, coherence) per frequency, as stored.
+json frf_diagonal(const AppContext& ctx, std::int64_t run_id) {
+  json f = json::array(), g = json::array(), model = json::array(), coherence = json::array();
+  for (const auto& row : ctx.store->list_frf_points(run_id)) {
+    const json& b = row.response.is_object() && row.response.contains("radial") ? row.response["radial"] : json(nullptr);
+    if (!b.is_object() || !b.contains("G_magnitude_db")) continue;
+    json gi = json::array(), mi = json::array(), ci = json::array();
+    for (std::size_t i = 0; i < 4; ++i) {
+      gi.push_back(b["G_magnitude_db"][i][i]);
+      mi.push_back(b.contains("G_model_magnitude_db") ? b["G_model_magnitude_db"][i][i] : json(nullptr));
+      ci.push_back(b.contains("coherence") ? b["coherence"][i][i] : json(nullptr));
+    }
+    f.push_back(row.frequency_hz);
+    g.push_back(gi);
+    model.push_back(mi);
+    coherence.push_back(ci);
+  }
+  if (f.empty()) return missing("the run stored no radial FRF");
+  return {{"missing", false}, {"outputs", json::array({"x_D", "y_D", "x_ND", "y_ND"})}, {"frequency_hz", f},
+          {"G_magnitude_db", g}, {"G_model_magnitude_db", model}, {"coherence", coherence}};
+}
+
 json runs_section(const AppContext& ctx, const ReportSelection& selection) {
   std::map<std::string, db::RunRecord> chosen;
   for (auto id : selection.run_ids) {
@@ -184,6 +206,7 @@ json runs_section(const AppContext& ctx, const ReportSelection& selection) {
   for (const char* kind : kReportRunKinds) {
     if (auto it = chosen.find(kind); it != chosen.end()) {
       out[kind] = run_section(it->second, true);
+      if (it->second.kind == "identification") out[kind]["frf"] = frf_diagonal(ctx, it->second.id);
       continue;
     }
     db::RunQuery q;
@@ -196,6 +219,7 @@ json runs_section(const AppContext& ctx, const ReportSelection& selection) {
       out[kind] = m;
     } else {
       out[kind] = run_section(page.runs.front(), false);
+      if (page.runs.front().kind == "identification") out[kind]["frf"] = frf_diagonal(ctx, page.runs.front().id);
     }
   }
   return out;

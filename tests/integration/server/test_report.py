@@ -170,6 +170,45 @@ def run_checks():
     check(req("GET", REPORT, token=None)[0] == 401, "report without a token → 401")
     spec = req("GET", "/api/openapi.json", token=None)[1]
     check(REPORT in spec["paths"], "OpenAPI lists the report")
+    identification_checks(gs["id"])
+
+
+def identification_checks(gs_id):
+    """A short identification on the levitating twin: the report's identification section is that run,
+    its metrics and FRF diagonal as the API gives them, and the HTML plots the FRF."""
+    st, lift, _, _ = req("POST", "/api/rig/liftup", {"gainset_id": gs_id, "profile": "ramp", "ramp_s": 0.2})
+    s = sp.wait_state({"levitating", "tripped"})
+    check(st == 202 and s["state"] == "levitating", f"lifted again for identification ({st} {s['state']})")
+    plan = {"method": "stepped_sine", "inputs": ["x_D", "y_D", "x_ND", "y_ND"], "f_min_hz": 20, "f_max_hz": 300, "points": 4}
+    st, started, _, _ = req("POST", "/api/identifications", plan)
+    check(st == 202, f"identification started ({st} {started})")
+    if st != 202:
+        return
+    run_id = started["run_id"]
+    done = sp.wait_until(lambda: req("GET", f"/api/identifications/{run_id}", token=VIEW)[1].get("status") != "running", 120, 0.2)
+    check(done, "identification ended")
+    req("POST", "/api/rig/land", {})
+    sp.wait_state({"landed"})
+    run = sp.wait_run(run_id)
+    st, report, _, _ = req("GET", REPORT + "?format=json", token=VIEW)
+    section = report["runs"]["identification"]
+    check(st == 200 and not section["missing"] and section["run"]["id"] == run_id,
+          f"identification section is run {run_id} ({run['status']} {run['status_detail']})")
+    if section["missing"]:
+        return
+    check(section["metrics"] == run["metrics"], "identification: every stored metric as the API gives it")
+    check(section["verdict"]["pass"] is None and "no pass/fail requirement" in section["verdict"]["reason"],
+          "identification: no stored verdict, and the report says so")
+    frf = req("GET", f"/api/runs/{run_id}/frf", token=VIEW)[1]["frf"]
+    d = section["frf"]
+    check(not d["missing"] and d["frequency_hz"] == frf["frequency_hz"] and len(d["frequency_hz"]) >= 4,
+          f"identification: FRF frequencies as the API gives them ({len(d.get('frequency_hz', []))})")
+    same = all(d[key][k][i] == frf[key][k][i][i] for key in ("G_magnitude_db", "G_model_magnitude_db", "coherence")
+               for k in range(len(frf["frequency_hz"])) for i in range(4))
+    check(same, "identification: |G_ii|, model |G_ii| and coherence as the API gives them")
+    html = req("GET", REPORT, token=VIEW)[3].decode()
+    check('aria-label="FRF magnitude"' in html, "HTML plots the FRF magnitude")
+    check(report["runs"]["rotation"]["missing"], "rotation still missing")
 
 
 def main():

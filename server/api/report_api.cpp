@@ -52,7 +52,7 @@ void register_report_routes(http::Router& router, AppContext& ctx) {
               {"The commissioning report from stored records: the model (current or model_id) with provenance and "
                "lineage, the gain set (active or gainset_id), the latest liftup_sim, liftup, identification and rotation "
                "runs (or those in runs, comma-separated ids, one per kind) with stored metrics and verdicts, the campaign's "
-               "events, the software version and the SHA-256 of each configuration file read at start. format=html "
+               "events, the software version and the SHA-256 of each configuration file of the server's start. format=html "
                "(default; self-contained, printable to A4) or json (the same content as data). A section without its "
                "record says missing with the reason.",
                "", {"format", "model_id", "gainset_id", "runs"}, {400, 404, 422}}});

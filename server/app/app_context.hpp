@@ -33,8 +33,9 @@ class IdentificationAnnouncer;
 
 inline constexpr const char* kSoftwareVersion = "0.1.0";
 
-/// A configuration file the server read at start: its role ("server", "machine", "rig"), the path
-/// it was read from, its size and the SHA-256 (lower-case hex) of its bytes at start.
+/// A configuration file of this start: its role ("server": the settings file; "machine": machine.json,
+/// which seeds the first model version of an empty store; "rig": rig-sim.json or ethercat.json),
+/// its path, its size and the SHA-256 (lower-case hex) of its bytes when the server started.
 struct ConfigFileDigest {
   std::string role;
   std::string path;

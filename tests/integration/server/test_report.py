@@ -170,10 +170,10 @@ def run_checks():
     check(req("GET", REPORT, token=None)[0] == 401, "report without a token → 401")
     spec = req("GET", "/api/openapi.json", token=None)[1]
     check(REPORT in spec["paths"], "OpenAPI lists the report")
-    identification_checks(gs["id"])
+    identification_checks(gs["id"], lift_id)
 
 
-def identification_checks(gs_id):
+def identification_checks(gs_id, first_lift_id):
     """A short identification on the levitating twin: the report's identification section is that run,
     its metrics and FRF diagonal as the API gives them, and the HTML plots the FRF."""
     st, lift, _, _ = req("POST", "/api/rig/liftup", {"gainset_id": gs_id, "profile": "ramp", "ramp_s": 0.2})
@@ -209,6 +209,9 @@ def identification_checks(gs_id):
     html = req("GET", REPORT, token=VIEW)[3].decode()
     check('aria-label="FRF magnitude"' in html, "HTML plots the FRF magnitude")
     check(report["runs"]["rotation"]["missing"], "rotation still missing")
+    st, p, _, _ = req("GET", f"{REPORT}?runs={first_lift_id},{lift['run_id']}", token=VIEW)
+    check(st == 422 and p.get("field") == "runs" and "second liftup run" in p.get("detail", ""),
+          f"runs= naming two liftup runs → 422 naming 'runs' ({st} {p and p.get('detail')})")
 
 
 def main():

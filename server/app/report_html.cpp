@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "server/app/report_service.hpp"
 
@@ -124,6 +125,43 @@ void frf_plot(const json& frf, std::ostringstream& out) {
     }
   out << "</svg>\n<p class=\"caption\">|G_ii| in dB over log frequency (" << text(f.front()) << "–" << text(f.back())
       << " Hz, " << text(json(lo)) << " to " << text(json(hi)) << " dB); solid measured, dashed model; x_D red, y_D blue, x_ND green, y_ND orange.</p>\n";
+}
+
+/// Rotor positions in µm over time (the store's min/max buckets drawn as two lines), as stored.
+void trace_plot(const json& tr, std::ostringstream& out) {
+  const json& t = tr["t_s"];
+  if (t.size() < 2) return;
+  const bool dec = tr.value("decimated", false);
+  double lo = 1e300, hi = -1e300;
+  for (const char* key : {"values", "min", "max"})
+    if (tr.contains(key))
+      for (const auto& row : tr[key])
+        for (const auto& v : row) {
+          lo = std::min(lo, v.get<double>());
+          hi = std::max(hi, v.get<double>());
+        }
+  if (!(hi > lo)) return;
+  const double t0 = t.front().get<double>(), t1 = t.back().get<double>();
+  const double w = 480.0, h = 200.0, pad = 20.0;
+  auto x = [&](double s) { return pad + (s - t0) / (t1 - t0) * (w - 2 * pad); };
+  auto y = [&](double m) { return h - pad - (m - lo) / (hi - lo) * (h - 2 * pad); };
+  static const char* kColours[4] = {"#a00", "#06c", "#080", "#a60"};
+  out << "<svg class=\"plot\" xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h << "\" viewBox=\"0 0 " << w
+      << ' ' << h << "\" role=\"img\" aria-label=\"rotor positions\">\n";
+  if (lo < 0.0 && hi > 0.0) out << "<line x1=\"" << pad << "\" y1=\"" << y(0.0) << "\" x2=\"" << w - pad << "\" y2=\"" << y(0.0) << "\" class=\"axis\"/>\n";
+  const std::vector<std::string> keys = dec ? std::vector<std::string>{"min", "max"} : std::vector<std::string>{"values"};
+  for (const auto& key : keys)
+    for (std::size_t c = 0; c < tr[key].size() && c < 4; ++c) {
+      std::ostringstream d;
+      const json& row = tr[key][c];
+      for (std::size_t k = 0; k < row.size() && k < t.size(); ++k) d << (k ? "L" : "M") << x(t[k].get<double>()) << ' ' << y(row[k].get<double>());
+      out << "<path d=\"" << d.str() << "\" fill=\"none\" stroke-width=\"0.8\" stroke=\"" << kColours[c] << "\"/>\n";
+    }
+  out << "</svg>\n<p class=\"caption\">Rotor positions ";
+  for (std::size_t c = 0; c < tr["channels"].size(); ++c) out << (c ? ", " : "") << text(tr["channels"][c]);
+  out << " (red, blue, green, orange) over " << text(t.front()) << "–" << text(t.back()) << " s after the run's start, "
+      << text(json(lo)) << " to " << text(json(hi)) << " m; " << (dec ? "min and max of each of the store's buckets" : "every sample")
+      << " (" << text(tr["source"]) << ").</p>\n";
 }
 
 void pole_table(const char* title, const json& poles, std::ostringstream& out) {
@@ -251,6 +289,11 @@ void run_html(const std::string& kind, const json& s, std::ostringstream& out) {
   if (v.contains("reason")) out << " (" << text(v["reason"]) << ")";
   out << "</p>\n";
   requirements_html(v["requirements"], out);
+  if (s.contains("traces")) {
+    out << "<h3>Rotor positions</h3>\n";
+    if (s["traces"].value("missing", true)) missing_block(s["traces"], out);
+    else trace_plot(s["traces"], out);
+  }
   if (s.contains("frf")) {
     out << "<h3>FRF magnitude (diagonal)</h3>\n";
     if (s["frf"].value("missing", true)) missing_block(s["frf"], out);

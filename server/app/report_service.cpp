@@ -184,6 +184,56 @@ json frf_diagonal(const AppContext& ctx, std::int64_t run_id) {
           {"G_magnitude_db", g}, {"G_model_magnitude_db", model}, {"coherence", coherence}};
 }
 
+/// Points per channel of a lift-up run's position traces in the report (min/max decimated by the store).
+constexpr int kReportTracePoints = 400;
+
+/// The rotor positions of a lift-up run as the store answers GET /api/runs/{id}/samples with
+/// channels x_d_m,y_d_m,x_nd_m,y_nd_m and max_points 400.
+json liftup_traces(const AppContext& ctx, const db::RunRecord& run) {
+  db::SampleQuery q;
+  for (const char* name : {"x_d_m", "y_d_m", "x_nd_m", "y_nd_m"})
+    for (const auto& c : run.channels)
+      if (c.name == name) q.channels.push_back(name);
+  if (q.channels.empty()) return missing("the run records no rotor position channels");
+  if (run.sample_count == 0 && run.samples != "decimated" && run.samples != "summary")
+    return missing("the run keeps no samples (samples: " + run.samples + ")");
+  q.max_points = kReportTracePoints;
+  db::SampleSeries series;
+  try {
+    series = ctx.store->read_samples(run.id, q);
+  } catch (const std::exception& e) {
+    return missing(std::string("its samples cannot be read: ") + e.what());
+  }
+  json t = json::array();
+  for (auto ns : series.t_ns) t.push_back(static_cast<double>(ns - run.started_ns) * 1e-9);
+  auto rows = [](const std::vector<std::vector<float>>& v) {
+    json out = json::array();
+    for (const auto& row : v) {
+      json r = json::array();
+      for (float x : row) r.push_back(static_cast<double>(x));
+      out.push_back(std::move(r));
+    }
+    return out;
+  };
+  json out = {{"missing", false}, {"channels", q.channels}, {"unit", "m"}, {"max_points", kReportTracePoints},
+              {"decimated", series.decimated}, {"source", series.source}, {"t_s", t}};
+  if (series.decimated) {
+    out["min"] = rows(series.min);
+    out["max"] = rows(series.max);
+  } else {
+    out["values"] = rows(series.values);
+  }
+  return out;
+}
+
+/// A run's section with what its kind adds: position traces (lift-ups), the FRF (identification).
+json run_section_for(const AppContext& ctx, const db::RunRecord& run, bool selected) {
+  json out = run_section(run, selected);
+  if (run.kind == "identification") out["frf"] = frf_diagonal(ctx, run.id);
+  if (run.kind == "liftup_sim" || run.kind == "liftup") out["traces"] = liftup_traces(ctx, run);
+  return out;
+}
+
 json runs_section(const AppContext& ctx, const ReportSelection& selection) {
   std::map<std::string, db::RunRecord> chosen;
   for (auto id : selection.run_ids) {
@@ -205,8 +255,7 @@ json runs_section(const AppContext& ctx, const ReportSelection& selection) {
   json out = json::object();
   for (const char* kind : kReportRunKinds) {
     if (auto it = chosen.find(kind); it != chosen.end()) {
-      out[kind] = run_section(it->second, true);
-      if (it->second.kind == "identification") out[kind]["frf"] = frf_diagonal(ctx, it->second.id);
+      out[kind] = run_section_for(ctx, it->second, true);
       continue;
     }
     db::RunQuery q;
@@ -218,8 +267,7 @@ json runs_section(const AppContext& ctx, const ReportSelection& selection) {
       m["title"] = section_title(kind);
       out[kind] = m;
     } else {
-      out[kind] = run_section(page.runs.front(), false);
-      if (page.runs.front().kind == "identification") out[kind]["frf"] = frf_diagonal(ctx, page.runs.front().id);
+      out[kind] = run_section_for(ctx, page.runs.front(), false);
     }
   }
   return out;

@@ -74,6 +74,11 @@ def check_run_section(report, kind, run_id):
         check(section["run"][key] == run[key], f"{kind}: run {key} as the API gives it ({section['run'][key]!r} vs {run[key]!r})")
     got, want = dict(leaves(section["metrics"])), dict(leaves(run["metrics"]))
     check(got == want and len(want) > 5, f"{kind}: every stored metric as the API gives it ({len(want)} figures)")
+    st, samples, _, _ = req("GET", f"/api/runs/{run_id}/samples?channels=x_d_m,y_d_m,x_nd_m,y_nd_m&max_points=400", token=VIEW)
+    tr = section["traces"]
+    same = st == 200 and not tr["missing"] and tr["t_s"] == samples["t_s"] and tr["decimated"] == samples["decimated"] and \
+        all(tr.get(k) == samples.get(k) for k in (("min", "max") if samples["decimated"] else ("values",)))
+    check(same and len(tr["t_s"]) > 10, f"{kind}: position traces as /api/runs/{run_id}/samples gives them ({len(tr.get('t_s', []))} points)")
     holder = run["metrics"] if kind == "liftup_sim" else run["metrics"].get("liftup", {})
     verdict = section["verdict"]
     check("pass" in holder and verdict["pass"] == holder["pass"] and verdict["requirements"] == holder["requirements"],
@@ -124,7 +129,8 @@ def run_checks():
     st, _, ctype, raw = req("GET", REPORT, token=VIEW)
     html = raw.decode()
     check(st == 200 and ctype.startswith("text/html"), f"report as HTML by default ({st} {ctype})")
-    check("@page" in html and "A4" in html and "<svg" in html, "HTML has @page A4 rules and an inline SVG pole plot")
+    check("@page" in html and "A4" in html and 'aria-label="z-plane poles"' in html, "HTML has @page A4 rules and an inline SVG pole plot")
+    check(html.count('aria-label="rotor positions"') == 2, "HTML plots the rotor positions of both lift-ups")
     check(not re.search(r"<script|<link|src=|href=", html), "HTML loads nothing: no script, link, src or href")
     numbers = html_numbers(html)
     figures = {}

@@ -294,7 +294,11 @@ TEST(EthercatWireFormat, BringUpAndOneSecondOfCyclesDecodeCleanlyAsTheMasterInte
   reply_capture.spawn(capture_argv("ecm", dir / "replies.pcap"), dir / "replies.out", dir / "replies.err");
   ASSERT_TRUE(wait_for_text(dir / "sent.err", "listening on", std::chrono::seconds(20))) << read_text_file(dir / "sent.err");
   ASSERT_TRUE(wait_for_text(dir / "replies.err", "listening on", std::chrono::seconds(20))) << read_text_file(dir / "replies.err");
-  rig.spawn({ECAT_RIG_BIN, "--interface", "ecs", "--config", ECAT_CONFIG_FILE, "--backend", "bench"}, dir / "rig.out",
+  // Lockstep: the slaves' watchdogs count process-data frames, not wall time, so a master this
+  // loaded machine pauses for more than 100 ms does not take them out of OP mid-capture (the frames
+  // are checked here, not the segment's timing).
+  rig.spawn({ECAT_RIG_BIN, "--interface", "ecs", "--config", ECAT_CONFIG_FILE, "--backend", "bench", "--lockstep"},
+            dir / "rig.out",
             dir / "rig.err");
   ASSERT_GT(rig.pid, 0);
 

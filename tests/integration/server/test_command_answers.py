@@ -226,8 +226,14 @@ def loop_that_does_not_run(server, g1):
         throttled.close()
     print(f"     commands with the loop thread at 1 ms of CPU per second: {answers}")
     check(answers[0][1] == 202, f"a land taken late gets the loop's real answer ({answers[0]})")
-    check(all(a[1] == 409 and "no reply" not in (a[3] or "") and "rotat" in (a[3] or "") for a in answers[1:]),
-          f"refusals taken late are the loop's own reasons ({answers[1:]})")
+    # Each refusal is the loop's own reason, or, where the throttled thread did not take it within
+    # the server's 5 s (one in three on the loaded CI machine), a 504 that says so and names the
+    # state: never a 409 that reads as a wrong state without the loop having said it.
+    own = [a for a in answers[1:] if a[1] == 409 and "no reply" not in (a[3] or "") and "rotat" in (a[3] or "")]
+    timed_out = [a for a in answers[1:] if a[1] == 504 and "did not take the command" in (a[3] or "")
+                 and "(rig " in (a[3] or "")]
+    check(own and len(own) + len(timed_out) == len(answers) - 1,
+          f"refusals taken late are the loop's own reasons, or a 504 naming the timeout ({answers[1:]})")
     s = wait_state({"landed"})
     check(s["state"] == "landed", f"and it was applied ({s['state']})")
     check(len(land_events()) == lands_before + 1, "one land command event")

@@ -156,7 +156,9 @@ def soak(db_path):
     runs = req("GET", "/api/runs?page_size=1000", token=sp.VIEW)[1]["runs"]
     events = req("GET", "/api/events?kind=storage&page_size=1000", token=sp.VIEW)[1]["events"]
     evicted_events = {e["run_id"] for e in events if e["details"].get("action") == "samples_evicted"}
-    evicted = [r for r in runs if r["samples"] == "summary"]
+    # A trip/touchdown capture that could not fit is stored as its summary without an eviction
+    # (docs/storage.md); the evicted runs are those whose storage says so.
+    evicted = [r for r in runs if r["samples"] == "summary" and "evicted" in r.get("storage", {})]
     check(len(evicted) >= 2, f"{len(evicted)} runs evicted")
     check({r["id"] for r in evicted} == evicted_events, "every evicted run has its eviction event, naming it "
           f"({sorted(r['id'] for r in evicted)} vs {sorted(evicted_events)})")
